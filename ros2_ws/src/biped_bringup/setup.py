@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+package_name = "biped_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
+        (f"share/{package_name}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Biped steering maintainers",
+    maintainer_email="maintainers@biped-steering.invalid",
+    description="The biped command-line tool.",
+    license="BSD-3-Clause",
+    entry_points={"console_scripts": ["biped = biped_bringup.cli:main"]},
+)

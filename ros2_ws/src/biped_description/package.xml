@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>biped_description</name>
+  <version>0.1.0</version>
+  <description>Parameters, URDF, Pinocchio models of both support charts, kinematics and relabelling of the leader-steered 3D biped.</description>
+  <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
