@@ -6,6 +6,8 @@ axes unless a ``p_stance`` (the stance foot's position in odom, m) is given.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -23,7 +25,7 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not math.isfinite(array.sum()):  # a NaN or infinity makes the sum one too
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"{name}: not finite at index {bad}")
     return array

@@ -41,7 +41,7 @@ def double_support_pose(chart: Chart, step_length: float = 0.35, stance_knee: fl
         foot = data.oMf[chart.swing_sole].translation
         return [foot[0] - step_length, foot[2]]
 
-    solution, info, ok, message = fsolve(residual, [0.2, -0.4], full_output=True, xtol=1e-14)
+    solution, info, ok, message = fsolve(residual, [0.2, -0.4], full_output=True, xtol=1e-12)
     if ok != 1:
         raise ValueError(f"no double-support pose for step length {step_length} m: {message}")
     return pose(solution)

@@ -10,14 +10,15 @@ Runge-Kutta method, for Poincare maps and reference solutions.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from biped_description.joints import chart_inputs
-from biped_description.kinematics import as_vector, swing_foot, theta_rate, update_frames
+from biped_description.kinematics import as_vector, theta_rate
 from biped_description.model import NQ, Biped, check_side, other_side
 from biped_sim.core import checks
 from biped_sim.core.checks import CheckLimits, Failure
@@ -72,6 +73,13 @@ class ImpactEvent:
     dq_minus: np.ndarray
     p_stance_before: np.ndarray
     result: ImpactResult
+
+
+@dataclass(frozen=True)
+class _TickEnd:
+    ground_reaction: np.ndarray   # N
+    swing_height: float           # m, above the stance foot
+    hip_height: float             # m, base_link above the stance foot
 
 
 @dataclass(frozen=True)
@@ -152,14 +160,14 @@ class HybridPlant:
         t_end = state.t + self.dt
         u = chart_inputs(side, joint_torques)
         x_end = self.flow(side, x, u, hand_force, self.dt)
+        end = self._end_of_tick(side, x_end, u, hand_force)
         impacts = []
-        h0 = self._height(side, x)
-        if crossed(h0, self._height(side, x_end)):
+        if end.swing_height <= 0.0 and crossed(self._height(side, x), end.swing_height):
             tau = brentq(lambda s: self._height(side, self.flow(side, x, u, hand_force, s)),
                          0.0, self.dt, xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
             x_minus = self.flow(side, x, u, hand_force, tau)
             t_impact = state.t + tau
-            event, failure = self._strike(side, x_minus, p_stance, t_impact)
+            event, failure = self.strike(side, x_minus, p_stance, t_impact)
             impacts.append(event)
             if failure is not None:
                 failed = PlantState(t_impact, side, x_minus[:NQ], x_minus[NQ:], p_stance,
@@ -171,11 +179,26 @@ class HybridPlant:
             u = chart_inputs(side, joint_torques)
             x_end = self.flow(side, np.concatenate([result.q, result.dq]), u, hand_force,
                               t_end - t_impact)
+            end = self._end_of_tick(side, x_end, u, hand_force)
         new_state = PlantState(t_end, side, x_end[:NQ], x_end[NQ:], p_stance, step_start, steps)
-        grf, failure = self._flow_checks(new_state, u, hand_force)
-        return TickResult(new_state, impacts, grf, failure)
+        failure = (checks.check_hip_height(p_stance[2] + end.hip_height, limits, t_end)
+                   or checks.check_ground_reaction(end.ground_reaction, limits, t_end)
+                   or checks.check_progress(theta_rate(new_state.dq), t_end - step_start,
+                                            limits, t_end))
+        return TickResult(new_state, impacts, end.ground_reaction, failure)
 
-    def _strike(self, side: str, x_minus, p_stance, t: float):
+    def _end_of_tick(self, side: str, x, u, force) -> _TickEnd:
+        """Ground reaction and the swing foot's and hip's heights at a state."""
+        chart, data = self.biped[side], self._data[side]
+        q, dq = x[:NQ], x[NQ:]
+        ddq = acceleration(chart, data, q, dq, u, force)
+        grf = ground_reaction(chart, self._data_ext[side], q, dq, ddq, force)
+        pin.framesForwardKinematics(chart.model, data, q)
+        return _TickEnd(grf, data.oMf[chart.swing_sole].translation[2],
+                        data.oMf[chart.frame["base_link"]].translation[2])
+
+    def strike(self, side: str, x_minus, p_stance, t: float):
+        """Apply the impact map to a pre-impact state and check the impulse and lift-off."""
         chart, other = self.biped[side], self.biped[other_side(side)]
         q, dq = x_minus[:NQ], x_minus[NQ:]
         result = impact_map(chart, other, self._data[side], self._data_ext[side], q, dq,
@@ -184,18 +207,6 @@ class HybridPlant:
         failure = (checks.check_impulse(result.impulse, self.limits, t)
                    or checks.check_liftoff(result.old_stance_velocity, t))
         return event, failure
-
-    def _flow_checks(self, state: PlantState, u, force):
-        chart, data = self.biped[state.stance], self._data[state.stance]
-        ddq = acceleration(chart, data, state.q, state.dq, u, force)
-        grf = ground_reaction(chart, self._data_ext[state.stance], state.q, state.dq, ddq, force)
-        update_frames(chart, data, state.q)
-        hip_height = state.p_stance[2] + data.oMf[chart.frame["base_link"]].translation[2]
-        failure = (checks.check_ground_reaction(grf, self.limits, state.t)
-                   or checks.check_hip_height(hip_height, self.limits, state.t)
-                   or checks.check_progress(theta_rate(state.dq), state.t - state.step_start,
-                                            self.limits, state.t))
-        return grf, failure
 
 
 # -- whole steps, for analysis ----------------------------------------------------------------
@@ -249,13 +260,3 @@ def simulate_step(biped: Biped, state: PlantState, input_fn, t_max: float,
     after = PlantState(t_impact, other_side(side), result.q, result.dq, result.p_stance,
                        t_impact, state.steps + 1)
     return StepSolution(solution.t, solution.y.T, event, after)
-
-
-def swing_foot_state(biped: Biped, state: PlantState):
-    """Swing foot position [m] (relative to the stance foot) and velocity [m/s]."""
-    chart = biped[state.stance]
-    return swing_foot(chart, chart.model.createData(), state.q, state.dq)
-
-
-__all__ = ["PlantState", "ImpactEvent", "TickResult", "HybridPlant", "StepSolution",
-           "simulate_step", "replace"]
