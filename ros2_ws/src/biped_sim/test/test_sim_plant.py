@@ -253,3 +253,9 @@ def test_bad_input_is_refused_with_what_was_wrong(biped, after_strike):
         PlantState(0.0, "middle", np.zeros(12), np.zeros(12))
     with pytest.raises(ValueError, match="dt must be"):
         HybridPlant(biped, dt=0.0)
+    with pytest.raises(ValueError, match="dq: not finite"):
+        impact_map(biped["left"], biped["right"], biped["left"].model.createData(),
+                   biped["left"].model_ext.createData(), np.zeros(12), np.full(12, np.nan),
+                   np.zeros(3))
+    with pytest.raises(ValueError, match=r"input_fn: u: expected shape \(10,\)"):
+        simulate_step(biped, after_strike, lambda t, q, dq: (np.zeros(12), np.zeros(3)), 0.1)

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from biped_description.kinematics import LWA, relabel
-from biped_description.model import Chart
+from biped_description.kinematics import LWA, as_vector, relabel
+from biped_description.model import NQ, Chart
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,8 @@ def impulse_solve(chart: Chart, data_ext: pin.Data, q, dq):
 def impact_map(chart_from: Chart, chart_to: Chart, data_from: pin.Data, data_ext: pin.Data,
                q, dq, p_stance) -> ImpactResult:
     """Delta of (6): the post-impact state in the other chart, and what the impact did."""
+    q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
+    p_stance = as_vector("p_stance", p_stance, 3)
     dq_e_plus, impulse = impulse_solve(chart_from, data_ext, q, dq)
     dq_plus = dq_e_plus[3:]
     q_new, dq_new, p_new = relabel(chart_from, chart_to, data_from, q, dq_plus, p_stance)

@@ -235,6 +235,9 @@ def simulate_step(biped: Biped, state: PlantState, input_fn, t_max: float,
     """
     side = state.stance
     chart, data = biped[side], biped[side].model.createData()
+    u0, force0 = input_fn(state.t, state.q, state.dq)
+    as_vector("input_fn: u", u0, 10)
+    as_vector("input_fn: force", force0, 3)
 
     def rhs(t, x):
         u, force = input_fn(t, x[:NQ], x[NQ:])
