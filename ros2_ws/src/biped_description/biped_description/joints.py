@@ -20,6 +20,14 @@ PHYSICAL_JOINTS = (
 _INDEX = {name: i for i, name in enumerate(PHYSICAL_JOINTS)}
 
 
+def joint_torque_limits(params) -> np.ndarray:
+    """Torque limit [N m] of each physical joint, in ``PHYSICAL_JOINTS`` order."""
+    lim = params.limits
+    by_kind = {"ankle_roll": lim.foot_roll_torque, "hip_roll": lim.leg_torque,
+               "hip_pitch": lim.leg_torque, "knee": lim.leg_torque}
+    return np.array([by_kind.get(name[2:], lim.arm_torque) for name in PHYSICAL_JOINTS])
+
+
 def _chart_to_physical_matrix(side: str) -> np.ndarray:
     """A (10, 11) with ``u = A @ tau``: physical joint torques to chart generalized forces."""
     s, w = ("l", "r") if side == LEFT else ("r", "l")

@@ -10,7 +10,7 @@ from enum import Enum
 
 import numpy as np
 
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits
 from biped_description.params import RobotParams
 
 
@@ -49,11 +49,8 @@ class CheckLimits:
 
     @classmethod
     def from_params(cls, params: RobotParams, **overrides) -> CheckLimits:
-        lim = params.limits
-        by_joint = {"ankle_roll": lim.foot_roll_torque, "hip_roll": lim.leg_torque,
-                    "hip_pitch": lim.leg_torque, "knee": lim.leg_torque}
-        torque = tuple(by_joint.get(name[2:], lim.arm_torque) for name in PHYSICAL_JOINTS)
-        return cls(torque=torque, friction_coefficient=lim.friction_coefficient, **overrides)
+        return cls(torque=tuple(joint_torque_limits(params)),
+                   friction_coefficient=params.limits.friction_coefficient, **overrides)
 
 
 def check_contact(force: np.ndarray, mu: float, t: float, what: str,

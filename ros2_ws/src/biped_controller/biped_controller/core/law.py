@@ -1,0 +1,157 @@
+"""The input-output linearizing law (12) with locomotion feedback (14) and arm impedance (15).
+
+Outputs (8) and (9), stacked: ``y = (y_l, y_m)``,
+
+    y_l = q_a - h_d(theta) - h_c(theta, beta)          q_a = (q3..q9)            [rad]
+    y_m = p_E(q_m) - h_m(theta)                        hand rel. shoulder, torso [m]
+
+Differentiating twice along (3): ``y'' = L_f^2 h + L_g L_f h u + L_ge L_f h F_e`` with
+``L_g L_f h = J_h D^-1 B``. The law solves ``y'' = v`` for u, with
+
+    v_l = -N_l/eps_l dy_l - K_l/eps_l^2 y_l
+    v_m = M_m^-1 (F_t - N_m/eps_m dy_m - K_m/eps_m^2 y_m)
+
+where ``F_t`` is the measured hand force rotated from odom into torso axes (the frame of
+y_m), so the arm obeys the impedance (10) ``M_m y_m'' + N_m/eps_m y_m' + K_m/eps_m^2 y_m =
+F_t``. Gains are scalars times identity.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from biped_controller.core.bezier import bezier
+from biped_controller.core.correction import Correction
+from biped_controller.core.gait import Gait
+from biped_description.arm import hand_in_shoulder
+from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits, joint_torques
+from biped_description.kinematics import LWA, THETA_GRADIENT, as_vector, theta, theta_rate
+from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped, check_side
+
+
+@dataclass(frozen=True)
+class Gains:
+    """eps_l [-], K_l [-], N_l [-] of (14); M_m [kg], K_m [N/m], N_m [N s/m], eps_m [-] of
+    (10). Defaults: the paper's arm impedance, and locomotion gains giving a critically
+    damped 10 rad/s output error."""
+
+    eps_l: float = 0.1
+    K_l: float = 1.0
+    N_l: float = 2.0
+    M_m: float = 1.0
+    K_m: float = 20.0
+    N_m: float = 4.0
+    eps_m: float = 0.5
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"gain {name} must be positive, got {value}")
+
+
+@dataclass(frozen=True)
+class Command:
+    """One evaluation of the law.
+
+    u (10,) [N m]: chart generalized forces on q3..q12; joint_torques (11,) [N m] in
+    ``PHYSICAL_JOINTS`` order; y, dy (10,): outputs [rad, m] and rates; theta [rad], s [-];
+    condition: 2-norm condition number of L_g L_f h; saturated: physical joints whose
+    torque exceeds its limit (the torques are not clipped).
+    """
+
+    u: np.ndarray
+    joint_torques: np.ndarray
+    y: np.ndarray
+    dy: np.ndarray
+    theta: float
+    s: float
+    condition: float
+    saturated: tuple
+
+
+class HZDController:
+    """HZD on the legs and impedance on the arm, fused in one linearizing law (12).
+
+    Call it each control tick with the stance side, the chart state and the measured hand
+    force [N, odom axes]. When the stance side changes (a new step), the correction term's
+    beta is reset from that state so the outputs and their rates start at zero.
+    """
+
+    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains(),
+                 condition_number: bool = True):
+        self.biped, self.gait, self.gains = biped, gait, gains
+        self.condition_number = condition_number
+        self._data = {side: biped[side].model.createData() for side in ("left", "right")}
+        self._torque_limits = joint_torque_limits(biped.params)
+        self.side = None
+        self.correction = None
+
+    def start_step(self, side: str, q, dq) -> Correction:
+        """Set beta so that the leg outputs and their rates vanish at (q, dq)."""
+        side = check_side(side)
+        th, dth = theta(q), theta_rate(dq)
+        if not abs(dth) > 0.0:
+            raise ValueError("start_step: dtheta/dt is zero; theta cannot parametrize the step")
+        s = self.gait.phase(th)
+        ds = 1.0 / (self.gait.theta_minus - self.gait.theta_plus)
+        h, h_s, _ = bezier(self.gait.leg_alpha(side), s)
+        error = q[LEG_ACTUATED] - h
+        error_slope = dq[LEG_ACTUATED] / dth - h_s * ds
+        self.side = side
+        self.correction = Correction.cancelling(th, self.gait.theta_mid, error, error_slope)
+        return self.correction
+
+    def __call__(self, side: str, q, dq, force) -> Command:
+        q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
+        force = as_vector("force", force, 3)
+        if side != self.side:
+            self.start_step(side, q, dq)
+        gait, gains = self.gait, self.gains
+        chart, data = self.biped[side], self._data[side]
+        th, dth = theta(q), theta_rate(dq)
+        s = gait.phase(th)
+        ds = 1.0 / (gait.theta_minus - gait.theta_plus)
+
+        h_d, h_d_s, h_d_ss = bezier(gait.leg_alpha(side), s)
+        h_c, h_c_1, h_c_2 = self.correction(th)
+        slope_l = h_d_s * ds + h_c_1
+        curve_l = h_d_ss * ds * ds + h_c_2
+        h_m, h_m_s, h_m_ss = bezier(gait.arm_alpha(side), s)
+        slope_m, curve_m = h_m_s * ds, h_m_ss * ds * ds
+        hand, jac_hand, drift_hand = hand_in_shoulder(self.biped.params, q[ARM], dq[ARM])
+
+        y = np.concatenate([q[LEG_ACTUATED] - h_d - h_c, hand - h_m])
+        slopes = np.concatenate([slope_l, slope_m])
+        jac = np.zeros((10, NQ))
+        jac[np.arange(7), LEG_ACTUATED] = 1.0
+        jac[7:, ARM] = jac_hand
+        jac -= np.outer(slopes, THETA_GRADIENT)
+        dy = jac @ dq
+        drift = np.concatenate([-curve_l * dth * dth, drift_hand - curve_m * dth * dth])
+
+        m_inv = pin.computeMinverse(chart.model, data, q)
+        m_inv = np.triu(m_inv) + np.triu(m_inv, 1).T
+        bias = pin.nonLinearEffects(chart.model, data, q, dq).copy()
+        hand_jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["hand"], LWA)
+        bias -= hand_jac[:3].T @ force
+        # The Jacobian's kinematic pass placed the joints (not the frames); the torso's
+        # orientation is its joint's.
+        torso = data.oMi[chart.model.frames[chart.frame["base_link"]].parentJoint].rotation
+        force_torso = torso.T @ force
+
+        v = np.concatenate([
+            -(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7],
+            (force_torso - (gains.N_m / gains.eps_m) * dy[7:]
+             - (gains.K_m / gains.eps_m ** 2) * y[7:]) / gains.M_m,
+        ])
+        jm = jac @ m_inv
+        decoupling = jm[:, 2:]          # L_g L_f h = J_h D^-1 B, with B selecting q3..q12
+        u = np.linalg.solve(decoupling, v - drift + jm @ bias)
+        torques = joint_torques(side, u)
+        over = np.abs(torques) > self._torque_limits
+        return Command(
+            u=u, joint_torques=torques, y=y, dy=dy, theta=th, s=s,
+            condition=float(np.linalg.cond(decoupling)) if self.condition_number else np.nan,
+            saturated=tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o))

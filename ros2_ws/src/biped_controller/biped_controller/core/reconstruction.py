@@ -1,0 +1,57 @@
+"""The stance-chart state from what a real robot measures.
+
+Measured: physical joint angles and rates (encoders, ``PHYSICAL_JOINTS`` order), the
+floating base's pose and twist in odom (``base_link``; linear and angular velocity in odom
+axes), and which foot is in contact (from the foot force sensors).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from biped_description.joints import PHYSICAL_TO_CHART
+from biped_description.kinematics import LWA, as_vector, update_frames, zyx_angles
+from biped_description.model import NQ, Chart
+
+
+def _rotation(axis: str, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    if axis == "x":
+        return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
+
+
+def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
+                base_position, base_rotation, base_linear_velocity, base_angular_velocity):
+    """(q, dq, p_stance) in the chart of the foot in contact (``chart.side``).
+
+    Valid while that foot is at rest on the ground; the base's linear velocity is then
+    implied by the rest, and is not used.
+    """
+    positions = as_vector("joint_positions", joint_positions, 11)
+    velocities = as_vector("joint_velocities", joint_velocities, 11)
+    base_position = as_vector("base_position", base_position, 3)
+    omega = as_vector("base_angular_velocity", base_angular_velocity, 3)
+    as_vector("base_linear_velocity", base_linear_velocity, 3)
+    to_chart = PHYSICAL_TO_CHART[chart.side]
+    q, dq = np.zeros(NQ), np.zeros(NQ)
+    q[2:] = to_chart @ positions
+    dq[2:] = to_chart @ velocities
+    # The stance shin's orientation: torso -> hip roll -> hip pitch -> knee (physical order).
+    hip_roll, hip_pitch, knee = -q[5], -q[4], -q[3]
+    shin = (np.asarray(base_rotation) @ _rotation("x", hip_roll) @ _rotation("y", hip_pitch)
+            @ _rotation("y", knee))
+    q[:3] = zyx_angles(shin)
+    # The base's angular velocity fixes the pivot's three rates given the joint rates.
+    jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["base_link"], LWA)[3:]
+    dq[:3] = np.linalg.solve(jac[:, :3], omega - jac[:, 3:] @ dq[3:])
+    update_frames(chart, data, q)
+    p_stance = base_position - data.oMf[chart.frame["base_link"]].translation
+    return q, dq, p_stance
+
+
+def contact_side(left_normal_force: float, right_normal_force: float) -> str:
+    """The foot in contact: the one whose sole pushes harder on the ground [N]."""
+    return "left" if left_normal_force >= right_normal_force else "right"
+
+

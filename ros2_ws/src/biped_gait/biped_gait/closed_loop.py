@@ -1,0 +1,137 @@
+"""The plant and the controller in one process, at a control rate with zero-order hold.
+
+The same core functions run here and in the ROS nodes: each tick the controller sees the
+plant's state and the hand force, its torques are held over the tick, and the plant
+advances. Per step it records the impact state, step length and width, duration, heading
+and average speed.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from biped_controller.core.gait import Gait
+from biped_controller.core.law import Gains, HZDController
+from biped_description.kinematics import update_frames
+from biped_description.model import Biped
+from biped_sim.core.integrator import HybridPlant, PlantState
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One completed step (or the step that failed).
+
+    step: index from 0; stance: the leg it stood on; start, duration [s]; step_length [m]:
+    the new stance foot's displacement along the heading; step_width [m]: its lateral
+    displacement (signed, + to the left); heading [rad]: q1 at the impact; speed [m/s]:
+    horizontal distance the hip moved during the step over its duration; q_minus, dq_minus:
+    the pre-impact state; failure: a reason, or None.
+    """
+
+    step: int
+    stance: str
+    start: float
+    duration: float
+    step_length: float
+    step_width: float
+    heading: float
+    speed: float
+    q_minus: np.ndarray
+    dq_minus: np.ndarray
+    max_condition: float
+    failure: str | None = None
+
+    def as_json(self) -> dict:
+        return {"step": self.step, "stance": self.stance, "start": self.start,
+                "duration": self.duration, "step_length": self.step_length,
+                "step_width": self.step_width, "heading": self.heading, "speed": self.speed,
+                "max_condition": self.max_condition, "failure": self.failure}
+
+
+@dataclass
+class WalkResult:
+    """Steps walked, the failure that ended the walk (if any), and an optional time series.
+
+    series: dict of arrays sampled every tick (``t``, ``q``, ``dq``, ``y``, ``force``,
+    ``joint_torques``, ``stance`` as +1 left / -1 right).
+    """
+
+    steps: list
+    failure: object | None
+    final: PlantState
+    series: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+
+def start_state(gait: Gait) -> PlantState:
+    if gait.start is None:
+        raise ValueError(f"gait {gait.name!r} has no start state")
+    return PlantState(0.0, gait.start["stance"], gait.start["q"], gait.start["dq"])
+
+
+def _hip(biped: Biped, state: PlantState) -> np.ndarray:
+    chart = biped[state.stance]
+    data = chart.model.createData()
+    update_frames(chart, data, state.q)
+    return state.p_stance + data.oMf[chart.frame["base_link"]].translation
+
+
+def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
+         start: PlantState | None = None, gains: Gains = Gains(), record: bool = False,
+         progress: bool = False, max_time: float | None = None) -> WalkResult:
+    """Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
+
+    force: None, or ``force(t, state) -> (3,)`` hand force [N] in odom, held over each tick.
+    """
+    plant = HybridPlant(biped, dt=dt)
+    controller = HZDController(biped, gait, gains, condition_number=True)
+    state = start if start is not None else start_state(gait)
+    max_time = max_time if max_time is not None else 3.0 * steps + 1.0
+    records, failure = [], None
+    series = {k: [] for k in ("t", "q", "dq", "y", "force", "joint_torques", "stance")}
+    step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
+    zero = np.zeros(3)
+    wall_start = time.perf_counter()
+    while len(records) < steps and state.t < max_time:
+        hand_force = zero if force is None else np.asarray(force(state.t, state), dtype=float)
+        command = controller(state.stance, state.q, state.dq, hand_force)
+        max_condition = max(max_condition, command.condition)
+        if record:
+            for key, value in (("t", state.t), ("q", state.q), ("dq", state.dq),
+                               ("y", command.y), ("force", hand_force),
+                               ("joint_torques", command.joint_torques),
+                               ("stance", 1.0 if state.stance == "left" else -1.0)):
+                series[key].append(value)
+        result = plant.advance(state, command.joint_torques, hand_force)
+        for event in result.impacts:
+            displacement = event.result.p_stance - event.p_stance_before
+            heading = event.q_minus[0]
+            along = np.array([np.cos(heading), np.sin(heading)])
+            across = np.array([-np.sin(heading), np.cos(heading)])
+            duration = event.time - step_start
+            hip = _hip(biped, PlantState(event.time, event.stance_before, event.q_minus,
+                                         event.dq_minus, event.p_stance_before))
+            records.append(StepRecord(
+                step=len(records), stance=event.stance_before, start=step_start,
+                duration=duration, step_length=float(displacement[:2] @ along),
+                step_width=float(displacement[:2] @ across), heading=float(heading),
+                speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
+                q_minus=event.q_minus, dq_minus=event.dq_minus, max_condition=max_condition,
+                failure=result.failure.reason.value if result.failure else None))
+            step_start, hip_start, max_condition = event.time, hip, 0.0
+            if progress:
+                r = records[-1]
+                print(f"  step {r.step:3d}  {r.stance:5s}  T = {r.duration:.3f} s  "
+                      f"L = {r.step_length:.3f} m  W = {r.step_width:+.3f} m  "
+                      f"heading = {r.heading:+.4f} rad  v = {r.speed:.3f} m/s",
+                      file=sys.stderr)
+        state = result.state
+        if result.failure is not None:
+            failure = result.failure
+            break
+    wall = time.perf_counter() - wall_start
+    return WalkResult(records, failure, state,
+                      {k: np.array(v) for k, v in series.items()} if record else {}, wall)
