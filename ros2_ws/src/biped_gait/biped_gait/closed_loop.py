@@ -17,6 +17,7 @@ from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
+from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 
 
@@ -81,12 +82,14 @@ def _hip(biped: Biped, state: PlantState) -> np.ndarray:
 
 def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
          start: PlantState | None = None, gains: Gains = Gains(), record: bool = False,
-         progress: bool = False, max_time: float | None = None) -> WalkResult:
+         progress: bool = False, max_time: float | None = None,
+         limits: CheckLimits | None = None) -> WalkResult:
     """Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
 
     force: None, or ``force(t, state) -> (3,)`` hand force [N] in odom, held over each tick.
+    limits: the plant's checks (default: the robot's own limits).
     """
-    plant = HybridPlant(biped, dt=dt)
+    plant = HybridPlant(biped, dt=dt, limits=limits)
     controller = HZDController(biped, gait, gains, condition_number=True)
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0

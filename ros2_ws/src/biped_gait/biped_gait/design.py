@@ -1,24 +1,28 @@
 """A gait designed by hand from a few physical choices (DESIGN.md section 7).
 
 The pre-impact pose is built from the step's final stance-leg angle, the knee flexions, the
-torso's forward lean and the hip width; the post-impact pose is the same configuration seen
+torso's forward lean and the step width (the hips stay half way between the feet, so the
+body's weight acts close to the stance foot and the free yaw is little excited); the post-impact pose is the same configuration seen
 from the other leg (relabelled, then mirrored into the left chart), so the constraints are
 impact-consistent in position. Between the two, the outputs move linearly in s, the swing
-hip and knee follow the Bezier coefficients that give the swing foot a chosen clearance and
-a clean, vertical strike. The hand is held still.
+hip and knee bend to give the swing foot a chosen clearance and a clean downward strike. The
+hand is held still. :func:`impact_consistent` then matches the constraints' initial slopes to
+the post-impact velocities of the walk they produce, so that on the resulting cycle the
+correction term has (almost) nothing to correct.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import fsolve
 
 from biped_controller.core.bezier import bezier
 from biped_controller.core.gait import Gait
-from biped_description.kinematics import (mirror, relabel, swing_foot_height, theta,
-                                          update_frames)
+from biped_description.kinematics import mirror, relabel, theta, theta_rate, update_frames
 from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped
+from biped_sim.core.impact import impact_map
 
 
 @dataclass(frozen=True)
@@ -27,7 +31,7 @@ class GaitDesign:
     stance_knee, swing_knee_impact [rad]: knee flexions; clearance [m]: swing foot height at
     s = 1/3 and 2/3; descent [m]: the swing foot's fall per unit of s at impact (it meets
     the ground moving down, with no horizontal velocity); torso_lean
-    [rad]: forward pitch of the torso; stance_roll [rad]: inward lean of the stance leg;
+    [rad]: forward pitch of the torso; step_width [m]: lateral distance between the feet;
     hand [m]: hand relative to the shoulder in torso axes; theta_rate [rad/s]: the start
     state's dtheta/dt (negative walking forward); yaw_rate [rad/s]: its dq1/dt."""
 
@@ -37,7 +41,7 @@ class GaitDesign:
     clearance: float = 0.05
     descent: float = 0.08
     torso_lean: float = 0.10
-    stance_roll: float = 0.0
+    step_width: float = 0.05
     hand: tuple = (0.35, 0.0, -0.15)
     theta_rate: float = -1.2
     yaw_rate: float = 0.0
@@ -58,25 +62,34 @@ def arm_pose(biped: Biped, hand) -> np.ndarray:
 
 
 def pre_impact_pose(biped: Biped, design: GaitDesign) -> np.ndarray:
+    """The pose at impact (left stance): the swing foot on the ground ``step_width`` to the
+    right of the stance foot, the hip midpoint half way between the feet, torso level."""
     chart = biped["left"]
     data = chart.model.createData()
     q = np.zeros(NQ)
-    q[2] = design.stance_roll
     q[3] = -design.stance_knee
     q[1] = -design.theta_minus - q[3] / 2
-    q[4] = design.torso_lean - q[1] - q[3]      # torso pitch = q2 + q4 + q5
-    q[5] = -design.stance_roll                  # torso level in roll
     q[8] = design.swing_knee_impact
     q[ARM] = arm_pose(biped, design.hand)
 
-    def height(swing_hip_pitch):
+    def pose(unknowns):
+        roll, swing_roll, swing_pitch = unknowns
         trial = q.copy()
-        trial[7] = swing_hip_pitch
-        return swing_foot_height(chart, data, trial)
+        trial[2], trial[5] = roll, -roll          # lean the stance leg; keep the torso level
+        trial[4] = design.torso_lean - trial[1] - trial[3]  # torso pitch = q2 + q4 + q5
+        trial[6], trial[7] = swing_roll, swing_pitch
+        return trial
 
-    # The swing leg reaches forward (negative pitch) until its foot touches the ground.
-    q[7] = brentq(height, -1.2, 0.0)
-    return q
+    def residual(unknowns):
+        update_frames(chart, data, pose(unknowns))
+        foot = data.oMf[chart.swing_sole].translation
+        middle = data.oMf[chart.frame["base_link"]].translation
+        return [middle[1] + design.step_width / 2, foot[1] + design.step_width, foot[2]]
+
+    solution, _, ok, message = fsolve(residual, [0.0, 0.0, -0.3], full_output=True)
+    if ok != 1:
+        raise ValueError(f"no pre-impact pose for {design}: {message}")
+    return pose(solution)
 
 
 def zero_dynamics_pose(alpha, theta_plus, theta_minus, arm, s: float) -> np.ndarray:
@@ -89,10 +102,10 @@ def zero_dynamics_pose(alpha, theta_plus, theta_minus, arm, s: float) -> np.ndar
     return q
 
 
-def _swing_shape(biped, alpha, theta_plus, theta_minus, arm, design):
+def shape_swing(biped, alpha, theta_plus, theta_minus, arm, design) -> np.ndarray:
     """Solve the swing hip pitch's middle coefficients and one flexion shared by the swing
     knee's middle coefficients for the swing foot's clearance at s = 1/3 and 2/3 and its
-    descent at s = 1."""
+    descent rate at s = 1."""
     chart = biped["left"]
     data = chart.model.createData()
     h = 1e-6
@@ -129,7 +142,7 @@ def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "ha
     q_plus = mirror(q_right)                    # the same pose, seen from the left leg
     alpha = np.linspace(q_plus[LEG_ACTUATED], q_minus[LEG_ACTUATED], 4).T.copy()
     theta_plus, theta_minus = theta(q_plus), theta(q_minus)
-    alpha = _swing_shape(biped, alpha, theta_plus, theta_minus, q_minus[ARM], design)
+    alpha = shape_swing(biped, alpha, theta_plus, theta_minus, q_minus[ARM], design)
     arm = np.tile(np.asarray(design.hand, dtype=float)[:, None], (1, 4))
     gait = Gait(name=name, theta_plus=theta_plus, theta_minus=theta_minus, leg=alpha, arm=arm,
                 measured={"design": {k: list(v) if isinstance(v, tuple) else v
@@ -142,3 +155,39 @@ def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "ha
     dq[0] = design.yaw_rate
     start = {"stance": "left", "q": q_plus, "dq": dq}
     return Gait(**{**gait.__dict__, "start": start})
+
+
+def impact_consistent(biped: Biped, gait: Gait, iterations: int = 5,
+                      steps: int = 10, limits=None, rows=(0, 1, 2, 3, 4),
+                      progress: bool = False) -> Gait:
+    """Walk, then set a[1] of the leg outputs ``rows`` (default: all but the swing leg's
+    sagittal pair, which shapes the foot's path) so that h_d'(theta+) equals the slope
+    dq_a/dtheta right after the last impact (mirrored into the left chart), re-shape the
+    and start from that post-impact state; repeat. ``limits`` are the checks used while iterating (the
+    first walks may be far from the cycle)."""
+    from biped_gait.closed_loop import walk   # the closed loop builds on this module's users
+
+    for iteration in range(iterations):
+        result = walk(biped, gait, steps, limits=limits)
+        done = [r for r in result.steps if r.failure is None]
+        if not done:
+            raise ValueError(f"impact_consistent: iteration {iteration}: no step completed "
+                             f"({result.failure})")
+        last = done[-1]
+        chart, other = biped[last.stance], biped["left" if last.stance == "right" else "right"]
+        after = impact_map(chart, other, chart.model.createData(), chart.model_ext.createData(),
+                           last.q_minus, last.dq_minus, np.zeros(3))
+        q_plus, dq_plus = after.q, after.dq
+        if other.side == "right":                 # seen from the left leg by symmetry
+            q_plus, dq_plus = mirror(q_plus), mirror(dq_plus)
+        slope = dq_plus[LEG_ACTUATED] / theta_rate(dq_plus)
+        alpha = gait.leg.copy()
+        rows = list(rows)
+        alpha[rows, 1] = alpha[rows, 0] + (gait.theta_minus - gait.theta_plus) / 3 * slope[rows]
+        if progress:
+            print(f"  consistency {iteration}: step {last.duration:.3f} s, "
+                  f"{last.speed:.3f} m/s, |d alpha| = {np.abs(alpha - gait.leg).max():.2e}",
+                  file=sys.stderr)
+        gait = Gait(**{**gait.__dict__, "leg": alpha,
+                       "start": {"stance": "left", "q": q_plus, "dq": dq_plus}})
+    return gait
