@@ -62,6 +62,45 @@ def run(args) -> int:
     return 0
 
 
+def walk(args) -> int:
+    from biped_controller.core.gait import load_gait
+    from biped_controller.core.law import Gains
+    from biped_gait.closed_loop import walk as walk_loop
+    from biped_gait.gaits import default_gait_path
+
+    biped = load_biped(args.robot)
+    gait = load_gait(args.gait or default_gait_path())
+    force = np.asarray(args.force, dtype=float)
+    if not np.all(np.isfinite(force)):
+        print(f"biped walk: --force must be finite, got {args.force}", file=sys.stderr)
+        return 2
+    result = walk_loop(biped, gait, args.steps, dt=args.dt, gains=Gains(eps_l=args.eps_l),
+                       force=(lambda t, state: force) if np.any(force) else None,
+                       progress=not args.json)
+    if args.json:
+        for record in result.steps:
+            print(json.dumps(record.as_json()))
+        if result.failure is not None and (not result.steps or result.steps[-1].failure is None):
+            print(json.dumps({"step": len(result.steps), "failure": result.failure.reason.value,
+                              "time": result.failure.time, "message": result.failure.message}))
+    sim = result.final.t
+    print(f"biped walk: {len(result.steps)} steps in {sim:.3f} s of sim time, "
+          f"{result.wall_time:.2f} s wall ({sim / max(result.wall_time, 1e-9):.1f}x real time); "
+          f"{'no failure' if result.failure is None else result.failure}", file=sys.stderr)
+    return 0 if result.failure is None else 1
+
+
+def gait_design(args) -> int:
+    from biped_controller.core.gait import save_gait
+    from biped_gait.gaits import FIRST_WALK, design_first_walk
+
+    biped = load_biped(args.robot)
+    gait = design_first_walk(biped, progress=True)
+    save_gait(gait, args.out)
+    print(f"biped gait design: wrote {args.out} ({FIRST_WALK})", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="biped", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -71,6 +110,27 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
     run_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     run_parser.set_defaults(handler=run)
+
+    walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
+    walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
+    walk_parser.add_argument("--steps", type=int, default=20, help="steps to walk")
+    walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")
+    walk_parser.add_argument("--force", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                             metavar=("FX", "FY", "FZ"),
+                             help="constant hand force [N] in odom (default 0)")
+    walk_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    walk_parser.add_argument("--eps-l", type=float, default=0.01,
+                             help="locomotion gain parameter eps_l of (14)")
+    walk_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
+    walk_parser.set_defaults(handler=walk)
+
+    gait_parser = commands.add_parser("gait", help="gait tools")
+    gait_commands = gait_parser.add_subparsers(dest="gait_command", required=True)
+    design_parser = gait_commands.add_parser(
+        "design", help="regenerate the shipped first walking gait from its design")
+    design_parser.add_argument("--out", required=True, help="gait file to write")
+    design_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
+    design_parser.set_defaults(handler=gait_design)
     return parser
 
 

@@ -8,6 +8,7 @@ import pytest
 
 import independent_kinematics as ik
 from biped_description import dynamics
+from biped_description.arm import hand_in_shoulder
 from biped_description.joints import PHYSICAL_JOINTS, chart_inputs, joint_states, joint_torques
 from biped_description.kinematics import (hand_jacobian, link_poses, link_velocities, mirror,
                                           mirror_vector, relabel, swing_foot)
@@ -222,3 +223,26 @@ def test_physical_torques_map_to_chart_inputs_and_back():
     tau[PHYSICAL_JOINTS.index("r_ankle_roll")] = 5.0  # the swing foot's roll motor, left stance
     assert not np.any(chart_inputs("left", tau))
     assert chart_inputs("right", tau)[0] == -5.0
+
+
+def test_hand_in_shoulder_matches_the_model(biped):
+    chart = biped["right"]
+    data = chart.model.createData()
+
+    def relative(q):
+        poses = link_poses(chart, data, q, np.zeros(3))
+        return poses["base_link"].rotation.T @ (poses["hand"].translation
+                                                - poses["shoulder"].translation)
+    for q, dq in random_states(3, seed=11):
+        p, jac, drift = hand_in_shoulder(biped.params, q[9:], dq[9:])
+        np.testing.assert_allclose(p, relative(q), atol=1e-14)
+        h = 1e-6
+        for i in range(3):
+            e = np.zeros(12)
+            e[9 + i] = h
+            np.testing.assert_allclose(jac[:, i], (relative(q + e) - relative(q - e)) / (2 * h),
+                                       atol=1e-9)
+        arm_rate = np.r_[np.zeros(9), dq[9:]]
+        h = 1e-4
+        second = (relative(q + h * arm_rate) - 2 * relative(q) + relative(q - h * arm_rate)) / h**2
+        np.testing.assert_allclose(drift, second, atol=1e-6)

@@ -28,8 +28,9 @@ class StepRecord:
     step: index from 0; stance: the leg it stood on; start, duration [s]; step_length [m]:
     the new stance foot's displacement along the heading; step_width [m]: its lateral
     displacement (signed, + to the left); heading [rad]: q1 at the impact; speed [m/s]:
-    horizontal distance the hip moved during the step over its duration; q_minus, dq_minus:
-    the pre-impact state; failure: a reason, or None.
+    horizontal distance the hip moved during the step over its duration; foot [m]: where the
+    swing foot struck, in odom; q_minus, dq_minus: the pre-impact state; max_condition: the
+    largest condition number of L_g L_f h in the step; failure: a reason, or None.
     """
 
     step: int
@@ -40,6 +41,7 @@ class StepRecord:
     step_width: float
     heading: float
     speed: float
+    foot: np.ndarray
     q_minus: np.ndarray
     dq_minus: np.ndarray
     max_condition: float
@@ -49,6 +51,7 @@ class StepRecord:
         return {"step": self.step, "stance": self.stance, "start": self.start,
                 "duration": self.duration, "step_length": self.step_length,
                 "step_width": self.step_width, "heading": self.heading, "speed": self.speed,
+                "foot": [float(v) for v in self.foot],
                 "max_condition": self.max_condition, "failure": self.failure}
 
 
@@ -56,8 +59,8 @@ class StepRecord:
 class WalkResult:
     """Steps walked, the failure that ended the walk (if any), and an optional time series.
 
-    series: dict of arrays sampled every tick (``t``, ``q``, ``dq``, ``y``, ``force``,
-    ``joint_torques``, ``stance`` as +1 left / -1 right).
+    series: dict of arrays sampled every tick (``t``, ``q``, ``dq``, ``y``, ``dy``,
+    ``force``, ``joint_torques``, ``stance`` as +1 left / -1 right).
     """
 
     steps: list
@@ -90,11 +93,11 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     limits: the plant's checks (default: the robot's own limits).
     """
     plant = HybridPlant(biped, dt=dt, limits=limits)
-    controller = HZDController(biped, gait, gains, condition_number=True)
+    controller = HZDController(biped, gait, gains)
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0
     records, failure = [], None
-    series = {k: [] for k in ("t", "q", "dq", "y", "force", "joint_torques", "stance")}
+    series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance")}
     step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
     zero = np.zeros(3)
     wall_start = time.perf_counter()
@@ -104,7 +107,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         max_condition = max(max_condition, command.condition)
         if record:
             for key, value in (("t", state.t), ("q", state.q), ("dq", state.dq),
-                               ("y", command.y), ("force", hand_force),
+                               ("y", command.y), ("dy", command.dy), ("force", hand_force),
                                ("joint_torques", command.joint_torques),
                                ("stance", 1.0 if state.stance == "left" else -1.0)):
                 series[key].append(value)
@@ -122,7 +125,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                 duration=duration, step_length=float(displacement[:2] @ along),
                 step_width=float(displacement[:2] @ across), heading=float(heading),
                 speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
-                q_minus=event.q_minus, dq_minus=event.dq_minus, max_condition=max_condition,
+                foot=event.result.p_stance.copy(), q_minus=event.q_minus, dq_minus=event.dq_minus, max_condition=max_condition,
                 failure=result.failure.reason.value if result.failure else None))
             step_start, hip_start, max_condition = event.time, hip, 0.0
             if progress:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from biped_controller.core.bezier import bezier
+from biped_controller.core.bezier import Cubic
 from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_description.arm import hand_in_shoulder
@@ -35,9 +35,11 @@ from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped, check_side
 class Gains:
     """eps_l [-], K_l [-], N_l [-] of (14); M_m [kg], K_m [N/m], N_m [N s/m], eps_m [-] of
     (10). Defaults: the paper's arm impedance, and locomotion gains giving a critically
-    damped 10 rad/s output error."""
+    damped 100 rad/s output error: stiff enough that holding the torques over a 1 ms tick
+    leaves the leg outputs below 1e-4 rad in the second half of a step (eps_l = 0.1 leaves
+    about 3e-3 rad)."""
 
-    eps_l: float = 0.1
+    eps_l: float = 0.01
     K_l: float = 1.0
     N_l: float = 2.0
     M_m: float = 1.0
@@ -57,7 +59,8 @@ class Command:
 
     u (10,) [N m]: chart generalized forces on q3..q12; joint_torques (11,) [N m] in
     ``PHYSICAL_JOINTS`` order; y, dy (10,): outputs [rad, m] and rates; theta [rad], s [-];
-    condition: 2-norm condition number of L_g L_f h; saturated: physical joints whose
+    condition: 2-norm condition number of L_g L_f h (evaluated every ``condition_every``
+    calls, the latest value otherwise); saturated: physical joints whose
     torque exceeds its limit (the torques are not clipped).
     """
 
@@ -80,10 +83,14 @@ class HZDController:
     """
 
     def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains(),
-                 condition_number: bool = True):
+                 condition_every: int = 10):
         self.biped, self.gait, self.gains = biped, gait, gains
-        self.condition_number = condition_number
+        self.condition_every = condition_every
+        self._calls = 0
+        self._condition = np.nan
         self._data = {side: biped[side].model.createData() for side in ("left", "right")}
+        self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
+        self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
         self._torque_limits = joint_torque_limits(biped.params)
         self.side = None
         self.correction = None
@@ -96,7 +103,7 @@ class HZDController:
             raise ValueError("start_step: dtheta/dt is zero; theta cannot parametrize the step")
         s = self.gait.phase(th)
         ds = 1.0 / (self.gait.theta_minus - self.gait.theta_plus)
-        h, h_s, _ = bezier(self.gait.leg_alpha(side), s)
+        h, h_s, _ = self._leg[side](s)
         error = q[LEG_ACTUATED] - h
         error_slope = dq[LEG_ACTUATED] / dth - h_s * ds
         self.side = side
@@ -114,11 +121,11 @@ class HZDController:
         s = gait.phase(th)
         ds = 1.0 / (gait.theta_minus - gait.theta_plus)
 
-        h_d, h_d_s, h_d_ss = bezier(gait.leg_alpha(side), s)
+        h_d, h_d_s, h_d_ss = self._leg[side](s)
         h_c, h_c_1, h_c_2 = self.correction(th)
         slope_l = h_d_s * ds + h_c_1
         curve_l = h_d_ss * ds * ds + h_c_2
-        h_m, h_m_s, h_m_ss = bezier(gait.arm_alpha(side), s)
+        h_m, h_m_s, h_m_ss = self._arm[side](s)
         slope_m, curve_m = h_m_s * ds, h_m_ss * ds * ds
         hand, jac_hand, drift_hand = hand_in_shoulder(self.biped.params, q[ARM], dq[ARM])
 
@@ -131,8 +138,7 @@ class HZDController:
         dy = jac @ dq
         drift = np.concatenate([-curve_l * dth * dth, drift_hand - curve_m * dth * dth])
 
-        m_inv = pin.computeMinverse(chart.model, data, q)
-        m_inv = np.triu(m_inv) + np.triu(m_inv, 1).T
+        m_inv = pin.computeMinverse(chart.model, data, q)   # the binding returns it whole
         bias = pin.nonLinearEffects(chart.model, data, q, dq).copy()
         hand_jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["hand"], LWA)
         bias -= hand_jac[:3].T @ force
@@ -151,7 +157,9 @@ class HZDController:
         u = np.linalg.solve(decoupling, v - drift + jm @ bias)
         torques = joint_torques(side, u)
         over = np.abs(torques) > self._torque_limits
+        if self.condition_every and self._calls % self.condition_every == 0:
+            self._condition = float(np.linalg.cond(decoupling))
+        self._calls += 1
         return Command(
-            u=u, joint_torques=torques, y=y, dy=dy, theta=th, s=s,
-            condition=float(np.linalg.cond(decoupling)) if self.condition_number else np.nan,
+            u=u, joint_torques=torques, y=y, dy=dy, theta=th, s=s, condition=self._condition,
             saturated=tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o))

@@ -1,0 +1,168 @@
+"""The controller's pieces: Bezier polynomials, the correction term, the linearizing law
+checked against the real closed-loop flow, state reconstruction and gait files."""
+import numpy as np
+import pytest
+
+from biped_controller.core.bezier import Cubic, bezier
+from biped_controller.core.correction import Correction
+from biped_controller.core.gait import Gait, GaitError, gait_from_dict, load_gait, save_gait
+from biped_controller.core.law import Gains, HZDController
+from biped_controller.core.reconstruction import chart_state
+from biped_description.joints import PHYSICAL_JOINTS, joint_states, joint_torque_limits
+from biped_description.kinematics import link_poses, link_velocities
+from biped_description.model import load_biped
+from biped_sim.core.flow import acceleration
+
+RNG = np.random.default_rng(7)
+
+
+@pytest.fixture(scope="module")
+def biped():
+    return load_biped()
+
+
+@pytest.fixture(scope="module")
+def gait():
+    leg = np.array([np.linspace(a, b, 4) for a, b in
+                    [(0.0, 0.02), (-0.05, -0.15), (0.3, 0.0), (0.0, -0.02), (0.05, 0.0),
+                     (0.0, -0.3), (0.15, 0.05)]])
+    leg[6, 1:3] += 0.8
+    arm = np.tile(np.array([[0.35], [0.0], [-0.15]]), (1, 4))
+    return Gait("test", 0.19, -0.18, leg, arm)
+
+
+def test_bezier_derivatives_and_ends():
+    alpha = RNG.normal(size=(4, 4))
+    cubic = Cubic(alpha)
+    h = 1e-6
+    for s in (0.0, 0.3, 0.77, 1.0):
+        for mine, general in zip(cubic(s), bezier(alpha, s)):
+            np.testing.assert_allclose(mine, general, atol=1e-14)
+        value, first, second = bezier(alpha, s)
+        plus, minus = bezier(alpha, s + h)[0], bezier(alpha, s - h)[0]
+        np.testing.assert_allclose(first, (plus - minus) / (2 * h), atol=1e-7)
+        np.testing.assert_allclose(second, (plus - 2 * value + minus) / h ** 2, atol=1e-3)
+    np.testing.assert_allclose(bezier(alpha, 0.0)[0], alpha[:, 0])
+    np.testing.assert_allclose(bezier(alpha, 1.0)[0], alpha[:, 3])
+    np.testing.assert_allclose(bezier(alpha, 0.0)[1], 3 * (alpha[:, 1] - alpha[:, 0]))
+
+
+def test_correction_cancels_the_error_and_vanishes_three_times_smoothly_from_mid_step():
+    error, slope = RNG.normal(size=7), RNG.normal(size=7)
+    correction = Correction.cancelling(0.19, 0.005, error, slope)
+    value, first, _ = correction(0.19)
+    np.testing.assert_allclose(value, error, atol=1e-15)
+    np.testing.assert_allclose(first, slope, atol=1e-12)
+    for theta in (0.005, -0.1):
+        assert not np.any(np.concatenate(correction(theta)))
+    # C^3 at theta_mid: approaching it, the value, slope and curvature vanish as d^4, d^3
+    # and d^2 (so the curvature's rate vanishes as d), and they are zero beyond it.
+    d = 1e-3
+    near, far = correction(0.005 + d), correction(0.005 + 2 * d)
+    for order, power in zip(range(3), (4, 3, 2)):
+        ratio = np.abs(far[order]) / np.abs(near[order])
+        np.testing.assert_allclose(ratio, 2.0 ** power, rtol=0.02)
+
+
+def closed_loop_flow(biped, controller, side, x, force, h):
+    """One RK4 step of the continuous-time closed loop (the law re-evaluated every stage)."""
+    chart = biped[side]
+    data = chart.model.createData()
+
+    def f(state):
+        u = controller(side, state[:12], state[12:], force).u
+        return np.r_[state[12:], acceleration(chart, data, state[:12], state[12:], u, force)]
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_law_makes_leg_outputs_obey_the_feedback_and_the_arm_the_impedance(biped, gait, side):
+    """Second derivatives measured along the real flow: y_l'' = v_l, and
+    M_m y_m'' + N_m/eps_m y_m' + K_m/eps_m^2 y_m equals the force in torso axes."""
+    gains = Gains(eps_l=0.1)   # soft enough that finite differences resolve y''
+    controller = HZDController(biped, gait, gains)
+    chart = biped[side]
+    data = chart.model.createData()
+    mirror = (np.array([-1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1, 1.0]) if side == "right"
+              else np.ones(12))
+    force = np.array([8.0, -5.0, 3.0])
+    for _ in range(3):
+        q = mirror * np.r_[0.0, -0.15, 0.0, -0.1, 0.2, 0.0, 0.02, -0.1, 0.5, 0.0, 1.29, -1.77]
+        q = q + RNG.normal(0, 0.03, 12)
+        dq = mirror * np.r_[0.1, 1.1, 0.0, -0.1, -1.0, 0.0, 0.0, -2.0, 1.0, 0.0, 0.0, 0.0]
+        dq = dq + RNG.normal(0, 0.2, 12)
+        controller.start_step(side, q - 0.01, dq)          # some correction is active
+        command = controller(side, q, dq, force)
+        h = 1e-5
+        x = np.r_[q, dq]
+        ahead = controller(side, *np.split(closed_loop_flow(biped, controller, side, x, force,
+                                                            h), 2), force)
+        behind = controller(side, *np.split(closed_loop_flow(biped, controller, side, x, force,
+                                                             -h), 2), force)
+        ddy = (ahead.dy - behind.dy) / (2 * h)
+        np.testing.assert_allclose((ahead.y - behind.y) / (2 * h), command.dy, atol=1e-6)
+        v_l = (-(gains.N_l / gains.eps_l) * command.dy[:7]
+               - (gains.K_l / gains.eps_l ** 2) * command.y[:7])
+        np.testing.assert_allclose(ddy[:7], v_l, atol=1e-4 * max(1.0, np.abs(v_l).max()))
+        torso = link_poses(chart, data, q, np.zeros(3))["base_link"].rotation
+        impedance = (gains.M_m * ddy[7:] + gains.N_m / gains.eps_m * command.dy[7:]
+                     + gains.K_m / gains.eps_m ** 2 * command.y[7:])
+        np.testing.assert_allclose(impedance, torso.T @ force, atol=1e-4)
+        assert np.isfinite(command.condition) and command.condition > 1
+
+
+def test_saturation_is_flagged_not_clipped(biped, gait):
+    controller = HZDController(biped, gait)
+    q = np.r_[0.0, -0.15, 0.0, -0.1, 0.2, 0.0, 0.02, -0.1, 0.5, 0.0, 1.29, -1.77]
+    dq = np.r_[0.0, 1.0, np.zeros(10)]
+    controller.start_step("left", q, dq)
+    command = controller("left", q + 0.05, dq, np.zeros(3))   # far off the constraints
+    limits = joint_torque_limits(biped.params)
+    over = tuple(n for n, t, lim in zip(PHYSICAL_JOINTS, command.joint_torques, limits)
+                 if abs(t) > lim)
+    assert over and command.saturated == over
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_reconstruction_from_sensors_reproduces_the_chart_state(biped, side):
+    chart = biped[side]
+    data = chart.model.createData()
+    p_stance = np.array([2.0, -1.0, 0.0])
+    for _ in range(5):
+        q, dq = RNG.uniform(-0.5, 0.5, 12), RNG.uniform(-2, 2, 12)
+        positions, velocities = joint_states(chart, data, q, dq)
+        base = link_poses(chart, data, q, p_stance)["base_link"]
+        twist = link_velocities(chart, data, q, dq)["base_link"]
+        q_r, dq_r, p_r = chart_state(chart, chart.model.createData(), positions, velocities,
+                                     base.translation, base.rotation, twist.linear,
+                                     twist.angular)
+        np.testing.assert_allclose(q_r, q, atol=1e-12)
+        np.testing.assert_allclose(dq_r, dq, atol=1e-10)
+        np.testing.assert_allclose(p_r, p_stance, atol=1e-12)
+
+
+def test_gait_file_round_trip_and_errors(gait, tmp_path):
+    path = tmp_path / "gait.yaml"
+    save_gait(gait, path)
+    loaded = load_gait(path)
+    np.testing.assert_array_equal(loaded.leg, gait.leg)
+    np.testing.assert_array_equal(loaded.arm, gait.arm)
+    assert loaded.theta_plus == gait.theta_plus
+    good = gait.to_dict()
+    for broken, message in [
+        ({**good, "format": "other"}, "format"),
+        ({k: v for k, v in good.items() if k != "theta_plus"}, "theta_plus: missing"),
+        ({**good, "leg": {**good["leg"], "stance_knee": [1, 2, 3]}}, "leg.stance_knee"),
+        ({**good, "arm": {**good["arm"], "elbow": [0, 0, 0, 0]}}, "unknown output"),
+        ({**good, "theta_minus": "x"}, "theta_minus: expected a finite number"),
+        ({**good, "extra": 1}, "unknown field"),
+    ]:
+        with pytest.raises(GaitError, match=message):
+            gait_from_dict(broken)
+    (tmp_path / "bad.yaml").write_text("format: [unclosed")
+    with pytest.raises(GaitError, match="bad.yaml"):
+        load_gait(tmp_path / "bad.yaml")
