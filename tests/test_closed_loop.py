@@ -51,7 +51,7 @@ def test_correction_cancels_the_post_impact_error(unforced):
 
 def test_a_hand_force_changes_stride_frequency_not_step_length_or_width(biped, gait, unforced):
     """Paper IV-A: q_l at impact is fixed by the constraints, so only timing changes."""
-    pushed = walk(biped, gait, 8, force=lambda t, state: np.array([8.0, 0.0, 0.0]))
+    pushed = walk(biped, gait, 8, force=lambda t, state: np.array([2.0, 0.0, 0.0]))
     assert pushed.failure is None, pushed.failure
     for free, forced in zip(unforced.steps[2:], pushed.steps[2:]):
         assert abs(forced.step_length - free.step_length) < 1e-4

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_controller.core.law import Gains
 from biped_description.model import load_biped
 from biped_sim.core.integrator import HybridPlant
 
@@ -64,7 +65,6 @@ def run(args) -> int:
 
 def walk(args) -> int:
     from biped_controller.core.gait import load_gait
-    from biped_controller.core.law import Gains
     from biped_gait.closed_loop import walk as walk_loop
     from biped_gait.gaits import default_gait_path
 
@@ -119,8 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
                              metavar=("FX", "FY", "FZ"),
                              help="constant hand force [N] in odom (default 0)")
     walk_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
-    walk_parser.add_argument("--eps-l", type=float, default=0.01,
-                             help="locomotion gain parameter eps_l of (14)")
+    walk_parser.add_argument("--eps-l", type=float, default=Gains.eps_l,
+                             help="locomotion gain parameter eps_l of (14) [-]")
     walk_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     walk_parser.set_defaults(handler=walk)
 

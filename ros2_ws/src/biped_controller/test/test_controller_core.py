@@ -147,11 +147,14 @@ def test_reconstruction_from_sensors_reproduces_the_chart_state(biped, side):
 
 def test_gait_file_round_trip_and_errors(gait, tmp_path):
     path = tmp_path / "gait.yaml"
+    gait = Gait(**{**gait.__dict__, "measured": {"speed": np.float64(0.9),
+                                                 "multipliers": np.array([0.5, 0.1])}})
     save_gait(gait, path)
     loaded = load_gait(path)
     np.testing.assert_array_equal(loaded.leg, gait.leg)
     np.testing.assert_array_equal(loaded.arm, gait.arm)
     assert loaded.theta_plus == gait.theta_plus
+    assert loaded.measured == {"speed": 0.9, "multipliers": [0.5, 0.1]}
     good = gait.to_dict()
     for broken, message in [
         ({**good, "format": "other"}, "format"),

@@ -5,6 +5,8 @@ shoulder pitch ``q11`` and elbow ``q12`` about y, links along x at zero angles.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from biped_description.params import RobotParams
@@ -16,21 +18,21 @@ def hand_in_shoulder(params: RobotParams, q_m, dq_m=None):
     Returns ``(p, jacobian, drift)``; drift is None without dq_m.
     """
     l1, l2 = params.upper_arm.length, params.forearm.length
-    yaw, pitch, elbow = q_m
-    c_yaw, s_yaw = np.cos(yaw), np.sin(yaw)
-    c1, s1 = np.cos(pitch), np.sin(pitch)
-    c12, s12 = np.cos(pitch + elbow), np.sin(pitch + elbow)
+    yaw, pitch, elbow = (float(v) for v in q_m)
+    c_yaw, s_yaw = math.cos(yaw), math.sin(yaw)
+    c1, s1 = math.cos(pitch), math.sin(pitch)
+    c12, s12 = math.cos(pitch + elbow), math.sin(pitch + elbow)
     reach = l1 * c1 + l2 * c12           # horizontal distance in the arm's plane
     height = -(l1 * s1 + l2 * s12)
-    d_reach = np.array([-l1 * s1 - l2 * s12, -l2 * s12])   # d reach / d(pitch, elbow)
-    d_height = np.array([-l1 * c1 - l2 * c12, -l2 * c12])
+    d_reach = (-l1 * s1 - l2 * s12, -l2 * s12)    # d reach / d(pitch, elbow)
+    d_height = (-l1 * c1 - l2 * c12, -l2 * c12)
     p = np.array([reach * c_yaw, reach * s_yaw, height])
     jacobian = np.array([[-reach * s_yaw, d_reach[0] * c_yaw, d_reach[1] * c_yaw],
                          [reach * c_yaw, d_reach[0] * s_yaw, d_reach[1] * s_yaw],
                          [0.0, d_height[0], d_height[1]]])
     if dq_m is None:
         return p, jacobian, None
-    w_yaw, w1, w2 = dq_m
+    w_yaw, w1, w2 = (float(v) for v in dq_m)
     w12 = w1 + w2
     reach_rate = d_reach[0] * w1 + d_reach[1] * w2
     reach_curv = -l1 * c1 * w1 ** 2 - l2 * c12 * w12 ** 2      # second derivative, no accel.

@@ -3,14 +3,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from biped_controller.core.gait import Gait
 from biped_description.model import Biped
 from biped_description.resources import share_path
+from biped_gait.closed_loop import walk
 from biped_gait.design import GaitDesign, design_gait, impact_consistent
 from biped_sim.core.checks import CheckLimits
 
 FIRST_WALK = "first_walk"
-#: The hand design of the first walking gait (see ``biped_gait.design``).
-FIRST_WALK_DESIGN = GaitDesign(step_width=0.1, torso_lean=0.1, theta_minus=-0.18)
+#: Offsets found by a Nelder-Mead search (objective: the worst ratio of torque, friction and
+#: impulse to their limits over a settled cycle, with a floor on speed): to a[2] of the
+#: seven leg outputs, then to step_width [m] and torso_lean [rad] of the base design below.
+FIRST_WALK_OFFSETS = (-0.005904944750773983, 0.1140282822497643, 0.028352427147768235,
+                      -0.0647355615853919, 0.011438198571938979, -0.04538910267491582,
+                      0.045110744439700916, -0.0014166011542205556, -0.016519806856844472)
+FIRST_WALK_BASE = dict(step_width=0.05, torso_lean=0.10, theta_minus=-0.18)
 #: While the first walks settle onto the cycle they may exceed the limits; these checks only
 #: catch a fall.
 SETTLING_LIMITS = CheckLimits(torque=(1e4,) * 11, friction_coefficient=100.0)
@@ -20,8 +29,31 @@ def default_gait_path() -> Path:
     return share_path("biped_controller", f"gaits/{FIRST_WALK}.yaml")
 
 
-def design_first_walk(biped: Biped, progress: bool = False):
+def first_walk_design() -> GaitDesign:
+    offsets = FIRST_WALK_OFFSETS
+    return GaitDesign(step_width=FIRST_WALK_BASE["step_width"] + offsets[7],
+                      torso_lean=FIRST_WALK_BASE["torso_lean"] + offsets[8],
+                      theta_minus=FIRST_WALK_BASE["theta_minus"])
+
+
+def face_forward(biped: Biped, gait: Gait) -> Gait:
+    """Turn the start state about the vertical so that a stride goes along +x of odom.
+
+    The unforced closed loop is yaw-equivariant, so this rotates the whole walk."""
+    result = walk(biped, gait, 3)
+    stride = result.steps[2].foot - result.steps[0].foot
+    start = dict(gait.start)
+    start["q"] = start["q"].copy()
+    start["q"][0] -= np.arctan2(stride[1], stride[0])
+    return Gait(**{**gait.__dict__, "start": start})
+
+
+def design_first_walk(biped: Biped, progress: bool = False) -> Gait:
     """Regenerate the shipped ``first_walk`` gait (``biped gait design --out FILE``)."""
-    gait = design_gait(biped, FIRST_WALK_DESIGN, name=FIRST_WALK)
-    return impact_consistent(biped, gait, iterations=5, limits=SETTLING_LIMITS,
-                             progress=progress)
+    gait = design_gait(biped, first_walk_design(), name=FIRST_WALK)
+    leg = gait.leg.copy()
+    leg[:, 2] += np.asarray(FIRST_WALK_OFFSETS[:7])
+    gait = Gait(**{**gait.__dict__, "leg": leg})
+    gait = impact_consistent(biped, gait, iterations=6, steps=4, rows=range(7),
+                             limits=SETTLING_LIMITS, progress=progress)
+    return face_forward(biped, gait)

@@ -106,8 +106,19 @@ class Gait:
             data["start"] = {"stance": self.start["stance"],
                              "q": [float(v) for v in self.start["q"]],
                              "dq": [float(v) for v in self.start["dq"]]}
-        data["measured"] = self.measured
+        data["measured"] = _plain(self.measured)
         return data
+
+
+def _plain(value):
+    """``value`` with numpy scalars and arrays turned into Python numbers and lists."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 def _number(data: dict, key: str) -> float:

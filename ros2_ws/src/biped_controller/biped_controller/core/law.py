@@ -35,11 +35,11 @@ from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped, check_side
 class Gains:
     """eps_l [-], K_l [-], N_l [-] of (14); M_m [kg], K_m [N/m], N_m [N s/m], eps_m [-] of
     (10). Defaults: the paper's arm impedance, and locomotion gains giving a critically
-    damped 100 rad/s output error: stiff enough that holding the torques over a 1 ms tick
+    damped 143 rad/s output error: stiff enough that holding the torques over a 1 ms tick
     leaves the leg outputs below 1e-4 rad in the second half of a step (eps_l = 0.1 leaves
     about 3e-3 rad)."""
 
-    eps_l: float = 0.01
+    eps_l: float = 0.007
     K_l: float = 1.0
     N_l: float = 2.0
     M_m: float = 1.0
@@ -92,6 +92,8 @@ class HZDController:
         self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
         self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
         self._torque_limits = joint_torque_limits(biped.params)
+        self._torso_joint = {side: biped[side].model.frames[biped[side].frame["base_link"]]
+                             .parentJoint for side in ("left", "right")}
         self.side = None
         self.correction = None
 
@@ -144,7 +146,7 @@ class HZDController:
         bias -= hand_jac[:3].T @ force
         # The Jacobian's kinematic pass placed the joints (not the frames); the torso's
         # orientation is its joint's.
-        torso = data.oMi[chart.model.frames[chart.frame["base_link"]].parentJoint].rotation
+        torso = data.oMi[self._torso_joint[side]].rotation
         force_torso = torso.T @ force
 
         v = np.concatenate([
@@ -157,9 +159,11 @@ class HZDController:
         u = np.linalg.solve(decoupling, v - drift + jm @ bias)
         torques = joint_torques(side, u)
         over = np.abs(torques) > self._torque_limits
+        saturated = (tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o) if over.any()
+                     else ())
         if self.condition_every and self._calls % self.condition_every == 0:
             self._condition = float(np.linalg.cond(decoupling))
         self._calls += 1
         return Command(
             u=u, joint_torques=torques, y=y, dy=dy, theta=th, s=s, condition=self._condition,
-            saturated=tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o))
+            saturated=saturated)
