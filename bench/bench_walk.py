@@ -16,7 +16,7 @@ import numpy as np
 from biped_controller.core.gait import load_gait
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
-from biped_gait.gaits import SETTLING_LIMITS, default_gait_path
+from biped_gait.gaits import default_gait_path
 
 
 def main() -> None:
@@ -27,11 +27,11 @@ def main() -> None:
     args = parser.parse_args()
     biped = load_biped()
     gait = load_gait(default_gait_path())
-    force = np.array([5.0, 0.0, 0.0])
-    for label, force_fn in (("unforced", None), ("5 N hand force", lambda t, s: force)):
+    force = np.array([2.0, 0.0, 0.0])
+    for label, force_fn in (("unforced", None), ("2 N hand force", lambda t, s: force)):
         factors = []
         for _ in range(args.repeat):
-            result = walk(biped, gait, args.steps, force=force_fn, limits=SETTLING_LIMITS)
+            result = walk(biped, gait, args.steps, force=force_fn)
             factors.append(result.final.t / result.wall_time)
         ticks = round(result.final.t / 1e-3)
         print(f"{label:16s} {len(result.steps)} steps, {result.final.t:.2f} s sim, {ticks} ticks:"
@@ -40,7 +40,7 @@ def main() -> None:
     if args.profile:
         profiler = cProfile.Profile()
         profiler.enable()
-        walk(biped, gait, args.steps, limits=SETTLING_LIMITS)
+        walk(biped, gait, args.steps)
         profiler.disable()
         text = io.StringIO()
         pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(15)

@@ -1,66 +1,61 @@
 """``biped``: the project's command-line tool.
 
-``biped run`` is the main job. Until the walking controller and the steering scenario
-exist it runs the plant demonstration (``biped_bringup.demo``) and writes its summary.
+``biped run`` is the main job. Until the ROS nodes and the steering scenario exist it walks
+the shipped gait in one process and writes a summary, the step records and figures.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from biped_controller.core.law import Gains
 from biped_description.model import load_biped
-from biped_sim.core.integrator import HybridPlant
 
 
 def run(args) -> int:
-    from biped_bringup.demo import SwingPD, initial_state
+    from biped_bringup.figures import walk_figures
+    from biped_controller.core.gait import load_gait
+    from biped_gait.closed_loop import walk as walk_loop
+    from biped_gait.gaits import default_gait_path
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     biped = load_biped(args.robot)
-    plant = HybridPlant(biped, dt=args.dt)
-    state = initial_state(biped)
-    torques = SwingPD(biped, state)
-    print(f"biped run: plant demonstration (the steering scenario needs the walking "
-          f"controller), {args.duration:.2f} s at {1 / args.dt:.0f} Hz", file=sys.stderr)
-    samples, impacts, failure = [], [], None
-    wall_start = time.perf_counter()
-    while state.t < args.duration - 1e-12:
-        result = plant.advance(state, torques(state), np.zeros(3))
-        impacts += [{"time": e.time, "stance_before": e.stance_before,
-                     "impulse": e.result.impulse.tolist(),
-                     "old_stance_velocity": e.result.old_stance_velocity.tolist()}
-                    for e in result.impacts]
-        state = result.state
-        samples.append([state.t, *result.ground_reaction])
-        if round(state.t / args.dt) % 100 == 0:
-            print(f"  t = {state.t:6.3f} s  steps = {state.steps}  vertical ground reaction = "
-                  f"{result.ground_reaction[2]:7.1f} N", file=sys.stderr)
-        if result.failure is not None:
-            failure = result.failure
-            break
-    wall = time.perf_counter() - wall_start
+    gait = load_gait(args.gait or default_gait_path())
+    print(f"biped run: walking gait {gait.name!r} unforced for {args.duration:.1f} s at "
+          f"{1 / args.dt:.0f} Hz in one process (the steering scenario comes with the ROS "
+          "nodes)", file=sys.stderr)
+    result = walk_loop(biped, gait, 10 ** 9, dt=args.dt, max_time=args.duration, record=True,
+                       progress=True)
+    steps = result.steps
+    with open(out / "steps.jsonl", "w") as stream:
+        for record in steps:
+            stream.write(json.dumps(record.as_json()) + "\n")
+    failure = result.failure
     summary = {
-        "kind": "plant_demo",
+        "kind": "walk", "gait": gait.name,
         "completed": failure is None,
         "failure": None if failure is None else {"reason": failure.reason.value,
                                                  "time": failure.time,
                                                  "message": failure.message},
-        "sim_time": state.t, "steps": state.steps, "impacts": impacts,
-        "wall_time": wall, "real_time_factor": state.t / wall if wall > 0 else None,
+        "sim_time": result.final.t, "steps": len(steps),
+        "distance": float(np.linalg.norm(steps[-1].foot[:2] - steps[0].foot[:2]))
+        if len(steps) > 1 else 0.0,
+        "final_speed": steps[-1].speed if steps else None,
+        "final_step_duration": steps[-1].duration if steps else None,
+        "wall_time": result.wall_time,
+        "real_time_factor": result.final.t / max(result.wall_time, 1e-9),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    np.savetxt(out / "ground_reaction.csv", np.array(samples), delimiter=",",
-               header="t [s], F_x [N], F_y [N], F_z [N] (on the stance foot, odom axes)")
-    print(f"biped run: {'completed' if failure is None else failure}; "
-          f"{len(impacts)} impact(s); wrote {out}/summary.json", file=sys.stderr)
-    return 0
+    figures = walk_figures(result, gait, out)
+    print(f"biped run: {'completed' if failure is None else failure}; {len(steps)} steps; "
+          f"wrote {out}/summary.json, steps.jsonl, {', '.join(f.name for f in figures)}",
+          file=sys.stderr)
+    return 0 if failure is None else 1
 
 
 def walk(args) -> int:
@@ -106,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser("run", help="run the main job")
     run_parser.add_argument("--out", default="runs/latest", help="output directory")
-    run_parser.add_argument("--duration", type=float, default=1.0, help="sim time [s]")
+    run_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
+    run_parser.add_argument("--duration", type=float, default=10.0, help="sim time [s]")
     run_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
     run_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     run_parser.set_defaults(handler=run)
