@@ -13,7 +13,7 @@ import pstats
 
 import numpy as np
 
-from biped_controller.core.gait import load_gait
+from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
 from biped_gait.gaits import default_gait_path

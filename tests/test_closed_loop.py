@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from biped_controller.core.gait import load_gait
+from biped_controller.gait_file import load_gait
 from biped_description.kinematics import theta
 from biped_description.model import load_biped
 from biped_gait.closed_loop import start_state, walk
@@ -41,7 +41,8 @@ def test_leg_outputs_vanish_from_mid_step_to_impact(unforced, gait):
     assert np.abs(series["y"][past_mid, :7]).max() < 1e-4
 
 
-def test_correction_cancels_the_post_impact_error(unforced):
+def test_each_step_starts_on_the_corrected_constraints(unforced):
+    """beta is set at the first tick of a step (up to one tick after the impact)."""
     stance = unforced.series["stance"]
     first_ticks = np.flatnonzero(np.diff(stance) != 0) + 1
     assert len(first_ticks) >= 7

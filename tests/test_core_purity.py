@@ -1,9 +1,13 @@
-"""Every core module imports with rclpy and ROS message packages unavailable."""
+"""Every core/ module imports only the standard library, numpy, scipy, pinocchio and the
+robot description; none can reach rclpy or ROS message packages even indirectly."""
+import ast
 import subprocess
 import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
+CORES = ("biped_sim", "biped_controller", "leader_node")
+ALLOWED = {"numpy", "scipy", "pinocchio", "biped_description"}
 
 BLOCKER = """
 import importlib.abc, sys
@@ -21,20 +25,40 @@ print(len(sys.argv) - 1)
 """
 
 
-def core_modules():
-    modules = []
-    for package in ("biped_description", "biped_sim"):
-        root = SRC / package
-        for path in sorted((root / package).rglob("*.py")):
-            if package == "biped_description" or "core" in path.parts:
-                parts = path.relative_to(root).with_suffix("").parts
-                modules.append(".".join(p for p in parts if p != "__init__"))
-    return modules
+def module_name(package: str, path: Path) -> str:
+    parts = path.relative_to(SRC / package).with_suffix("").parts
+    return ".".join(p for p in parts if p != "__init__")
+
+
+def core_files():
+    return {package: sorted((SRC / package / package / "core").rglob("*.py"))
+            for package in CORES}
+
+
+def imported_roots(path: Path) -> set:
+    roots = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            roots |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            roots.add(node.module.split(".")[0])
+    return roots - {"__future__"}
+
+
+def test_core_modules_import_only_what_they_may():
+    stdlib = set(sys.stdlib_module_names)
+    for package, files in core_files().items():
+        assert files, package
+        for path in files:
+            foreign = imported_roots(path) - stdlib - ALLOWED - {package}
+            assert not foreign, f"{path.relative_to(SRC)} imports {sorted(foreign)}"
 
 
 def test_core_modules_import_without_ros():
-    modules = core_modules()
-    assert "biped_sim.core.integrator" in modules and "biped_description.model" in modules
+    modules = [module_name(p, f) for p, files in core_files().items() for f in files]
+    description = SRC / "biped_description" / "biped_description"
+    modules += [module_name("biped_description", f) for f in sorted(description.glob("*.py"))]
+    assert "biped_sim.core.integrator" in modules and "biped_controller.core.law" in modules
     done = subprocess.run([sys.executable, "-c", BLOCKER, *modules], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr

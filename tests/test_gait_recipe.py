@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from biped_controller.core.gait import load_gait
+from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.gaits import default_gait_path, design_first_walk
 

@@ -10,7 +10,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
     ],
-    install_requires=["setuptools"],
+    # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
+    install_requires=["setuptools", *["numpy", "matplotlib", "biped_description", "biped_sim", "biped_controller", "biped_gait", "leader_node"]],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

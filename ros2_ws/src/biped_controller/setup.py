@@ -14,7 +14,8 @@ setup(
         (f"share/{package_name}/config", glob("config/*.yaml")),
         (f"share/{package_name}/gaits", glob("gaits/*.yaml")),
     ],
-    install_requires=["setuptools"],
+    # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
+    install_requires=["setuptools", *["numpy", "pin", "pyyaml", "biped_description"]],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

@@ -13,7 +13,8 @@ setup(
         (f"share/{package_name}", ["package.xml"]),
         (f"share/{package_name}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools"],
+    # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
+    install_requires=["setuptools", *["numpy", "scipy", "pin", "pyyaml", "biped_description"]],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

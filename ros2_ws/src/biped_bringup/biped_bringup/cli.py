@@ -18,7 +18,7 @@ from biped_description.model import load_biped
 
 def run(args) -> int:
     from biped_bringup.figures import walk_figures
-    from biped_controller.core.gait import load_gait
+    from biped_controller.gait_file import load_gait
     from biped_gait.closed_loop import walk as walk_loop
     from biped_gait.gaits import default_gait_path
 
@@ -59,7 +59,7 @@ def run(args) -> int:
 
 
 def walk(args) -> int:
-    from biped_controller.core.gait import load_gait
+    from biped_controller.gait_file import load_gait
     from biped_gait.closed_loop import walk as walk_loop
     from biped_gait.gaits import default_gait_path
 
@@ -86,7 +86,7 @@ def walk(args) -> int:
 
 
 def gait_design(args) -> int:
-    from biped_controller.core.gait import save_gait
+    from biped_controller.gait_file import save_gait
     from biped_gait.gaits import FIRST_WALK, design_first_walk
 
     biped = load_biped(args.robot)
@@ -102,20 +102,21 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser = commands.add_parser("run", help="run the main job")
     run_parser.add_argument("--out", default="runs/latest", help="output directory")
     run_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
-    run_parser.add_argument("--duration", type=float, default=10.0, help="sim time [s]")
-    run_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    run_parser.add_argument("--duration", type=positive, default=10.0, help="sim time [s]")
+    run_parser.add_argument("--dt", type=positive, default=1e-3, help="control period [s]")
     run_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     run_parser.set_defaults(handler=run)
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
-    walk_parser.add_argument("--steps", type=int, default=20, help="steps to walk")
+    walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)), default=20,
+                             help="steps to walk")
     walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")
     walk_parser.add_argument("--force", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                              metavar=("FX", "FY", "FZ"),
                              help="constant hand force [N] in odom (default 0)")
-    walk_parser.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
-    walk_parser.add_argument("--eps-l", type=float, default=Gains.eps_l,
+    walk_parser.add_argument("--dt", type=positive, default=1e-3, help="control period [s]")
+    walk_parser.add_argument("--eps-l", type=positive, default=Gains.eps_l,
                              help="locomotion gain parameter eps_l of (14) [-]")
     walk_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     walk_parser.set_defaults(handler=walk)
@@ -130,9 +131,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def positive(text: str) -> float:
+    value = float(text)
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
 def main(argv=None) -> int:
+    from biped_controller.core.gait import GaitError
+    from biped_description.params import ParameterError
+
     args = build_parser().parse_args(argv)
-    return args.handler(args)
+    try:
+        return args.handler(args)
+    except (GaitError, ParameterError, OSError, ValueError) as err:
+        print(f"biped {args.command}: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

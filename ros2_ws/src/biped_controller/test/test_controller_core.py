@@ -5,12 +5,13 @@ import pytest
 
 from biped_controller.core.bezier import Cubic, bezier
 from biped_controller.core.correction import Correction
-from biped_controller.core.gait import Gait, GaitError, gait_from_dict, load_gait, save_gait
+from biped_controller.core.gait import Gait, GaitError, gait_from_dict
+from biped_controller.gait_file import load_gait, save_gait
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import chart_state
 from biped_description.joints import PHYSICAL_JOINTS, joint_states, joint_torque_limits
 from biped_description.kinematics import link_poses, link_velocities
-from biped_description.model import load_biped
+from biped_description.model import MIRROR_SIGNS, load_biped
 from biped_sim.core.flow import acceleration
 
 RNG = np.random.default_rng(7)
@@ -87,8 +88,7 @@ def test_law_makes_leg_outputs_obey_the_feedback_and_the_arm_the_impedance(biped
     controller = HZDController(biped, gait, gains)
     chart = biped[side]
     data = chart.model.createData()
-    mirror = (np.array([-1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1, 1.0]) if side == "right"
-              else np.ones(12))
+    mirror = MIRROR_SIGNS if side == "right" else np.ones(12)
     force = np.array([8.0, -5.0, 3.0])
     for _ in range(3):
         q = mirror * np.r_[0.0, -0.15, 0.0, -0.1, 0.2, 0.0, 0.02, -0.1, 0.5, 0.0, 1.29, -1.77]
@@ -113,6 +113,17 @@ def test_law_makes_leg_outputs_obey_the_feedback_and_the_arm_the_impedance(biped
                      + gains.K_m / gains.eps_m ** 2 * command.y[7:])
         np.testing.assert_allclose(impedance, torso.T @ force, atol=1e-4)
         assert np.isfinite(command.condition) and command.condition > 1
+
+
+def test_a_step_starting_past_mid_step_still_blends_out(biped, gait):
+    controller = HZDController(biped, gait)
+    q = np.r_[0.0, 0.02, 0.0, -0.1, 0.2, 0.0, 0.02, -0.1, 0.5, 0.0, 1.29, -1.77]
+    controller.start_step("left", q, np.r_[0.0, 1.0, np.zeros(10)])   # theta < theta_mid
+    correction = controller.correction
+    assert (correction.theta_mid - correction.theta_start) * (
+        gait.theta_minus - gait.theta_plus) > 0
+    end = correction(gait.theta_minus)
+    assert not np.any(np.concatenate(end))
 
 
 def test_saturation_is_flagged_not_clipped(biped, gait):

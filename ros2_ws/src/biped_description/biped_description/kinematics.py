@@ -6,8 +6,6 @@ axes unless a ``p_stance`` (the stance foot's position in odom, m) is given.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -25,7 +23,7 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
-    if not math.isfinite(array.sum()):  # a NaN or infinity makes the sum one too
+    if not np.isfinite(array).all():
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"{name}: not finite at index {bad}")
     return array

@@ -214,8 +214,7 @@ class Biped:
 
 def load_biped(path=None) -> Biped:
     """Build both charts from a parameter file (default: the shipped one)."""
-    params = load_params(path)
-    return Biped(params, {side: build_chart(params, side) for side in SIDES})
+    return biped_from_params(load_params(path))
 
 
 def biped_from_params(params: RobotParams) -> Biped:

@@ -15,10 +15,12 @@ import numpy as np
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
+from biped_controller.core.reconstruction import state_from_sensors
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
+from biped_sim.core.sensors import measure
 
 
 @dataclass(frozen=True)
@@ -84,12 +86,16 @@ def _hip(biped: Biped, state: PlantState) -> np.ndarray:
 
 
 def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
-         start: PlantState | None = None, gains: Gains = Gains(), record: bool = False,
-         progress: bool = False, max_time: float | None = None,
-         limits: CheckLimits | None = None) -> WalkResult:
+         leader=None, through_sensors: bool = False, start: PlantState | None = None,
+         gains: Gains = Gains(), record: bool = False, progress: bool = False,
+         max_time: float | None = None, limits: CheckLimits | None = None) -> WalkResult:
     """Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
 
     force: None, or ``force(t, state) -> (3,)`` hand force [N] in odom, held over each tick.
+    leader: instead, an object whose ``force(t, hand_position, hand_velocity)`` answers the
+    hand's measured motion (``leader_node.core.leader.Leader``).
+    through_sensors: the controller rebuilds its state from the plant's ``Sensors`` (as the
+    ROS controller node does) instead of reading the plant's state.
     limits: the plant's checks (default: the robot's own limits).
     """
     plant = HybridPlant(biped, dt=dt, limits=limits)
@@ -100,10 +106,25 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance")}
     step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
     zero = np.zeros(3)
+    sensing = leader is not None or through_sensors
+    if sensing:
+        data = biped[state.stance].model.createData()
+        chart_data = {side: biped[side].model.createData() for side in ("left", "right")}
+        ground = plant.ground_reaction(state, np.zeros(11), zero)
     wall_start = time.perf_counter()
     while len(records) < steps and state.t < max_time:
-        hand_force = zero if force is None else np.asarray(force(state.t, state), dtype=float)
-        command = controller(state.stance, state.q, state.dq, hand_force)
+        if sensing:
+            sensors = measure(biped, data, state, ground)
+        if leader is not None:
+            hand_force = leader.force(state.t, sensors.hand_position,
+                                      sensors.hand_velocity_odom())
+        else:
+            hand_force = zero if force is None else np.asarray(force(state.t, state), float)
+        if through_sensors:
+            side, q, dq, _ = state_from_sensors(biped, chart_data, sensors)
+            command = controller(side, q, dq, hand_force)
+        else:
+            command = controller(state.stance, state.q, state.dq, hand_force)
         max_condition = max(max_condition, command.condition)
         if record:
             for key, value in (("t", state.t), ("q", state.q), ("dq", state.dq),
@@ -112,6 +133,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                                ("stance", 1.0 if state.stance == "left" else -1.0)):
                 series[key].append(value)
         result = plant.advance(state, command.joint_torques, hand_force)
+        ground = result.ground_reaction
         for event in result.impacts:
             displacement = event.result.p_stance - event.p_stance_before
             heading = event.q_minus[0]

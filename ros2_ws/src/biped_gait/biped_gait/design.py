@@ -163,7 +163,7 @@ def impact_consistent(biped: Biped, gait: Gait, iterations: int = 5,
     """Walk, then set a[1] of the leg outputs ``rows`` (default: all but the swing leg's
     sagittal pair, which shapes the foot's path) so that h_d'(theta+) equals the slope
     dq_a/dtheta right after the last impact (mirrored into the left chart), re-shape the
-    and start from that post-impact state; repeat. ``limits`` are the checks used while iterating (the
+    start from that post-impact state, and repeat. ``limits`` are the checks used while iterating (the
     first walks may be far from the cycle)."""
     from biped_gait.closed_loop import walk   # the closed loop builds on this module's users
 

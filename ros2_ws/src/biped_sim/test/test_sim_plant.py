@@ -217,6 +217,18 @@ def test_theta_stalled_fires_on_a_step_that_never_ends(biped, after_strike):
     assert failure.reason is FailureReason.THETA_STALLED and "lasted" in failure.message
 
 
+def test_ground_penetration_fires_on_a_foot_that_sinks_without_striking(biped):
+    """Starting on the ground and moving down, the swing foot never crosses it from above."""
+    q, dq = strike_state(biped["left"])
+    plant, state = HybridPlant(biped), PlantState(0.0, "left", q, dq)
+    for _ in range(20):
+        result = plant.advance(state, np.zeros(11), np.zeros(3))
+        if result.failure is not None:
+            break
+        state = result.state
+    assert not result.impacts and result.failure.reason is FailureReason.GROUND_PENETRATION
+
+
 def test_impact_impulse_fires_on_a_strike_that_would_pull_the_ground(biped):
     q, dq = strike_state(biped["left"])
     dq = dq.copy()

@@ -24,10 +24,6 @@ class Correction:
     b: np.ndarray
 
     @classmethod
-    def zero(cls, n: int, theta_start: float = 0.0, theta_mid: float = -1.0) -> Correction:
-        return cls(theta_start, theta_mid, np.zeros(n), np.zeros(n))
-
-    @classmethod
     def cancelling(cls, theta_start: float, theta_mid: float, error, error_slope) -> Correction:
         """The correction that cancels ``error`` and its theta-derivative at theta_start."""
         span = theta_mid - theta_start

@@ -1,6 +1,6 @@
-"""Gaits: Bezier coefficients of the virtual constraints, and the file that holds them.
+"""Gaits: Bezier coefficients of the virtual constraints, and the layout of their files.
 
-A gait file (YAML) has an explicit coefficient layout, one entry per output, each the four
+Reading and writing the files is ``biped_controller.gait_file``. A gait file (YAML) has an explicit coefficient layout, one entry per output, each the four
 coefficients ``[a0, a1, a2, a3]`` of a degree-3 Bezier polynomial in
 ``s = (theta - theta_plus) / (theta_minus - theta_plus)``:
 
@@ -35,10 +35,7 @@ and right steps mirror each other.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
-import yaml
 
 from biped_description.model import LEFT, MIRROR_SIGNS, check_side
 
@@ -72,8 +69,9 @@ class Gait:
     measured: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if not self.theta_plus != self.theta_minus:
-            raise GaitError("theta_plus and theta_minus must differ")
+        if not self.theta_plus > self.theta_minus:
+            raise GaitError(f"theta_plus ({self.theta_plus}) must exceed theta_minus "
+                            f"({self.theta_minus}): theta decreases through a forward step")
         if not 0.0 < self.correction_blend < 1.0:
             raise GaitError(f"correction_blend must lie in (0, 1), got {self.correction_blend}")
         for name, array, rows in (("leg", self.leg, 7), ("arm", self.arm, 3)):
@@ -162,8 +160,13 @@ def gait_from_dict(data) -> Gait:
         if (not isinstance(start, dict) or start.get("stance") not in ("left", "right")
                 or len(start.get("q", [])) != 12 or len(start.get("dq", [])) != 12):
             raise GaitError("start: expected {stance: left|right, q: [12], dq: [12]}")
-        start = {"stance": start["stance"], "q": np.array(start["q"], dtype=float),
-                 "dq": np.array(start["dq"], dtype=float)}
+        try:
+            start = {"stance": start["stance"], "q": np.array(start["q"], dtype=float),
+                     "dq": np.array(start["dq"], dtype=float)}
+        except (TypeError, ValueError) as err:
+            raise GaitError(f"start: q and dq must be numbers ({err})") from err
+        if not (np.all(np.isfinite(start["q"])) and np.all(np.isfinite(start["dq"]))):
+            raise GaitError("start: q and dq must be finite")
     return Gait(name=str(data.get("name", "unnamed")),
                 theta_plus=_number(data, "theta_plus"), theta_minus=_number(data, "theta_minus"),
                 leg=_coefficients(data, "leg", LEG_OUTPUTS),
@@ -171,20 +174,3 @@ def gait_from_dict(data) -> Gait:
                 correction_blend=_number(data, "correction_blend")
                 if "correction_blend" in data else 0.5,
                 start=start, measured=dict(data.get("measured") or {}))
-
-
-def load_gait(path: str | Path) -> Gait:
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise GaitError(f"{path}: cannot read ({err})") from err
-    try:
-        return gait_from_dict(data)
-    except GaitError as err:
-        raise GaitError(f"{path}: {err}") from err
-
-
-def save_gait(gait: Gait, path: str | Path) -> None:
-    Path(path).write_text("# Gait file; layout documented in biped_controller/core/gait.py\n"
-                          + yaml.safe_dump(gait.to_dict(), sort_keys=False))

@@ -108,8 +108,16 @@ class HZDController:
         h, h_s, _ = self._leg[side](s)
         error = q[LEG_ACTUATED] - h
         error_slope = dq[LEG_ACTUATED] / dth - h_s * ds
+        # A step that starts past mid-step (a large disturbance) blends out half way to
+        # its end instead, so the correction still decays in the step's direction.
+        theta_mid = self.gait.theta_mid
+        if th <= theta_mid:
+            if th <= self.gait.theta_minus:
+                raise ValueError(f"start_step: theta = {th:.4f} rad is already past "
+                                 f"theta_minus = {self.gait.theta_minus:.4f} rad")
+            theta_mid = th + 0.5 * (self.gait.theta_minus - th)
         self.side = side
-        self.correction = Correction.cancelling(th, self.gait.theta_mid, error, error_slope)
+        self.correction = Correction.cancelling(th, theta_mid, error, error_slope)
         return self.correction
 
     def __call__(self, side: str, q, dq, force) -> Command:

@@ -55,3 +55,16 @@ def contact_side(left_normal_force: float, right_normal_force: float) -> str:
     return "left" if left_normal_force >= right_normal_force else "right"
 
 
+
+
+def state_from_sensors(biped, data: dict, sensors):
+    """(stance side, q, dq, p_stance) from one tick's ``Sensors``; ``data`` maps each side
+    to a ``pin.Data`` of its chart. The stance foot is the one the ground pushes harder."""
+    side = contact_side(float(np.linalg.norm(sensors.left_sole_force)),
+                        float(np.linalg.norm(sensors.right_sole_force)))
+    rotation = sensors.base_rotation
+    q, dq, p_stance = chart_state(
+        biped[side], data[side], sensors.joint_positions, sensors.joint_velocities,
+        sensors.base_position, rotation, rotation @ sensors.base_linear_velocity,
+        rotation @ sensors.base_angular_velocity)
+    return side, q, dq, p_stance

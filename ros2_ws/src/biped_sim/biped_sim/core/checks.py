@@ -22,6 +22,7 @@ class FailureReason(str, Enum):
     NO_LIFTOFF = "no_liftoff"              # the old stance foot does not leave the ground
     FALL = "fall"                          # the hip dropped below its minimum height
     THETA_STALLED = "theta_stalled"        # theta stopped progressing: the step cannot end
+    GROUND_PENETRATION = "ground_penetration"  # the swing foot went into the ground unstruck
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,18 @@ def check_liftoff(old_stance_velocity, t: float):
     if not vz > 0.0:
         return Failure(FailureReason.NO_LIFTOFF, t,
                        f"old stance foot vertical velocity {vz:.4g} m/s <= 0 after impact")
+    return None
+
+
+#: How far below the ground a swing foot may be without a strike (a foot that starts a
+#: step on the ground and moves down never crosses it from above) [m].
+PENETRATION_TOLERANCE = 1e-6
+
+
+def check_swing_foot(swing_height: float, t: float):
+    if swing_height < -PENETRATION_TOLERANCE:
+        return Failure(FailureReason.GROUND_PENETRATION, t,
+                       f"swing foot {-swing_height:.3g} m below the ground without a strike")
     return None
 
 

@@ -5,11 +5,9 @@ foot's height above the stance foot is its height above the ground.
 """
 from __future__ import annotations
 
-import numpy as np
+from biped_description.kinematics import swing_foot_height
 
-from biped_description.kinematics import swing_foot, swing_foot_height
-
-__all__ = ["swing_foot_height", "crossed", "is_strike"]
+__all__ = ["swing_foot_height", "crossed"]
 
 
 def crossed(height_before: float, height_after: float) -> bool:
@@ -19,9 +17,3 @@ def crossed(height_before: float, height_after: float) -> bool:
     interval never counts: the foot must be above the ground first.
     """
     return height_before > 0.0 and height_after <= 0.0
-
-
-def is_strike(chart, data, q, dq) -> bool:
-    """State on the surface S of (5): p_v(q) = 0 (to 1e-9 m) and dp_v/dt < 0."""
-    position, velocity = swing_foot(chart, data, q, dq)
-    return bool(abs(position[2]) < 1e-9 and velocity[2] < 0.0 and np.all(np.isfinite(velocity)))

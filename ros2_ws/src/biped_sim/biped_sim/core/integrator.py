@@ -162,6 +162,7 @@ class HybridPlant:
         x_end = self.flow(side, x, u, hand_force, self.dt)
         end = self._end_of_tick(side, x_end, u, hand_force)
         impacts = []
+        # Only a foot on or under the ground at the tick's end can have struck in it.
         if end.swing_height <= 0.0 and crossed(self._height(side, x), end.swing_height):
             tau = brentq(lambda s: self._height(side, self.flow(side, x, u, hand_force, s)),
                          0.0, self.dt, xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
@@ -183,6 +184,7 @@ class HybridPlant:
         new_state = PlantState(t_end, side, x_end[:NQ], x_end[NQ:], p_stance, step_start, steps)
         failure = (checks.check_hip_height(p_stance[2] + end.hip_height, limits, t_end)
                    or checks.check_ground_reaction(end.ground_reaction, limits, t_end)
+                   or checks.check_swing_foot(end.swing_height, t_end)
                    or checks.check_progress(theta_rate(new_state.dq), t_end - step_start,
                                             limits, t_end))
         return TickResult(new_state, impacts, end.ground_reaction, failure)
@@ -196,6 +198,12 @@ class HybridPlant:
         pin.framesForwardKinematics(chart.model, data, q)
         return _TickEnd(grf, data.oMf[chart.swing_sole].translation[2],
                         data.oMf[chart.frame["base_link"]].translation[2])
+
+    def ground_reaction(self, state: PlantState, joint_torques, hand_force) -> np.ndarray:
+        """Force [N] from the ground on the stance foot at ``state`` under these inputs."""
+        u = chart_inputs(state.stance, as_vector("joint_torques", joint_torques, 11))
+        return self._end_of_tick(state.stance, state.x, u,
+                                 as_vector("hand_force", hand_force, 3)).ground_reaction
 
     def strike(self, side: str, x_minus, p_stance, t: float):
         """Apply the impact map to a pre-impact state and check the impulse and lift-off."""

@@ -1,0 +1,27 @@
+"""Read and write gait files (YAML); the layout is documented in ``core/gait.py``."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from biped_controller.core.gait import Gait, GaitError, gait_from_dict
+
+__all__ = ["load_gait", "save_gait", "GaitError"]
+
+
+def load_gait(path: str | Path) -> Gait:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise GaitError(f"{path}: cannot read ({err})") from err
+    try:
+        return gait_from_dict(data)
+    except GaitError as err:
+        raise GaitError(f"{path}: {err}") from err
+
+
+def save_gait(gait: Gait, path: str | Path) -> None:
+    Path(path).write_text("# Gait file; layout documented in biped_controller/core/gait.py\n"
+                          + yaml.safe_dump(gait.to_dict(), sort_keys=False))

@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>leader_node</name>
+  <version>0.1.0</version>
+  <description>The leader of the 3D biped: intended trajectory from waypoints and a speed profile, and the leader impedance (2).</description>
+  <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
