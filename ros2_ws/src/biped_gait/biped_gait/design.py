@@ -158,14 +158,13 @@ def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "ha
 
 
 def impact_consistent(biped: Biped, gait: Gait, iterations: int = 5,
-                      steps: int = 10, limits=None, rows=(0, 1, 2, 3, 4),
+                      steps: int = 10, limits=None, rows=range(7),
                       progress: bool = False) -> Gait:
-    """Walk, then set a[1] of the leg outputs ``rows`` (default: all but the swing leg's
-    sagittal pair, which shapes the foot's path) so that h_d'(theta+) equals the slope
-    dq_a/dtheta right after the last impact (mirrored into the left chart), re-shape the
-    start from that post-impact state, and repeat. ``limits`` are the checks used while iterating (the
-    first walks may be far from the cycle)."""
-    from biped_gait.closed_loop import walk   # the closed loop builds on this module's users
+    """Walk, then set a[1] of the leg outputs ``rows`` (default: all) so that h_d'(theta+)
+    equals the slope dq_a/dtheta right after the last impact (mirrored into the left
+    chart), start from that post-impact state, and repeat. ``limits`` are the checks used
+    while iterating (the first walks may be far from the cycle)."""
+    from biped_gait.closed_loop import walk   # imported here: closed_loop imports gaits
 
     for iteration in range(iterations):
         result = walk(biped, gait, steps, limits=limits)

@@ -54,6 +54,6 @@ def design_first_walk(biped: Biped, progress: bool = False) -> Gait:
     leg = gait.leg.copy()
     leg[:, 2] += np.asarray(FIRST_WALK_OFFSETS[:7])
     gait = Gait(**{**gait.__dict__, "leg": leg})
-    gait = impact_consistent(biped, gait, iterations=6, steps=4, rows=range(7),
-                             limits=SETTLING_LIMITS, progress=progress)
+    gait = impact_consistent(biped, gait, iterations=6, steps=4, limits=SETTLING_LIMITS,
+                             progress=progress)
     return face_forward(biped, gait)
