@@ -22,6 +22,7 @@ from biped_controller.core.bezier import bezier
 from biped_controller.core.gait import Gait
 from biped_description.kinematics import mirror, relabel, theta, theta_rate, update_frames
 from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped
+from biped_gait.closed_loop import walk
 from biped_sim.core.impact import impact_map
 
 
@@ -164,8 +165,6 @@ def impact_consistent(biped: Biped, gait: Gait, iterations: int = 5,
     equals the slope dq_a/dtheta right after the last impact (mirrored into the left
     chart), start from that post-impact state, and repeat. ``limits`` are the checks used
     while iterating (the first walks may be far from the cycle)."""
-    from biped_gait.closed_loop import walk   # imported here: closed_loop imports gaits
-
     for iteration in range(iterations):
         result = walk(biped, gait, steps, limits=limits)
         done = [r for r in result.steps if r.failure is None]
