@@ -21,4 +21,5 @@ setup(
     maintainer_email="maintainers@biped-steering.invalid",
     description="HZD and arm impedance controller of the leader-steered 3D biped.",
     license="BSD-3-Clause",
+    entry_points={"console_scripts": ["biped_controller = biped_controller.node:main"]},
 )

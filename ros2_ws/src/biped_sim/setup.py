@@ -20,4 +20,5 @@ setup(
     maintainer_email="maintainers@biped-steering.invalid",
     description="Hybrid plant of the leader-steered 3D biped.",
     license="BSD-3-Clause",
+    entry_points={"console_scripts": ["biped_sim = biped_sim.node:main"]},
 )

@@ -20,4 +20,5 @@ setup(
     maintainer_email="maintainers@biped-steering.invalid",
     description="The leader of the 3D biped: intended trajectory and impedance.",
     license="BSD-3-Clause",
+    entry_points={"console_scripts": ["leader = leader_node.node:main"]},
 )

@@ -1,12 +1,13 @@
 """``biped``: the project's command-line tool.
 
-``biped run`` is the main job. Until the ROS nodes and the steering scenario exist it walks
-the shipped gait in one process and writes a summary, the step records and figures.
+``biped run [SCENARIO]`` is the main job: the scenario's three ROS 2 nodes, recorded.
+``biped walk`` runs the controller and the plant in one process.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -17,45 +18,36 @@ from biped_description.model import load_biped
 
 
 def run(args) -> int:
-    from biped_bringup.figures import walk_figures
-    from biped_controller.gait_file import load_gait
-    from biped_gait.closed_loop import walk as walk_loop
-    from biped_gait.gaits import default_gait_path
+    from biped_bringup.runner import run_scenario
+    from biped_bringup.scenario import load_scenario
+    from biped_bringup.summary import summarize
 
+    scenario = load_scenario(args.scenario)   # refused here, before any node starts
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    biped = load_biped(args.robot)
-    gait = load_gait(args.gait or default_gait_path())
-    print(f"biped run: walking gait {gait.name!r} unforced for {args.duration:.1f} s at "
-          f"{1 / args.dt:.0f} Hz in one process (the steering scenario comes with the ROS "
-          "nodes)", file=sys.stderr)
-    result = walk_loop(biped, gait, 10 ** 9, dt=args.dt, max_time=args.duration, record=True,
-                       progress=True)
-    steps = result.steps
-    with open(out / "steps.jsonl", "w") as stream:
-        for record in steps:
-            stream.write(json.dumps(record.as_json()) + "\n")
-    failure = result.failure
-    summary = {
-        "kind": "walk", "gait": gait.name,
-        "completed": failure is None,
-        "failure": None if failure is None else {"reason": failure.reason.value,
-                                                 "time": failure.time,
-                                                 "message": failure.message},
-        "sim_time": result.final.t, "steps": len(steps),
-        "distance": float(np.linalg.norm(steps[-1].foot[:2] - steps[0].foot[:2]))
-        if len(steps) > 1 else 0.0,
-        "final_speed": steps[-1].speed if steps else None,
-        "final_step_duration": steps[-1].duration if steps else None,
-        "wall_time": result.wall_time,
-        "real_time_factor": result.final.t / max(result.wall_time, 1e-9),
-    }
+    duration = args.duration or scenario.duration
+    print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
+          f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 processes "
+          f"(localhost only), recording to {out / 'run'}", file=sys.stderr)
+    result = run_scenario(scenario, out, duration=args.duration, progress=True)
+    summary = summarize(result, scenario)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    figures = walk_figures(result, gait, out)
-    print(f"biped run: {'completed' if failure is None else failure}; {len(steps)} steps; "
-          f"wrote {out}/summary.json, steps.jsonl, {', '.join(f.name for f in figures)}",
+    print(f"biped run: {summary['outcome']}; {summary['steps']} steps, "
+          f"{summary['sim_time']:.2f} s sim in {summary['wall_time']:.1f} s wall "
+          f"(real-time factor {summary['real_time_factor']:.2f}); wrote {out}",
           file=sys.stderr)
-    return 0 if failure is None else 1
+    return 0 if summary["completed"] else 1
+
+
+def play_run(args) -> int:
+    from biped_bringup.play import play
+    from biped_bringup.runner import localhost_environment
+
+    if "ROS_DOMAIN_ID" not in os.environ or args.domain_id is not None:
+        os.environ.update(localhost_environment(args.domain_id or 0))
+    count = play(args.run, rate=args.rate, topics=args.topics,
+                 wait_subscribers=args.wait_subscribers)
+    print(f"biped play: published {count} messages", file=sys.stderr)
+    return 0
 
 
 def walk(args) -> int:
@@ -99,13 +91,24 @@ def gait_design(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="biped", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
-    run_parser = commands.add_parser("run", help="run the main job")
-    run_parser.add_argument("--out", default="runs/latest", help="output directory")
-    run_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
-    run_parser.add_argument("--duration", type=positive, default=10.0, help="sim time [s]")
-    run_parser.add_argument("--dt", type=positive, default=1e-3, help="control period [s]")
-    run_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
+    run_parser = commands.add_parser(
+        "run", help="run a scenario: plant, controller and leader over DDS, recorded")
+    run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: straight)")
+    run_parser.add_argument("--out", default="runs/latest", help="output directory (new)")
+    run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
+                            "scenario's)")
     run_parser.set_defaults(handler=run)
+
+    play_parser = commands.add_parser("play", help="replay a recorded run on its topics")
+    play_parser.add_argument("run", help="run directory or .mcap file")
+    play_parser.add_argument("--rate", type=positive, default=1.0, help="speed factor")
+    play_parser.add_argument("--topics", nargs="+", help="only these topics")
+    play_parser.add_argument("--wait-subscribers", type=float, default=2.0,
+                             help="wait up to this long [s] for a subscriber per topic")
+    play_parser.add_argument("--domain-id", type=int,
+                             help="ROS_DOMAIN_ID (default: the environment's, else 0); "
+                                  "discovery stays on localhost")
+    play_parser.set_defaults(handler=play_run)
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")

@@ -62,7 +62,8 @@ class WalkResult:
     """Steps walked, the failure that ended the walk (if any), and an optional time series.
 
     series: dict of arrays sampled every tick (``t``, ``q``, ``dq``, ``y``, ``dy``,
-    ``force``, ``joint_torques``, ``stance`` as +1 left / -1 right).
+    ``force``, ``joint_torques``, ``stance`` as +1 left / -1 right; with sensing also the
+    measured ``joint_positions`` and ``base_position``).
     """
 
     steps: list
@@ -103,7 +104,8 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0
     records, failure = [], None
-    series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance")}
+    series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance",
+                              "joint_positions", "base_position")}
     step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
     zero = np.zeros(3)
     sensing = leader is not None or through_sensors
@@ -111,12 +113,15 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         data = biped[state.stance].model.createData()
         chart_data = {side: biped[side].model.createData() for side in ("left", "right")}
         ground = plant.ground_reaction(state, np.zeros(11), zero)
+    period_ns = round(dt * 1e9)
+    tick = 0
     wall_start = time.perf_counter()
     while len(records) < steps and state.t < max_time:
         if sensing:
             sensors = measure(biped, data, state, ground)
         if leader is not None:
-            hand_force = leader.force(state.t, sensors.hand_position,
+            # The time the ROS leader reads from the tick's stamp.
+            hand_force = leader.force(tick * period_ns * 1e-9, sensors.hand_position,
                                       sensors.hand_velocity_odom())
         else:
             hand_force = zero if force is None else np.asarray(force(state.t, state), float)
@@ -132,8 +137,12 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                                ("joint_torques", command.joint_torques),
                                ("stance", 1.0 if state.stance == "left" else -1.0)):
                 series[key].append(value)
+        if record and sensing:
+            series["joint_positions"].append(sensors.joint_positions)
+            series["base_position"].append(sensors.base_position)
         result = plant.advance(state, command.joint_torques, hand_force)
         ground = result.ground_reaction
+        tick += 1
         for event in result.impacts:
             displacement = event.result.p_stance - event.p_stance_before
             heading = event.q_minus[0]

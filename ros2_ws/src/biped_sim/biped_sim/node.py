@@ -272,6 +272,11 @@ class PlantNode(Node):
                 self._publish("/footstep", pose, ns + self.period_ns)
             self.state = result.state
             ground = result.ground_reaction
+            if (k + 1) % round(1.0 / self.period) == 0:
+                self.get_logger().info(
+                    f"t = {self.state.t:6.2f} s  steps = {self.state.steps:3d}  "
+                    f"|F_hand| = {np.linalg.norm(hand_force):5.2f} N  "
+                    f"hip x = {sensors.base_position[0]:6.2f} m")
             if result.failure is not None:
                 self.get_logger().error(f"failure: {result.failure}")
                 self.status(ns + self.period_ns, "failed", result.failure.reason.value,

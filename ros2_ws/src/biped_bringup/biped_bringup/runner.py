@@ -1,0 +1,127 @@
+"""Run a scenario as three ROS 2 processes (plant, controller, leader) on a private domain.
+
+DDS stays on this machine: every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
+and the run's own ``ROS_DOMAIN_ID``. The plant records the run (``run/``, rosbag2 with MCAP
+storage); each process's output goes to ``logs/``.
+"""
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from biped_bringup.scenario import Scenario
+
+NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
+         ("biped_sim", "biped_sim.node"))
+#: ROS 2 domain ids valid on Linux without port clashes are 0..101; runs pick from these.
+DOMAIN_IDS = range(1, 101)
+
+
+@dataclass
+class RunResult:
+    """Exit codes by node, the plant's exit code meaning, and paths."""
+
+    codes: dict
+    bag: Path
+    logs: Path
+    domain_id: int
+    wall_time: float
+
+    @property
+    def plant_code(self) -> int:
+        return self.codes["biped_sim"]
+
+
+def localhost_environment(domain_id: int) -> dict:
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    return env
+
+
+def node_parameters(scenario: Scenario, bag: Path, duration: float | None) -> dict:
+    period = 1.0 / scenario.control_rate
+    flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
+    return {
+        "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
+                      "start_state": scenario.gait, "output": str(bag)},
+        "biped_controller": {"gait": scenario.gait},
+        "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping,
+                   "waypoints": flat(scenario.waypoints), "speed_profile": flat(scenario.speed)},
+    }
+
+
+def _echo_new_lines(path: Path, shown: int) -> int:
+    lines = path.read_text(errors="replace").splitlines()
+    for line in lines[shown:]:
+        print(f"  {line}", file=sys.stderr)
+    return len(lines)
+
+
+def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
+                 domain_id: int | None = None, extra_parameters: dict | None = None,
+                 timeout: float | None = None, on_start=None,
+                 progress: bool = False) -> RunResult:
+    """Start the three nodes, wait for the plant to end, stop the others.
+
+    on_start(processes) is called once all three are started (tests use it to kill one).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    bag, logs, params_dir = out / "run", out / "logs", out / "params"
+    if bag.exists():
+        raise FileExistsError(f"{bag} exists: choose another --out")
+    logs.mkdir(exist_ok=True)
+    params_dir.mkdir(exist_ok=True)
+    domain_id = domain_id if domain_id is not None else random.choice(DOMAIN_IDS)
+    env = localhost_environment(domain_id)
+    parameters = node_parameters(scenario, bag, duration)
+    for node, extra in (extra_parameters or {}).items():
+        parameters[node].update(extra)
+    processes, files = {}, []
+    start = time.monotonic()
+    try:
+        for node, module in NODES:
+            params_file = params_dir / f"{node}.yaml"
+            params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters[node]}}))
+            log = open(logs / f"{node}.log", "w")
+            files.append(log)
+            processes[node] = subprocess.Popen(
+                [sys.executable, "-m", module, "--ros-args", "--params-file", str(params_file)],
+                env=env, stdout=log, stderr=subprocess.STDOUT)
+        if on_start is not None:
+            on_start(processes)
+        limit = timeout if timeout is not None else 60.0 + 20.0 * (duration or scenario.duration)
+        plant, shown = processes["biped_sim"], 0
+        while plant.poll() is None:
+            if time.monotonic() - start > limit:
+                plant.send_signal(signal.SIGINT)
+                plant.wait(timeout=30)
+                break
+            time.sleep(0.2)
+            if progress:
+                shown = _echo_new_lines(logs / "biped_sim.log", shown)
+        if progress:
+            _echo_new_lines(logs / "biped_sim.log", shown)
+    finally:
+        for node, process in processes.items():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for node, process in processes.items():
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        for log in files:
+            log.close()
+    return RunResult({node: p.returncode for node, p in processes.items()}, bag, logs,
+                     domain_id, time.monotonic() - start)

@@ -1,0 +1,126 @@
+"""Scenario files (DESIGN.md section 9): the gait, the leader, obstacles, duration, rate.
+
+A malformed file is refused before any node starts, with a message naming the field.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from biped_description.resources import share_path
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; the message names the field and the problem."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """name; gait: a gait file path; duration [s]; control_rate [Hz]; stiffness [N/m] and
+    damping [N s/m] of the leader; waypoints [[x, y], ...] [m]; speed [[t, v], ...]
+    [s, m/s]; obstacles: list of {circle: {center, radius}} or {box: {center, size, yaw}}."""
+
+    name: str
+    gait: str
+    duration: float
+    control_rate: float
+    stiffness: float
+    damping: float
+    waypoints: list
+    speed: list
+    obstacles: list
+
+
+def _number(section: dict, key: str, where: str, minimum: float | None = None,
+            strict: bool = False) -> float:
+    if key not in section:
+        raise ScenarioError(f"{where}{key}: missing")
+    value = section[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise ScenarioError(f"{where}{key}: expected a finite number, got {value!r}")
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        relation = "greater than" if strict else "at least"
+        raise ScenarioError(f"{where}{key}: must be {relation} {minimum}, got {value}")
+    return float(value)
+
+
+def _pairs(value, where: str, minimum: int) -> list:
+    if not isinstance(value, list) or len(value) < minimum:
+        raise ScenarioError(f"{where}: expected a list of at least {minimum} [a, b] pairs")
+    pairs = []
+    for i, pair in enumerate(value):
+        if (not isinstance(pair, list) or len(pair) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in pair)):
+            raise ScenarioError(f"{where}[{i}]: expected two finite numbers, got {pair!r}")
+        pairs.append([float(pair[0]), float(pair[1])])
+    return pairs
+
+
+def _unknown(section: dict, allowed: set, where: str) -> None:
+    extra = sorted(set(section) - allowed)
+    if extra:
+        raise ScenarioError(f"{where}: unknown field(s) {', '.join(map(str, extra))}")
+
+
+def scenario_from_dict(data, base: Path | None = None) -> Scenario:
+    if not isinstance(data, dict):
+        raise ScenarioError("expected a mapping at the top level")
+    _unknown(data, {"scenario", "gait", "duration", "control_rate", "leader", "obstacles"}, "")
+    gait = data.get("gait", "default")
+    if not isinstance(gait, str):
+        raise ScenarioError(f"gait: expected a file name or 'default', got {gait!r}")
+    if gait == "default":
+        gait = str(share_path("biped_controller", "gaits/first_walk.yaml"))
+    elif base is not None and not Path(gait).is_absolute():
+        gait = str(base / gait)
+    if not Path(gait).exists():
+        raise ScenarioError(f"gait: {gait} does not exist")
+    leader = data.get("leader")
+    if not isinstance(leader, dict):
+        raise ScenarioError("leader: missing or not a mapping")
+    _unknown(leader, {"stiffness", "damping", "path", "speed"}, "leader")
+    path = leader.get("path")
+    if not isinstance(path, dict) or "waypoints" not in path:
+        raise ScenarioError("leader.path.waypoints: missing")
+    _unknown(path, {"waypoints"}, "leader.path")
+    waypoints = _pairs(path["waypoints"], "leader.path.waypoints", 2)
+    speed = _pairs(leader.get("speed"), "leader.speed", 1)
+    if speed[0][0] != 0.0:
+        raise ScenarioError(f"leader.speed[0]: the profile must start at t = 0, got {speed[0][0]}")
+    for i in range(1, len(speed)):
+        if speed[i][0] <= speed[i - 1][0]:
+            raise ScenarioError(f"leader.speed[{i}]: times must increase, {speed[i][0]} after "
+                                f"{speed[i - 1][0]}")
+    if any(v < 0 for _, v in speed):
+        raise ScenarioError("leader.speed: speeds must not be negative")
+    for i in range(1, len(waypoints)):
+        if waypoints[i] == waypoints[i - 1]:
+            raise ScenarioError(f"leader.path.waypoints[{i}]: repeats the previous point")
+    obstacles = data.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise ScenarioError("obstacles: expected a list")
+    return Scenario(
+        name=str(data.get("scenario", "unnamed")), gait=gait,
+        duration=_number(data, "duration", "", 0.0, strict=True),
+        control_rate=_number(data, "control_rate", "", 0.0, strict=True),
+        stiffness=_number(leader, "stiffness", "leader.", 0.0),
+        damping=_number(leader, "damping", "leader.", 0.0),
+        waypoints=waypoints, speed=speed, obstacles=obstacles)
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    """Read a scenario (default: the shipped straight walk)."""
+    path = Path(path) if path else share_path("biped_bringup", "config/scenarios/straight.yaml")
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ScenarioError(f"{path}: cannot read ({err})") from err
+    try:
+        return scenario_from_dict(data, Path(path).parent)
+    except ScenarioError as err:
+        raise ScenarioError(f"{path}: {err}") from err

@@ -1,0 +1,181 @@
+"""The three nodes as separate processes over DDS, launch-free: a complete, deterministic,
+lossless record; a clean abort when a peer dies; replay of every message in order.
+
+Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a domain id of its
+test's own.
+"""
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+
+from biped_bringup.runner import run_scenario
+from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize
+from biped_controller.gait_file import load_gait
+from biped_description.model import load_biped
+from biped_gait.closed_loop import walk
+from leader_node.core.impedance import LeaderImpedance
+from leader_node.core.leader import Leader
+
+DURATION = 5.0
+TICKS = 5000
+PER_TICK = ("/clock", "/joint_states", "/odom", "/hand/odom", "/l_sole/wrench",
+            "/r_sole/wrench", "/joint_commands", "/leader/wrench", "/leader/intended_pose")
+
+
+def domain(offset: int) -> int:
+    return 40 + (os.getpid() + offset) % 50
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario()
+
+
+@pytest.fixture(scope="module")
+def in_process(scenario):
+    biped, gait = load_biped(), load_gait(scenario.gait)
+    leader = Leader(scenario.waypoints, scenario.speed,
+                    LeaderImpedance(scenario.stiffness, scenario.damping))
+    return walk(biped, gait, 10 ** 6, leader=leader, through_sensors=True, record=True,
+                max_time=DURATION - 1e-9)
+
+
+@pytest.fixture(scope="module")
+def dds_run(scenario, tmp_path_factory):
+    out = tmp_path_factory.mktemp("dds")
+    result = run_scenario(scenario, out, duration=DURATION, domain_id=domain(0))
+    assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
+    return result
+
+
+def messages(bag, topics=None):
+    files = sorted(bag.glob("*.mcap"))
+    assert len(files) == 1
+    by_topic = {}
+    for message in read_ros2_messages(str(files[0]), topics=topics):
+        by_topic.setdefault(message.channel.topic, []).append(message)
+    return by_topic
+
+
+def test_the_record_is_complete_and_decodes_with_an_independent_reader(dds_run):
+    recorded = messages(dds_run.bag)
+    assert (dds_run.bag / "metadata.yaml").exists()
+    for topic in PER_TICK:
+        stamps = [m.ros_msg.header.stamp if topic != "/clock" else m.ros_msg.clock
+                  for m in recorded[topic]]
+        ns = np.array([s.sec * 1_000_000_000 + s.nanosec for s in stamps])
+        assert len(ns) == TICKS, topic
+        np.testing.assert_array_equal(ns, np.arange(TICKS) * 1_000_000, err_msg=topic)
+        log = np.array([m.log_time_ns for m in recorded[topic]])
+        assert np.all(np.diff(log) > 0), topic
+    assert len(recorded["/footstep"]) >= 8
+    states = [{kv.key: kv.value for kv in m.ros_msg.status[0].values}["state"]
+              for m in recorded["/biped/status"]]
+    assert states[-1] == "finished" and set(states) <= {"running", "finished"}
+
+
+def test_the_dds_run_is_the_in_process_closed_loop(dds_run, in_process):
+    recorded = messages(dds_run.bag, ["/joint_states", "/odom"])
+    dds = np.array([m.ros_msg.position for m in recorded["/joint_states"]])
+    local = np.array(in_process.series["joint_positions"])
+    assert dds.shape == local.shape == (TICKS, 11)
+    assert np.abs(dds - local).max() < 1e-9
+    base = np.array([[m.ros_msg.pose.pose.position.x, m.ros_msg.pose.pose.position.y,
+                      m.ros_msg.pose.pose.position.z] for m in recorded["/odom"]])
+    assert np.abs(base - np.array(in_process.series["base_position"])).max() < 1e-9
+
+
+def test_the_summary_comes_from_the_record(dds_run, scenario, in_process):
+    summary = summarize(dds_run, scenario)
+    assert summary["completed"] and summary["steps"] == len(in_process.steps)
+    assert summary["final_speed"] == pytest.approx(in_process.steps[-1].speed, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_path,
+                                                                 dds_run):
+    burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        loaded = run_scenario(scenario, tmp_path, duration=DURATION, domain_id=domain(1))
+    finally:
+        burner.kill()
+        burner.wait()
+    assert loaded.plant_code == 0
+    a = messages(dds_run.bag, ["/joint_states"])["/joint_states"]
+    b = messages(loaded.bag, ["/joint_states"])["/joint_states"]
+    assert len(a) == len(b) == TICKS
+    assert max(np.abs(np.array(x.ros_msg.position) - np.array(y.ros_msg.position)).max()
+               for x, y in zip(a, b)) < 1e-9
+
+
+def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(scenario,
+                                                                               tmp_path):
+    def kill_controller_later(processes):
+        def kill():
+            # Wait for the run to be under way (the handshake can take a few seconds).
+            log = tmp_path / "logs" / "biped_sim.log"
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+                time.sleep(0.1)
+            processes["biped_controller"].send_signal(signal.SIGKILL)
+            killed.append(time.monotonic())
+        threading.Thread(target=kill, daemon=True).start()
+
+    killed = []
+    result = run_scenario(scenario, tmp_path, duration=30.0, domain_id=domain(2),
+                          on_start=kill_controller_later)
+    ended = time.monotonic()
+    assert result.plant_code == 3
+    assert killed and ended - killed[0] < 15.0
+    log = (tmp_path / "logs" / "biped_sim.log").read_text()
+    assert "no reply from biped_controller" in log
+    recorded = messages(result.bag)
+    status = recorded["/biped/status"][-1].ros_msg.status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert values["state"] == "aborted" and "biped_controller" in status.message
+    assert len(recorded["/joint_states"]) >= 1000
+
+
+def test_play_delivers_every_recorded_message_in_order(dds_run):
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    recorded = [m.ros_msg.position for m in messages(dds_run.bag, ["/joint_states"])
+                ["/joint_states"]][:2000]
+    domain_id = domain(3)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(domain_id))
+    os.environ.update({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                       "ROS_DOMAIN_ID": str(domain_id)})
+    rclpy.init()
+    node = rclpy.create_node("play_listener")
+    received = []
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(JointState, "/joint_states",
+                             lambda m: received.append(list(m.position)), qos)
+    player = subprocess.Popen(
+        [sys.executable, "-m", "biped_bringup.cli", "play", str(dds_run.bag), "--rate", "4",
+         "--topics", "/joint_states", "--wait-subscribers", "20"], env=env,
+        stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(received) < TICKS:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            if player.poll() is not None and len(received) >= TICKS:
+                break
+        player.wait(timeout=30)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert player.returncode == 0, player.stderr.read()
+    assert len(received) == TICKS
+    np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
