@@ -1,5 +1,6 @@
-"""The shipped gait is what its recipe produces, and the main job walks it."""
+"""The shipped gait is what its recipe produces, and the main job walks it over DDS."""
 import json
+import os
 import subprocess
 import sys
 
@@ -21,16 +22,15 @@ def test_recipe_regenerates_the_shipped_gait():
     np.testing.assert_allclose(regenerated.start["dq"], shipped.start["dq"], atol=1e-9)
 
 
-def test_main_job_writes_its_summary_steps_and_figures(tmp_path):
+def test_main_job_runs_the_nodes_and_writes_its_record_and_summary(tmp_path):
     out = tmp_path / "run"
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "run", "--out", str(out),
-                           "--duration", "2.0"], capture_output=True, text=True, timeout=300)
+                           "--duration", "2.0"], capture_output=True, text=True, timeout=300,
+                          env=env)
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["completed"] and summary["steps"] >= 3
-    steps = [json.loads(line) for line in (out / "steps.jsonl").read_text().splitlines()]
-    assert len(steps) == summary["steps"]
-    assert {"step", "duration", "step_length", "step_width", "heading", "speed",
-            "failure"} <= set(steps[0])
-    for name in ("footsteps.png", "theta.png"):
-        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert summary["final_speed"] == pytest.approx(0.577, abs=0.01)
+    assert (out / "run" / "metadata.yaml").exists() and list((out / "run").glob("*.mcap"))
+    assert "t =   1.00 s" in done.stderr   # progress while it runs

@@ -9,6 +9,7 @@ ignored. The probe (stamp -1 s) is answered once the leader's probe wrench has a
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -82,6 +83,7 @@ class ControllerNode(Node):
         self.law = HZDController(self.biped, self.gait, Gains(**gains))
         self.data = {side: self.biped[side].model.createData() for side in ("left", "right")}
         self.pending = {}
+        self.ticks, self.compute_time = 0, 0.0
         self.answered_ns, self.answer = None, None
         self.finished = False
         self.publisher = self.create_publisher(JointState, "/joint_commands", QOS)
@@ -113,6 +115,7 @@ class ControllerNode(Node):
                 del self.pending[old]
 
     def _answer(self, ns: int, messages: dict):
+        started = time.perf_counter()
         reply = JointState()
         reply.header.stamp = messages["/joint_states"].header.stamp
         reply.name = list(PHYSICAL_JOINTS)
@@ -125,6 +128,9 @@ class ControllerNode(Node):
             reply.effort = command.joint_torques.tolist()
         self.answered_ns, self.answer = ns, reply
         self.publisher.publish(reply)
+        if ns >= 0:
+            self.ticks += 1
+            self.compute_time += time.perf_counter() - started
 
 
 def spin(node) -> int:
@@ -134,6 +140,9 @@ def spin(node) -> int:
     try:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
+        if node.ticks:
+            node.get_logger().info(f"timing: {node.ticks} ticks, compute "
+                                   f"{1e6 * node.compute_time / node.ticks:.0f} us per tick")
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130

@@ -25,6 +25,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -132,9 +133,11 @@ class PlantNode(Node):
 
     # -- publishing ------------------------------------------------------------------------
     def _publish(self, topic: str, message, ns: int):
-        self.pub[topic].publish(message)
+        # Serialize once: the same CDR bytes go on the wire and into the record.
+        data = serialize_message(message)
+        self.pub[topic].publish(data)
         if self.recorder is not None and ns >= 0:
-            self.recorder.write(topic, message, ns)
+            self.recorder.write_serialized(topic, data, ns)
 
     def sensor_messages(self, sensors, ns: int) -> dict:
         header_stamp = stamp(ns)
@@ -218,9 +221,11 @@ class PlantNode(Node):
         self.get_logger().info("handshake done: controller and leader answer")
         ticks = round(self.duration / self.period)
         last_status_steps = -1
+        self.compute_time, self.wall_start = 0.0, time.perf_counter()
         for k in range(ticks):
             ns = tick_ns(k, self.period_ns)
             self.current_ns = ns
+            started = time.perf_counter()
             sensors = measure(self.biped, self.data, self.state, ground)
             messages = self.sensor_messages(sensors, ns)
             for topic, message in messages.items():
@@ -228,6 +233,7 @@ class PlantNode(Node):
             if self.state.steps != last_status_steps or k % 100 == 0:
                 self.status(ns, "running")
                 last_status_steps = self.state.steps
+            self.compute_time += time.perf_counter() - started
             missing = self._wait(executor, ns, self.reply_timeout)
             retries = 0
             while missing and retries < self.max_retries:
@@ -242,6 +248,7 @@ class PlantNode(Node):
                 self.get_logger().error(text)
                 self.status(ns, "aborted", "peer_silent", text)
                 return 3
+            started = time.perf_counter()
             command, wrench = self.commands.pop(ns), self.wrenches.pop(ns)
             for old in [n for n in self.commands if n < ns] + [n for n in self.wrenches if n < ns]:
                 self.commands.pop(old, None)
@@ -272,6 +279,7 @@ class PlantNode(Node):
                 self._publish("/footstep", pose, ns + self.period_ns)
             self.state = result.state
             ground = result.ground_reaction
+            self.compute_time += time.perf_counter() - started
             if (k + 1) % round(1.0 / self.period) == 0:
                 self.get_logger().info(
                     f"t = {self.state.t:6.2f} s  steps = {self.state.steps:3d}  "
@@ -283,7 +291,11 @@ class PlantNode(Node):
                             str(result.failure))
                 return 2
         self.status(tick_ns(ticks, self.period_ns), "finished")
+        wall = time.perf_counter() - self.wall_start
         self.get_logger().info(f"finished: {self.state.steps} steps in {self.duration} s")
+        self.get_logger().info(f"timing: {ticks} ticks, {1e6 * wall / ticks:.0f} us wall per "
+                               f"tick, compute {1e6 * self.compute_time / ticks:.0f} us per "
+                               "tick")
         return 0
 
 

@@ -44,9 +44,11 @@ class Recorder:
         self._open = True
 
     def write(self, topic: str, message, time_ns: int) -> None:
+        self.write_serialized(topic, serialize_message(message), time_ns)
+
+    def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
         if self._open:
-            self._writer.write(self._connections[topic], int(time_ns),
-                               serialize_message(message))
+            self._writer.write(self._connections[topic], int(time_ns), data)
             self.counts[topic] += 1
 
     def close(self) -> None:

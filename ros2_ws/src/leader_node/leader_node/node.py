@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -55,6 +56,7 @@ class LeaderNode(Node):
                              LeaderImpedance(stiffness, damping))
         self.answered_ns, self.answer = None, None
         self.finished = False
+        self.ticks, self.compute_time = 0, 0.0
         self.wrench_publisher = self.create_publisher(WrenchStamped, "/leader/wrench", QOS)
         self.pose_publisher = self.create_publisher(PoseStamped, "/leader/intended_pose", QOS)
         self.create_subscription(Odometry, "/hand/odom", self._on_hand, QOS)
@@ -67,6 +69,7 @@ class LeaderNode(Node):
                 self.finished = True
 
     def _on_hand(self, message: Odometry):
+        started = time.perf_counter()
         ns = stamp_ns(message.header.stamp)
         if ns == self.answered_ns:
             for publisher, reply in zip((self.wrench_publisher, self.pose_publisher),
@@ -98,6 +101,8 @@ class LeaderNode(Node):
         self.wrench_publisher.publish(wrench)
         if ns != PROBE_NS:
             self.pose_publisher.publish(pose)
+            self.ticks += 1
+            self.compute_time += time.perf_counter() - started
 
 
 def main(args=None) -> int:
@@ -109,6 +114,9 @@ def main(args=None) -> int:
     try:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
+        if node.ticks:
+            node.get_logger().info(f"timing: {node.ticks} ticks, compute "
+                                   f"{1e6 * node.compute_time / node.ticks:.0f} us per tick")
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
