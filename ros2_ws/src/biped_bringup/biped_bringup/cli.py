@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,15 @@ def run(args) -> int:
     from biped_bringup.summary import summarize
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
-    out = Path(args.out)
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = Path("runs") / time.strftime("%Y%m%d-%H%M%S")
+        latest = Path("runs") / "latest"
+        out.mkdir(parents=True, exist_ok=True)
+        if latest.is_symlink() or not latest.exists():
+            latest.unlink(missing_ok=True)
+            latest.symlink_to(out.name)
     duration = args.duration or scenario.duration
     print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
           f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 processes "
@@ -94,7 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser = commands.add_parser(
         "run", help="run a scenario: plant, controller and leader over DDS, recorded")
     run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: straight)")
-    run_parser.add_argument("--out", default="runs/latest", help="output directory (new)")
+    run_parser.add_argument("--out", help="output directory (default: runs/<date-time>, "
+                            "linked from runs/latest)")
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
                             "scenario's)")
     run_parser.set_defaults(handler=run)
