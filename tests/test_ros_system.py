@@ -179,3 +179,20 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
     assert player.returncode == 0, player.stderr.read()
     assert len(received) == TICKS
     np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
+
+
+def test_sigterm_to_the_plant_finalizes_the_record(scenario, tmp_path):
+    def terminate_plant_later(processes):
+        def terminate():
+            log = tmp_path / "logs" / "biped_sim.log"
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+                time.sleep(0.1)
+            processes["biped_sim"].send_signal(signal.SIGTERM)
+        threading.Thread(target=terminate, daemon=True).start()
+
+    result = run_scenario(scenario, tmp_path, duration=30.0, domain_id=domain(4),
+                          on_start=terminate_plant_later)
+    assert result.plant_code == 130
+    recorded = messages(result.bag, ["/joint_states"])
+    assert len(recorded["/joint_states"]) >= 1000

@@ -21,7 +21,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -68,18 +68,22 @@ class PlantNode(Node):
         super().__init__("biped_sim")
         declare = self.declare_parameter
         self.period = declare("control_period", 0.001, ParameterDescriptor(
-            description="control period [s]", read_only=True)).value
+            description="control period [s]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-5, to_value=0.1)])).value
         self.duration = declare("duration", 10.0, ParameterDescriptor(
-            description="sim time to run [s]")).value
+            description="sim time to run [s]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e5)])).value
         robot = declare("robot", "", ParameterDescriptor(
             description="robot parameter YAML ('' = the shipped one)", read_only=True)).value
         start = declare("start_state", "", ParameterDescriptor(
             description="YAML with a 'start' block (a gait file); '' = the shipped gait",
             read_only=True)).value
         self.reply_timeout = declare("reply_timeout", 0.25, ParameterDescriptor(
-            description="wait for a reply before re-requesting it [s]")).value
+            description="wait for a reply before re-requesting it [s]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=60.0)])).value
         self.max_retries = declare("max_retries", 8, ParameterDescriptor(
-            description="re-requests before the run aborts")).value
+            description="re-requests before the run aborts", read_only=True,
+            integer_range=[IntegerRange(from_value=0, to_value=1000)])).value
         self.handshake_timeout = declare("handshake_timeout", 60.0, ParameterDescriptor(
             description="wait for both peers before tick 0 [s]")).value
         output = declare("output", "", ParameterDescriptor(

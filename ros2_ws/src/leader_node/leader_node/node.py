@@ -15,7 +15,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -43,9 +43,11 @@ class LeaderNode(Node):
         super().__init__("leader")
         declare = self.declare_parameter
         stiffness = declare("stiffness", 10.0, ParameterDescriptor(
-            description="K_L [N/m]", read_only=True)).value
+            description="K_L [N/m]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e4)])).value
         damping = declare("damping", 2.0, ParameterDescriptor(
-            description="N_L [N s/m]", read_only=True)).value
+            description="N_L [N s/m]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e4)])).value
         waypoints = declare("waypoints", [0.0, 0.0, 100.0, 0.0], ParameterDescriptor(
             description="path x0, y0, x1, y1, ... [m] in odom; shifted to start at the hand",
             read_only=True)).value

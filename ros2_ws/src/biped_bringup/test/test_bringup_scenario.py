@@ -1,0 +1,49 @@
+"""Scenario files: the shipped one loads; a malformed one is refused naming the field."""
+import copy
+
+import pytest
+import yaml
+
+from biped_bringup.scenario import ScenarioError, load_scenario, scenario_from_dict
+from biped_description.resources import share_path
+
+
+@pytest.fixture(scope="module")
+def good():
+    return yaml.safe_load(share_path("biped_bringup", "config/scenarios/straight.yaml")
+                          .read_text())
+
+
+def test_the_shipped_scenario_loads():
+    scenario = load_scenario()
+    assert scenario.name == "straight" and scenario.duration == 10.0
+    assert scenario.stiffness == 10.0 and scenario.damping == 2.0
+
+
+def broken(good, path, value):
+    data = copy.deepcopy(good)
+    section = data
+    for key in path[:-1]:
+        section = section[key]
+    if value is KeyError:
+        del section[path[-1]]
+    else:
+        section[path[-1]] = value
+    return data
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (("duration",), KeyError, "duration: missing"),
+    (("duration",), "ten", "duration: expected a finite number"),
+    (("duration",), -1.0, "duration: must be greater than 0"),
+    (("leader", "stiffness"), -5.0, "leader.stiffness: must be at least 0"),
+    (("leader", "path", "waypoints"), [], "leader.path.waypoints: expected a list"),
+    (("leader", "speed"), [[0, 0.5], [0, 0.6]], r"leader.speed\[1\]: times must increase"),
+    (("leader", "speed"), [[1, 0.5]], r"leader.speed\[0\]: the profile must start"),
+    (("leader", "colour"), "red", "leader: unknown field"),
+    (("wind",), 3, "unknown field"),
+    (("gait",), "no/such/gait.yaml", "gait: .* does not exist"),
+])
+def test_malformed_scenarios_are_refused_naming_the_field(good, path, value, message):
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_dict(broken(good, path, value))
