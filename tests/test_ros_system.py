@@ -196,3 +196,11 @@ def test_sigterm_to_the_plant_finalizes_the_record(scenario, tmp_path):
     assert result.plant_code == 130
     recorded = messages(result.bag, ["/joint_states"])
     assert len(recorded["/joint_states"]) >= 1000
+
+
+def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
+    done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "plot", str(dds_run.bag),
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    for name in ("workspace", "force", "speed", "theta", "heading"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

@@ -40,11 +40,22 @@ def run(args) -> int:
     result = run_scenario(scenario, out, duration=args.duration, progress=True)
     summary = summarize(result, scenario)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    from biped_bringup.plots import make_figures
+    figures = make_figures(result.bag, out)
+    print(f"biped run: figures {', '.join(f.name for f in figures)}", file=sys.stderr)
     print(f"biped run: {summary['outcome']}; {summary['steps']} steps, "
           f"{summary['sim_time']:.2f} s sim in {summary['wall_time']:.1f} s wall "
           f"(real-time factor {summary['real_time_factor']:.2f}); wrote {out}",
           file=sys.stderr)
     return 0 if summary["completed"] else 1
+
+
+def plot(args) -> int:
+    from biped_bringup.plots import make_figures
+
+    figures = make_figures(args.run, args.out)
+    print(f"biped plot: wrote {', '.join(str(f) for f in figures)}", file=sys.stderr)
+    return 0
 
 
 def play_run(args) -> int:
@@ -108,6 +119,11 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
                             "scenario's)")
     run_parser.set_defaults(handler=run)
+
+    plot_parser = commands.add_parser("plot", help="make a run's figures from its recording")
+    plot_parser.add_argument("run", help="run directory or .mcap file")
+    plot_parser.add_argument("--out", help="where to write them (default: the run directory)")
+    plot_parser.set_defaults(handler=plot)
 
     play_parser = commands.add_parser("play", help="replay a recorded run on its topics")
     play_parser.add_argument("run", help="run directory or .mcap file")

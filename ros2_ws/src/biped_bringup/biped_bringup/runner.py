@@ -48,11 +48,13 @@ def localhost_environment(domain_id: int) -> dict:
 
 
 def node_parameters(scenario: Scenario, bag: Path, duration: float | None) -> dict:
+    """Each node's parameters for a scenario (the plant embeds the scenario's file)."""
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
     return {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
-                      "start_state": scenario.gait, "output": str(bag)},
+                      "start_state": scenario.gait, "output": str(bag),
+                      "scenario_file": scenario.source},
         "biped_controller": {"gait": scenario.gait},
         "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping,
                    "waypoints": flat(scenario.waypoints), "speed_profile": flat(scenario.speed)},

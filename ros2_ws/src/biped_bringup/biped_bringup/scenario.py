@@ -21,7 +21,8 @@ class ScenarioError(ValueError):
 class Scenario:
     """name; gait: a gait file path; duration [s]; control_rate [Hz]; stiffness [N/m] and
     damping [N s/m] of the leader; waypoints [[x, y], ...] [m]; speed [[t, v], ...]
-    [s, m/s]; obstacles: list of {circle: {center, radius}} or {box: {center, size, yaw}}."""
+    [s, m/s]; obstacles: list of {circle: {center, radius}} or {box: {center, size, yaw}};
+    source: the file it was read from."""
 
     name: str
     gait: str
@@ -32,6 +33,7 @@ class Scenario:
     waypoints: list
     speed: list
     obstacles: list
+    source: str = ""
 
 
 def _number(section: dict, key: str, where: str, minimum: float | None = None,
@@ -121,6 +123,7 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
     except (OSError, yaml.YAMLError) as err:
         raise ScenarioError(f"{path}: cannot read ({err})") from err
     try:
-        return scenario_from_dict(data, Path(path).parent)
+        scenario = scenario_from_dict(data, Path(path).parent)
     except ScenarioError as err:
         raise ScenarioError(f"{path}: {err}") from err
+    return Scenario(**{**scenario.__dict__, "source": str(Path(path).resolve())})

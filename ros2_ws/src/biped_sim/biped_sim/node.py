@@ -89,6 +89,9 @@ class PlantNode(Node):
         output = declare("output", "", ParameterDescriptor(
             description="rosbag2 directory to record to ('' = no recording)",
             read_only=True)).value
+        scenario = declare("scenario_file", "", ParameterDescriptor(
+            description="scenario YAML to embed in the recording ('' = none)",
+            read_only=True)).value
         if not (self.period > 0 and self.duration > 0):
             raise ValueError("control_period and duration must be positive")
         self.period_ns = round(self.period * 1e9)
@@ -117,7 +120,8 @@ class PlantNode(Node):
         self.create_subscription(WrenchStamped, "/leader/wrench", self._on_wrench, QOS)
         self.create_subscription(PoseStamped, "/leader/intended_pose", self._on_intended, QOS)
         from biped_sim.recorder import Recorder
-        self.recorder = Recorder(output) if output else None
+        embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
+        self.recorder = Recorder(output, embed) if output else None
 
     # -- replies ---------------------------------------------------------------------------
     def _on_command(self, message: JointState):

@@ -32,10 +32,14 @@ TOPICS = {
 class Recorder:
     """A rosbag2 (MCAP storage) directory at ``path``, which must not exist yet."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, embed: dict | None = None):
+        """``embed``: name -> file whose text goes into the bag's custom data (the scenario
+        and the gait), so the recording alone describes the run."""
         self.path = Path(path)
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        for name, file in (embed or {}).items():
+            self._writer.set_custom_data(name, Path(file).read_text())
         self._writer.open()
         self._connections = {topic: self._writer.add_connection(topic, kind,
                                                                 typestore=typestore)

@@ -1,0 +1,229 @@
+"""The figures of a run (paper Fig. 2), made from its recording alone.
+
+(a) ``workspace.png``: obstacles, the leader's intended path, the hip's path, footsteps;
+(b) ``force.png``: F_x and F_y of the hand force against time;
+(c) ``speed.png``: the leader's and the biped's average speed per step;
+(d) ``theta.png``: theta against dtheta/dt;
+(e) ``heading.png``: q1 against dq1/dt.
+In (d) and (e) the unforced cycle of the run's gait is black, the run's last two steps red
+and the steps before grey. The scenario and the gait are read from the recording's custom
+data; the chart state from the sensors, as the controller rebuilds it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+from mcap_ros2.decoder import DecoderFactory  # noqa: E402
+
+from biped_bringup.play import bag_file  # noqa: E402
+from biped_controller.core.gait import gait_from_dict  # noqa: E402
+from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
+from biped_description.kinematics import theta, theta_rate  # noqa: E402
+from biped_description.model import load_biped  # noqa: E402
+from biped_description.sensors import Sensors  # noqa: E402
+
+FINAL_STEPS = 2
+
+
+@dataclass
+class Recording:
+    """Per-tick arrays (t [s]; q, dq in the stance chart; stance +1 left / -1 right; base
+    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    stance: np.ndarray
+    base: np.ndarray
+    force: np.ndarray
+    intended: np.ndarray
+    footsteps: np.ndarray
+    scenario: dict
+    gait: dict
+
+
+def _vector(v):
+    return np.array([v.x, v.y, v.z])
+
+
+def read_recording(run) -> Recording:
+    path = bag_file(run)
+    ticks, feet, embedded = {}, [], {}
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for record in reader.iter_metadata():
+            if record.name == "rosbag2":
+                info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
+                embedded = info.get("custom_data") or {}
+        for _, channel, message, msg in reader.iter_decoded_messages(topics=[
+                "/joint_states", "/odom", "/l_sole/wrench", "/r_sole/wrench", "/leader/wrench",
+                "/leader/intended_pose", "/footstep"]):
+            if channel.topic == "/footstep":
+                p = msg.pose.position
+                feet.append((message.log_time * 1e-9, p.x, p.y))
+            else:
+                ticks.setdefault(message.log_time, {})[channel.topic] = msg
+    biped = load_biped()
+    data = {side: biped[side].model.createData() for side in ("left", "right")}
+    rows = []
+    for ns in sorted(ticks):
+        box = ticks[ns]
+        if len(box) < 6:
+            continue
+        joints, odom = box["/joint_states"], box["/odom"]
+        pose, twist = odom.pose.pose, odom.twist.twist
+        sensors = Sensors(
+            t=ns * 1e-9, joint_positions=np.array(joints.position),
+            joint_velocities=np.array(joints.velocity), base_position=_vector(pose.position),
+            base_orientation=np.array([pose.orientation.x, pose.orientation.y,
+                                       pose.orientation.z, pose.orientation.w]),
+            base_linear_velocity=_vector(twist.linear),
+            base_angular_velocity=_vector(twist.angular), hand_position=np.zeros(3),
+            hand_orientation=np.array([0, 0, 0, 1.0]), hand_linear_velocity=np.zeros(3),
+            hand_angular_velocity=np.zeros(3),
+            left_sole_force=_vector(box["/l_sole/wrench"].wrench.force),
+            right_sole_force=_vector(box["/r_sole/wrench"].wrench.force))
+        side, q, dq, _ = state_from_sensors(biped, data, sensors)
+        p_intended = box["/leader/intended_pose"].pose.position
+        rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,
+                     sensors.base_position[:2], _vector(box["/leader/wrench"].wrench.force),
+                     np.array([p_intended.x, p_intended.y])))
+    if not rows:
+        raise ValueError(f"{path}: no complete tick recorded")
+    t, q, dq, stance, base, force, intended = (np.array(col) for col in zip(*rows))
+    return Recording(t, q, dq, stance, base, force, intended,
+                     np.array(feet) if feet else np.zeros((0, 3)),
+                     yaml.safe_load(embedded.get("scenario", "")) or {},
+                     yaml.safe_load(embedded.get("gait", "")) or {})
+
+
+def _steps(recording: Recording) -> list:
+    """Index ranges [start, end) of each completed step (by stance changes); the step the
+    run ended in is left out."""
+    changes = np.flatnonzero(np.diff(recording.stance) != 0) + 1
+    edges = np.r_[0, changes]
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b - a > 1]
+
+
+def _unforced_cycle(gait_data: dict):
+    """theta, dtheta, q1, dq1 over the last two steps of a 6-step unforced walk."""
+    from biped_gait.closed_loop import walk
+
+    gait = gait_from_dict(gait_data)
+    result = walk(load_biped(), gait, 6, record=True)
+    s = result.series
+    keep = s["t"] >= result.steps[-2].start if len(result.steps) >= 2 else slice(None)
+    q, dq = s["q"][keep], s["dq"][keep]
+    return (np.array([theta(x) for x in q]), np.array([theta_rate(x) for x in dq]),
+            q[:, 0], dq[:, 0], s["stance"][keep])
+
+
+def _phase_plot(ax, x, y, stance, **style):
+    jumps = np.flatnonzero(np.diff(stance) != 0) + 1
+    ax.plot(np.insert(x, jumps, np.nan), np.insert(y, jumps, np.nan), **style)
+
+
+def make_figures(run, out: Path | None = None) -> list:
+    """Write the five figures next to the recording (or into ``out``); return their paths."""
+    recording = read_recording(run)
+    run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
+    out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    steps = _steps(recording)
+    final = steps[-FINAL_STEPS][0] if len(steps) > FINAL_STEPS else 0
+    last = steps[-1][1] if steps else len(recording.t)
+    paths = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        paths.append(out / name)
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+
+    # (a) workspace
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for obstacle in recording.scenario.get("obstacles", []) or []:
+        if "circle" in obstacle:
+            c = obstacle["circle"]
+            ax.add_patch(Circle(c["center"], c["radius"], color="0.6"))
+        elif "box" in obstacle:
+            b = obstacle["box"]
+            (cx, cy), (sx, sy), yaw = b["center"], b["size"], b.get("yaw", 0.0)
+            corner = np.array([cx, cy]) - np.array([[np.cos(yaw), -np.sin(yaw)],
+                                                    [np.sin(yaw), np.cos(yaw)]]) @ [sx / 2,
+                                                                                    sy / 2]
+            ax.add_patch(Rectangle(corner, sx, sy, angle=np.degrees(yaw), color="0.6"))
+    ax.plot(recording.intended[:, 0], recording.intended[:, 1], "r-", lw=1.2,
+            label="leader's intended path")
+    ax.plot(recording.base[:, 0], recording.base[:, 1], "b-", lw=1.0, label="biped hip")
+    if len(recording.footsteps):
+        ax.plot(recording.footsteps[:, 1], recording.footsteps[:, 2], "k.", ms=4,
+                label="footsteps")
+    ax.set_xlabel("x [m] (odom)")
+    ax.set_ylabel("y [m] (odom)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+    ax.set_title("(a) workspace")
+    save(fig, "workspace.png")
+
+    # (b) force
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(recording.t, recording.force[:, 0], "b-", lw=0.9, label="F_x")
+    ax.plot(recording.t, recording.force[:, 1], "r--", lw=0.9, label="F_y")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("hand force [N] (odom)")
+    ax.legend(loc="best")
+    ax.set_title("(b) interaction force")
+    save(fig, "force.png")
+
+    # (c) average speed per step
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    mids, leader, biped = [], [], []
+    for a, b in steps:
+        duration = recording.t[b - 1] - recording.t[a]
+        if duration <= 0:
+            continue
+        mids.append(0.5 * (recording.t[a] + recording.t[b - 1]))
+        leader.append(np.linalg.norm(recording.intended[b - 1] - recording.intended[a])
+                      / duration)
+        biped.append(np.linalg.norm(recording.base[b - 1] - recording.base[a]) / duration)
+    ax.plot(mids, leader, "r-o", ms=3, label="leader (intended)")
+    ax.plot(mids, biped, "b-o", ms=3, label="biped")
+    ax.set_xlabel("t [s] (middle of the step)")
+    ax.set_ylabel("average speed per step [m/s]")
+    ax.legend(loc="best")
+    ax.set_title("(c) speeds")
+    save(fig, "speed.png")
+
+    # (d), (e) phase portraits
+    thetas = np.array([theta(x) for x in recording.q])
+    rates = np.array([theta_rate(x) for x in recording.dq])
+    cycle = _unforced_cycle(recording.gait) if recording.gait else None
+    for name, title, x, y, labels, index in (
+            ("theta.png", "(d) stance leg angle", thetas, rates,
+             ("theta [rad]", "dtheta/dt [rad/s]"), (0, 1)),
+            ("heading.png", "(e) heading", recording.q[:, 0], recording.dq[:, 0],
+             ("q1 [rad]", "dq1/dt [rad/s]"), (2, 3))):
+        fig, ax = plt.subplots(figsize=(5.5, 4.5))
+        _phase_plot(ax, x[:final + 1], y[:final + 1], recording.stance[:final + 1],
+                    color="0.65", lw=0.7, label="transition")
+        _phase_plot(ax, x[final:last], y[final:last], recording.stance[final:last], color="r",
+                    lw=1.0, label=f"final (last {FINAL_STEPS} complete steps)")
+        if cycle is not None:
+            _phase_plot(ax, cycle[index[0]], cycle[index[1]], cycle[4], color="k", lw=1.0,
+                        label="unforced cycle")
+        ax.set_xlabel(labels[0])
+        ax.set_ylabel(labels[1])
+        ax.legend(loc="best")
+        ax.set_title(title)
+        save(fig, name)
+    return paths
