@@ -108,6 +108,39 @@ def gait_design(args) -> int:
     return 0
 
 
+def gait_verify(args) -> int:
+    from biped_controller.gait_file import load_gait
+    from biped_gait.gaits import default_gait_path
+    from biped_gait.poincare import verify
+
+    biped = load_biped(args.robot)
+    gait = load_gait(args.file or default_gait_path())
+    say = (lambda text: print(text, file=sys.stderr))
+    say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton, about two "
+        "minutes)")
+    report = verify(biped, gait, progress=say)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"gait {report['gait']}")
+    print(f"  fixed-point residual |P(x*) - x*| (yaw excluded)  {report['residual']:.2e}")
+    print(f"  yaw-neutral step multiplier   {report['yaw_neutral_multiplier']:+.6f}")
+    print(f"  largest other |multiplier|    {report['largest_multiplier']:.4f} per step"
+          f" ({report['largest_multiplier'] ** 2:.4f} per stride)")
+    print("  all other step multipliers    "
+          + ", ".join(f"{complex(*v):.4f}" for v in report["step_multipliers"][:8]) + ", ...")
+    print(f"  speed {report['speed']:.4f} m/s, step {report['step_length']:.4f} m long and "
+          f"{report['step_width']:.4f} m wide (along and across the line of travel), "
+          f"{report['step_period']:.4f} s")
+    print(f"  heading sensitivity |dP^q1/dF_ex|  {report['heading_sensitivity']:.3e} rad/N")
+    margins = report["margins"]
+    print(f"  margins: torque {margins['torque']:.1f} N m, friction {margins['friction']:.1f}"
+          f" N, normal force {margins['normal_force']:.1f} N, impulse {margins['impulse']:.2f}"
+          f" N s, -dtheta/dt {margins['theta_rate']:.3f} rad/s, mid-step clearance "
+          f"{margins['clearance']:.3f} m, condition number up to {margins['condition']:.1f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="biped", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -157,6 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
     design_parser.add_argument("--out", required=True, help="gait file to write")
     design_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     design_parser.set_defaults(handler=gait_design)
+    verify_parser = gait_commands.add_parser(
+        "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
+    verify_parser.add_argument("file", nargs="?", help="gait file (default: the shipped gait)")
+    verify_parser.add_argument("--json", action="store_true", help="one JSON object")
+    verify_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
+    verify_parser.set_defaults(handler=gait_verify)
     return parser
 
 
