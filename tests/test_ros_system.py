@@ -72,7 +72,7 @@ def test_the_record_is_complete_and_decodes_with_an_independent_reader(dds_run):
         stamps = [m.ros_msg.header.stamp if topic != "/clock" else m.ros_msg.clock
                   for m in recorded[topic]]
         ns = np.array([s.sec * 1_000_000_000 + s.nanosec for s in stamps])
-        assert len(ns) == TICKS, topic
+        assert len(ns) == TICKS, f"{topic}: {len(ns)} messages"
         np.testing.assert_array_equal(ns, np.arange(TICKS) * 1_000_000, err_msg=topic)
         log = np.array([m.log_time_ns for m in recorded[topic]])
         assert np.all(np.diff(log) > 0), topic

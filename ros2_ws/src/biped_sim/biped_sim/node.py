@@ -114,7 +114,7 @@ class PlantNode(Node):
             "/footstep": pub(PoseStamped, "/footstep", QOS),
             "/biped/status": pub(DiagnosticArray, "/biped/status", QOS),
         }
-        self.commands, self.wrenches = {}, {}
+        self.commands, self.wrenches, self.intended = {}, {}, {}
         self.current_ns = PROBE_NS
         self.create_subscription(JointState, "/joint_commands", self._on_command, QOS)
         self.create_subscription(WrenchStamped, "/leader/wrench", self._on_wrench, QOS)
@@ -136,8 +136,8 @@ class PlantNode(Node):
 
     def _on_intended(self, message: PoseStamped):
         ns = stamp_ns(message.header.stamp)
-        if ns >= 0 and self.recorder is not None:
-            self.recorder.write("/leader/intended_pose", message, ns)
+        if ns >= self.current_ns and ns not in self.intended:
+            self.intended[ns] = message
 
     # -- publishing ------------------------------------------------------------------------
     def _publish(self, topic: str, message, ns: int):
@@ -197,10 +197,13 @@ class PlantNode(Node):
 
     # -- the lock-step loop -------------------------------------------------------------------
     def _wait(self, executor, ns: int, timeout: float) -> list:
+        """Spin until both replies to tick ``ns`` are in; the leader's reply is its wrench
+        and (after the probe) its intended pose, which the record needs too."""
         deadline = time.monotonic() + timeout
         while True:
-            missing = [peer for peer, box in (("biped_controller", self.commands),
-                                              ("leader", self.wrenches)) if ns not in box]
+            leader_done = ns in self.wrenches and (ns < 0 or ns in self.intended)
+            missing = ([] if ns in self.commands else ["biped_controller"]) + \
+                ([] if leader_done else ["leader"])
             if not missing:
                 return []
             remaining = deadline - time.monotonic()
@@ -258,12 +261,14 @@ class PlantNode(Node):
                 return 3
             started = time.perf_counter()
             command, wrench = self.commands.pop(ns), self.wrenches.pop(ns)
-            for old in [n for n in self.commands if n < ns] + [n for n in self.wrenches if n < ns]:
-                self.commands.pop(old, None)
-                self.wrenches.pop(old, None)
+            intended = self.intended.pop(ns)
+            for box in (self.commands, self.wrenches, self.intended):
+                for old in [n for n in box if n < ns]:
+                    del box[old]
             if self.recorder is not None:
                 self.recorder.write("/joint_commands", command, ns)
                 self.recorder.write("/leader/wrench", wrench, ns)
+                self.recorder.write("/leader/intended_pose", intended, ns)
             torques = np.array(command.effort, dtype=float)
             force = wrench.wrench.force
             hand_force = np.array([force.x, force.y, force.z])
