@@ -4,6 +4,7 @@ lossless record; a clean abort when a peer dies; replay of every message in orde
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a domain id of its
 test's own.
 """
+import json
 import os
 import signal
 import subprocess
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 from mcap_ros2.reader import read_ros2_messages
 
-from biped_bringup.runner import run_scenario
+from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
 from biped_controller.gait_file import load_gait
@@ -28,10 +29,6 @@ DURATION = 5.0
 TICKS = 5000
 PER_TICK = ("/clock", "/joint_states", "/odom", "/hand/odom", "/l_sole/wrench",
             "/r_sole/wrench", "/joint_commands", "/leader/wrench", "/leader/intended_pose")
-
-
-def domain(offset: int) -> int:
-    return 40 + (os.getpid() + offset) % 50
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +48,7 @@ def in_process(scenario):
 @pytest.fixture(scope="module")
 def dds_run(scenario, tmp_path_factory):
     out = tmp_path_factory.mktemp("dds")
-    result = run_scenario(scenario, out, duration=DURATION, domain_id=domain(0))
+    result = run_scenario(scenario, out, duration=DURATION)
     assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
     return result
 
@@ -87,10 +84,11 @@ def test_the_dds_run_is_the_in_process_closed_loop(dds_run, in_process):
     dds = np.array([m.ros_msg.position for m in recorded["/joint_states"]])
     local = np.array(in_process.series["joint_positions"])
     assert dds.shape == local.shape == (TICKS, 11)
-    assert np.abs(dds - local).max() < 1e-9
+    # The same arithmetic on the same doubles: equal, not merely close.
+    np.testing.assert_array_equal(dds, local)
     base = np.array([[m.ros_msg.pose.pose.position.x, m.ros_msg.pose.pose.position.y,
                       m.ros_msg.pose.pose.position.z] for m in recorded["/odom"]])
-    assert np.abs(base - np.array(in_process.series["base_position"])).max() < 1e-9
+    np.testing.assert_array_equal(base, np.array(in_process.series["base_position"]))
 
 
 def test_the_summary_comes_from_the_record(dds_run, scenario, in_process):
@@ -104,7 +102,7 @@ def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_p
                                                                  dds_run):
     burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
-        loaded = run_scenario(scenario, tmp_path, duration=DURATION, domain_id=domain(1))
+        loaded = run_scenario(scenario, tmp_path, duration=DURATION)
     finally:
         burner.kill()
         burner.wait()
@@ -112,8 +110,8 @@ def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_p
     a = messages(dds_run.bag, ["/joint_states"])["/joint_states"]
     b = messages(loaded.bag, ["/joint_states"])["/joint_states"]
     assert len(a) == len(b) == TICKS
-    assert max(np.abs(np.array(x.ros_msg.position) - np.array(y.ros_msg.position)).max()
-               for x, y in zip(a, b)) < 1e-9
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x.ros_msg.position, y.ros_msg.position)
 
 
 def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(scenario,
@@ -130,8 +128,7 @@ def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(s
         threading.Thread(target=kill, daemon=True).start()
 
     killed = []
-    result = run_scenario(scenario, tmp_path, duration=30.0, domain_id=domain(2),
-                          on_start=kill_controller_later)
+    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=kill_controller_later)
     ended = time.monotonic()
     assert result.plant_code == 3
     assert killed and ended - killed[0] < 15.0
@@ -144,6 +141,22 @@ def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(s
     assert len(recorded["/joint_states"]) >= 1000
 
 
+def test_a_dead_leader_is_named_as_the_silent_peer(scenario, tmp_path):
+    def kill_leader_later(processes):
+        def kill():
+            log = tmp_path / "logs" / "biped_sim.log"
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+                time.sleep(0.1)
+            processes["leader"].send_signal(signal.SIGKILL)
+        threading.Thread(target=kill, daemon=True).start()
+
+    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=kill_leader_later)
+    assert result.plant_code == 3
+    status = messages(result.bag, ["/biped/status"])["/biped/status"][-1].ros_msg.status[0]
+    assert "no reply from leader " in status.message
+
+
 def test_play_delivers_every_recorded_message_in_order(dds_run):
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -151,11 +164,11 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
 
     recorded = [m.ros_msg.position for m in messages(dds_run.bag, ["/joint_states"])
                 ["/joint_states"]][:2000]
-    domain_id = domain(3)
+    reservation = DomainReservation()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=str(domain_id))
-    os.environ.update({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                       "ROS_DOMAIN_ID": str(domain_id)})
+               ROS_DOMAIN_ID=str(reservation.domain_id))
+    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")}
+    os.environ.update({k: env[k] for k in saved})
     rclpy.init()
     node = rclpy.create_node("play_listener")
     received = []
@@ -176,6 +189,12 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
     finally:
         node.destroy_node()
         rclpy.shutdown()
+        reservation.release()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
     assert player.returncode == 0, player.stderr.read()
     assert len(received) == TICKS
     np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
@@ -191,11 +210,13 @@ def test_sigterm_to_the_plant_finalizes_the_record(scenario, tmp_path):
             processes["biped_sim"].send_signal(signal.SIGTERM)
         threading.Thread(target=terminate, daemon=True).start()
 
-    result = run_scenario(scenario, tmp_path, duration=30.0, domain_id=domain(4),
-                          on_start=terminate_plant_later)
+    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=terminate_plant_later)
     assert result.plant_code == 130
-    recorded = messages(result.bag, ["/joint_states"])
+    assert (result.bag / "metadata.yaml").exists()   # what ros2 bag play reads
+    recorded = messages(result.bag, ["/joint_states", "/biped/status"])
     assert len(recorded["/joint_states"]) >= 1000
+    values = {kv.key: kv.value for kv in recorded["/biped/status"][-1].ros_msg.status[0].values}
+    assert values["state"] == "aborted" and values["failure"] == "interrupted"
 
 
 def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
@@ -204,3 +225,21 @@ def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
     assert done.returncode == 0, done.stderr
     for name in ("workspace", "force", "speed", "theta", "heading"):
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path):
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "biped_bringup.cli", "run", "--out",
+                               str(out), "--duration", "20"], stderr=subprocess.DEVNULL)
+    log = out / "logs" / "biped_sim.log"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (log.exists() and "t =   1.00 s" in
+                                               log.read_text()):
+        time.sleep(0.1)
+    runner.send_signal(signal.SIGINT)
+    assert runner.wait(timeout=60) == 1
+    assert (out / "run" / "metadata.yaml").exists()
+    recorded = messages(out / "run", ["/joint_states"])
+    assert len(recorded["/joint_states"]) >= 1000
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["outcome"] == "interrupted" and not summary["completed"]

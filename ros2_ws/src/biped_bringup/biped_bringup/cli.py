@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -24,6 +25,9 @@ def run(args) -> int:
     from biped_bringup.summary import summarize
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
+    # Ctrl-C or SIGTERM stops the nodes once and lets the plant finalize its recording.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     if args.out:
         out = Path(args.out)
     else:
@@ -60,12 +64,23 @@ def plot(args) -> int:
 
 def play_run(args) -> int:
     from biped_bringup.play import play
-    from biped_bringup.runner import localhost_environment
+    from biped_bringup.runner import DomainReservation, localhost_environment
 
-    if "ROS_DOMAIN_ID" not in os.environ or args.domain_id is not None:
-        os.environ.update(localhost_environment(args.domain_id or 0))
-    count = play(args.run, rate=args.rate, topics=args.topics,
-                 wait_subscribers=args.wait_subscribers)
+    domain_id = args.domain_id
+    if domain_id is None and os.environ.get("ROS_DOMAIN_ID", "").isdigit():
+        domain_id = int(os.environ["ROS_DOMAIN_ID"])
+    reservation = None
+    if domain_id is None:
+        reservation = DomainReservation()
+        domain_id = reservation.domain_id
+    os.environ.update(localhost_environment(domain_id))
+    print(f"biped play: on ROS_DOMAIN_ID={domain_id}, localhost only", file=sys.stderr)
+    try:
+        count = play(args.run, rate=args.rate, topics=args.topics,
+                     wait_subscribers=args.wait_subscribers)
+    finally:
+        if reservation is not None:
+            reservation.release()
     print(f"biped play: published {count} messages", file=sys.stderr)
     return 0
 
@@ -165,8 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     play_parser.add_argument("--wait-subscribers", type=float, default=2.0,
                              help="wait up to this long [s] for a subscriber per topic")
     play_parser.add_argument("--domain-id", type=int,
-                             help="ROS_DOMAIN_ID (default: the environment's, else 0); "
-                                  "discovery stays on localhost")
+                             help="ROS_DOMAIN_ID (default: the environment's, else a free "
+                                  "one); discovery stays on localhost")
     play_parser.set_defaults(handler=play_run)
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")

@@ -139,7 +139,7 @@ def make_figures(run, out: Path | None = None) -> list:
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
     out.mkdir(parents=True, exist_ok=True)
     steps = _steps(recording)
-    final = steps[-FINAL_STEPS][0] if len(steps) > FINAL_STEPS else 0
+    final = steps[-FINAL_STEPS][0] if len(steps) >= FINAL_STEPS else 0
     last = steps[-1][1] if steps else len(recording.t)
     paths = []
 

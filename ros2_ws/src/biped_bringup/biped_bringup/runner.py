@@ -6,6 +6,7 @@ storage); each process's output goes to ``logs/``.
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import random
 import signal
@@ -23,6 +24,37 @@ NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.
          ("biped_sim", "biped_sim.node"))
 #: ROS 2 domain ids valid on Linux without port clashes are 0..101; runs pick from these.
 DOMAIN_IDS = range(1, 101)
+LOCK_DIRECTORY = Path("/tmp")
+
+
+class DomainReservation:
+    """An exclusive lock on a ROS domain id for the life of a run, so that concurrent runs
+    (and tests) on one machine never share a domain and feed each other replies."""
+
+    def __init__(self, preferred: int | None = None):
+        candidates = [preferred] if preferred is not None else random.sample(
+            list(DOMAIN_IDS), len(DOMAIN_IDS))
+        for domain_id in candidates:
+            handle = open(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock", "w")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain_id, self._handle = domain_id, handle
+            return
+        raise RuntimeError(f"no free ROS domain id among {candidates[:5]}...")
+
+    def release(self) -> None:
+        if self._handle is not None:
+            self._handle.close()
+            self._handle = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
 
 
 @dataclass
@@ -61,6 +93,19 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None) -> di
     }
 
 
+def _wait(process, timeout: float) -> None:
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
+def plant_started(logs: Path) -> bool:
+    """The plant got past the handshake (then it notices a silent peer itself)."""
+    return "handshake done" in (logs / "biped_sim.log").read_text(errors="replace")
+
+
 def _echo_new_lines(path: Path, shown: int) -> int:
     lines = path.read_text(errors="replace").splitlines()
     for line in lines[shown:]:
@@ -83,7 +128,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         raise FileExistsError(f"{bag} exists: choose another --out")
     logs.mkdir(exist_ok=True)
     params_dir.mkdir(exist_ok=True)
-    domain_id = domain_id if domain_id is not None else random.choice(DOMAIN_IDS)
+    reservation = DomainReservation(domain_id)
+    domain_id = reservation.domain_id
     env = localhost_environment(domain_id)
     parameters = node_parameters(scenario, bag, duration)
     for node, extra in (extra_parameters or {}).items():
@@ -96,34 +142,36 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
             params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters[node]}}))
             log = open(logs / f"{node}.log", "w")
             files.append(log)
+            # A session of its own: a Ctrl-C in the terminal reaches the runner only, which
+            # then stops each node once (a second signal could cut the recording short).
             processes[node] = subprocess.Popen(
                 [sys.executable, "-m", module, "--ros-args", "--params-file", str(params_file)],
-                env=env, stdout=log, stderr=subprocess.STDOUT)
+                env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         if on_start is not None:
             on_start(processes)
         limit = timeout if timeout is not None else 60.0 + 20.0 * (duration or scenario.duration)
         plant, shown = processes["biped_sim"], 0
         while plant.poll() is None:
-            if time.monotonic() - start > limit:
-                plant.send_signal(signal.SIGINT)
-                plant.wait(timeout=30)
+            peer_died = any(p.poll() is not None for n, p in processes.items() if n != "biped_sim")
+            if time.monotonic() - start > limit or (peer_died and not plant_started(logs)):
+                plant.send_signal(signal.SIGINT)   # a peer died before tick 0, or time is up
+                _wait(plant, 30)
                 break
             time.sleep(0.2)
             if progress:
                 shown = _echo_new_lines(logs / "biped_sim.log", shown)
         if progress:
             _echo_new_lines(logs / "biped_sim.log", shown)
+    except KeyboardInterrupt:
+        pass   # the nodes are stopped below; the plant finalizes its recording
     finally:
         for node, process in processes.items():
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
         for node, process in processes.items():
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+            _wait(process, 15)
         for log in files:
             log.close()
+        reservation.release()
     return RunResult({node: p.returncode for node, p in processes.items()}, bag, logs,
                      domain_id, time.monotonic() - start)

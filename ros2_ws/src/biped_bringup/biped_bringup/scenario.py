@@ -37,7 +37,7 @@ class Scenario:
 
 
 def _number(section: dict, key: str, where: str, minimum: float | None = None,
-            strict: bool = False) -> float:
+            strict: bool = False, maximum: float | None = None) -> float:
     if key not in section:
         raise ScenarioError(f"{where}{key}: missing")
     value = section[key]
@@ -47,7 +47,40 @@ def _number(section: dict, key: str, where: str, minimum: float | None = None,
     if minimum is not None and (value < minimum or (strict and value == minimum)):
         relation = "greater than" if strict else "at least"
         raise ScenarioError(f"{where}{key}: must be {relation} {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ScenarioError(f"{where}{key}: must be at most {maximum}, got {value}")
     return float(value)
+
+
+def _rate(data: dict) -> float:
+    """The control rate [Hz]: 10 Hz to 100 kHz, a whole number of nanoseconds per tick."""
+    rate = _number(data, "control_rate", "", 10.0, maximum=1e5)
+    period_ns = 1e9 / rate
+    if abs(period_ns - round(period_ns)) > 1e-6:
+        raise ScenarioError(f"control_rate: {rate} Hz is not a whole number of nanoseconds "
+                            "per tick")
+    return rate
+
+
+def _obstacle(obstacle, where: str) -> None:
+    if not isinstance(obstacle, dict) or len(obstacle) != 1 \
+            or next(iter(obstacle)) not in ("circle", "box"):
+        raise ScenarioError(f"{where}: expected {{circle: {{center, radius}}}} or "
+                            "{box: {center, size, yaw}}")
+    kind, body = next(iter(obstacle.items()))
+    if not isinstance(body, dict):
+        raise ScenarioError(f"{where}.{kind}: expected a mapping")
+    fields = {"circle": {"center", "radius"}, "box": {"center", "size", "yaw"}}[kind]
+    _unknown(body, fields, f"{where}.{kind}")
+    _pairs([body.get("center")], f"{where}.{kind}.center", 1)
+    if kind == "circle":
+        _number(body, "radius", f"{where}.circle.", 0.0, strict=True)
+    else:
+        size = _pairs([body.get("size")], f"{where}.box.size", 1)[0]
+        if min(size) <= 0:
+            raise ScenarioError(f"{where}.box.size: must be positive, got {size}")
+        if "yaw" in body:
+            _number(body, "yaw", f"{where}.box.")
 
 
 def _pairs(value, where: str, minimum: int) -> list:
@@ -101,17 +134,26 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
     if any(v < 0 for _, v in speed):
         raise ScenarioError("leader.speed: speeds must not be negative")
     for i in range(1, len(waypoints)):
-        if waypoints[i] == waypoints[i - 1]:
-            raise ScenarioError(f"leader.path.waypoints[{i}]: repeats the previous point")
+        if math.dist(waypoints[i], waypoints[i - 1]) < 1e-6:
+            raise ScenarioError(f"leader.path.waypoints[{i}]: within 1e-6 m of the previous "
+                                "point")
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, list):
         raise ScenarioError("obstacles: expected a list")
+    for i, obstacle in enumerate(obstacles):
+        _obstacle(obstacle, f"obstacles[{i}]")
+    try:
+        from biped_controller.gait_file import load_gait
+        if load_gait(gait).start is None:
+            raise ScenarioError(f"gait: {gait} has no start state")
+    except ValueError as err:
+        raise ScenarioError(f"gait: {err}") from err
     return Scenario(
         name=str(data.get("scenario", "unnamed")), gait=gait,
-        duration=_number(data, "duration", "", 0.0, strict=True),
-        control_rate=_number(data, "control_rate", "", 0.0, strict=True),
-        stiffness=_number(leader, "stiffness", "leader.", 0.0),
-        damping=_number(leader, "damping", "leader.", 0.0),
+        duration=_number(data, "duration", "", 0.0, strict=True, maximum=1e5),
+        control_rate=_rate(data),
+        stiffness=_number(leader, "stiffness", "leader.", 0.0, maximum=1e4),
+        damping=_number(leader, "damping", "leader.", 0.0, maximum=1e4),
         waypoints=waypoints, speed=speed, obstacles=obstacles)
 
 

@@ -30,7 +30,7 @@ def summarize(result, scenario) -> dict:
             status = {kv.key: kv.value for kv in msg.status[0].values}
             status["message"] = msg.status[0].message
     forces, feet, hips = (np.array(x) if x else np.zeros((0, 4)) for x in (forces, feet, hips))
-    sim_time = float(hips[-1, 0]) if len(hips) else 0.0
+    sim_time = float((status or {}).get("sim_time", hips[-1, 0] if len(hips) else 0.0))
     state = (status or {}).get("state", "unknown")
     step_speeds = []
     if len(feet) >= 2:

@@ -43,7 +43,21 @@ def broken(good, path, value):
     (("leader", "colour"), "red", "leader: unknown field"),
     (("wind",), 3, "unknown field"),
     (("gait",), "no/such/gait.yaml", "gait: .* does not exist"),
+    (("control_rate",), 5.0, "control_rate: must be at least 10"),
+    (("control_rate",), 3000.0, "not a whole number of nanoseconds"),
+    (("duration",), 2e5, "duration: must be at most"),
+    (("leader", "stiffness"), 2e4, "leader.stiffness: must be at most"),
+    (("leader", "path", "waypoints"), [[0, 0], [1e-9, 0]], "within 1e-6 m"),
+    (("obstacles",), [{"circle": {"radius": 1.0}}], r"obstacles\[0\].circle.center"),
+    (("obstacles",), [{"triangle": {}}], r"obstacles\[0\]: expected"),
+    (("obstacles",), [{"box": {"center": [0, 0], "size": [1, -1]}}], "size: must be positive"),
 ])
 def test_malformed_scenarios_are_refused_naming_the_field(good, path, value, message):
     with pytest.raises(ScenarioError, match=message):
         scenario_from_dict(broken(good, path, value))
+
+
+def test_a_file_that_is_not_a_gait_is_refused(good):
+    not_a_gait = str(share_path("biped_bringup", "config/scenarios/straight.yaml"))
+    with pytest.raises(ScenarioError, match="gait: "):
+        scenario_from_dict(broken(good, ("gait",), not_a_gait))

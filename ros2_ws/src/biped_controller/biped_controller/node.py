@@ -122,10 +122,16 @@ class ControllerNode(Node):
         if ns == PROBE_NS:
             reply.effort = [0.0] * len(PHYSICAL_JOINTS)
         else:
-            sensors, force = sensors_from_messages(ns, messages)
-            side, q, dq, _ = state_from_sensors(self.biped, self.data, sensors)
-            command = self.law(side, q, dq, force)
-            reply.effort = command.joint_torques.tolist()
+            try:
+                sensors, force = sensors_from_messages(ns, messages)
+                side, q, dq, _ = state_from_sensors(self.biped, self.data, sensors)
+                reply.effort = self.law(side, q, dq, force).joint_torques.tolist()
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+                # Answer anyway, with torques the plant refuses: the run ends as bad input
+                # naming this node, not as a silent peer.
+                self.get_logger().error(f"cannot compute torques for t = {ns * 1e-9:.3f} s: "
+                                        f"{err}")
+                reply.effort = [float("nan")] * len(PHYSICAL_JOINTS)
         self.answered_ns, self.answer = ns, reply
         self.publisher.publish(reply)
         if ns >= 0:

@@ -104,6 +104,8 @@ def fixed_point(biped: Biped, gait: Gait, x0: np.ndarray, iterations: int = 4,
         jac = jacobian(p, x)
         reduced = jac[1:, 1:] - np.eye(len(x) - 1)
         x[1:] -= np.linalg.lstsq(reduced, error, rcond=None)[0]
+    else:
+        residual = float(np.linalg.norm((p(x) - x)[1:]))   # at the point returned
     return x, residual, jacobian(p, x)
 
 
@@ -189,7 +191,7 @@ def verify(biped: Biped, gait: Gait, progress=None) -> dict:
         "step_period": outcome.duration,
         "step_length": float(outcome.displacement[:2] @ along),
         "step_width": float(abs(outcome.displacement[:2] @ across)),
-        "speed": float(np.linalg.norm(outcome.displacement[:2]) / outcome.duration),
+        "speed": float(np.linalg.norm(stride) / (outcome.duration + second.duration)),
         "heading_sensitivity": heading_sensitivity(biped, gait, x),
         "margins": step_margins(biped, gait, x),
         "fixed_point": {"q": x[:12].tolist(), "dq": x[12:].tolist()},

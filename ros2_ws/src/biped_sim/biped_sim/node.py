@@ -36,6 +36,8 @@ from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 
 PROBE_NS = -1_000_000_000
+#: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.
+ABSURD_TORQUE = 1e4
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -85,7 +87,12 @@ class PlantNode(Node):
             description="re-requests before the run aborts", read_only=True,
             integer_range=[IntegerRange(from_value=0, to_value=1000)])).value
         self.handshake_timeout = declare("handshake_timeout", 60.0, ParameterDescriptor(
-            description="wait for both peers before tick 0 [s]")).value
+            description="wait for both peers before tick 0 [s]", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=3600.0)])).value
+        self.max_hand_force = declare("max_hand_force", 1000.0, ParameterDescriptor(
+            description="a hand force above this [N] is refused as bad input",
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1e6)])).value
         output = declare("output", "", ParameterDescriptor(
             description="rosbag2 directory to record to ('' = no recording)",
             read_only=True)).value
@@ -195,15 +202,27 @@ class PlantNode(Node):
         array.status = [entry]
         self._publish("/biped/status", array, max(ns, 0))
 
+    def final_status(self, state: str, failure: str, message: str) -> None:
+        """Tell the peers the run is over, where a status can still be sent."""
+        try:
+            if rclpy.ok():
+                self.status(max(self.current_ns, 0), state, failure, message)
+        except Exception:  # noqa: BLE001 - the context may already be shut down
+            pass
+
     # -- the lock-step loop -------------------------------------------------------------------
     def _wait(self, executor, ns: int, timeout: float) -> list:
         """Spin until both replies to tick ``ns`` are in; the leader's reply is its wrench
         and (after the probe) its intended pose, which the record needs too."""
         deadline = time.monotonic() + timeout
         while True:
-            leader_done = ns in self.wrenches and (ns < 0 or ns in self.intended)
-            missing = ([] if ns in self.commands else ["biped_controller"]) + \
-                ([] if leader_done else ["leader"])
+            leader_done = ns in self.wrenches and ns in self.intended
+            # The controller answers only after the leader's wrench: if the leader is
+            # silent, the controller's silence follows from it.
+            if not leader_done:
+                missing = ["leader"]
+            else:
+                missing = [] if ns in self.commands else ["biped_controller"]
             if not missing:
                 return []
             remaining = deadline - time.monotonic()
@@ -272,10 +291,16 @@ class PlantNode(Node):
             torques = np.array(command.effort, dtype=float)
             force = wrench.wrench.force
             hand_force = np.array([force.x, force.y, force.z])
-            if torques.shape != (11,) or not np.all(np.isfinite(torques)) \
-                    or not np.all(np.isfinite(hand_force)):
-                text = (f"bad reply at tick {k}: torques {command.effort!r}, "
-                        f"hand force {hand_force.tolist()}")
+            bad_torques = (list(command.name) != list(PHYSICAL_JOINTS) or torques.shape != (11,)
+                           or not np.all(np.isfinite(torques))
+                           or np.abs(torques).max() > ABSURD_TORQUE)
+            bad_force = (not np.all(np.isfinite(hand_force))
+                         or np.linalg.norm(hand_force) > self.max_hand_force)
+            if bad_torques or bad_force:
+                text = (f"bad reply at tick {k} (t = {ns * 1e-9:.3f} s) from "
+                        f"{'biped_controller' if bad_torques else 'leader'}: "
+                        + (f"torques {command.effort!r} for joints {list(command.name)}"
+                           if bad_torques else f"hand force {hand_force.tolist()} N"))
                 self.get_logger().error(text)
                 self.status(ns, "aborted", "bad_input", text)
                 return 4
@@ -326,7 +351,17 @@ def main(args=None) -> int:
         code = 130
         if node is not None:
             node.get_logger().warning("interrupted")
+            node.final_status("aborted", "interrupted", "interrupted by a signal")
+    except Exception as err:  # noqa: BLE001 - any error must still end the run cleanly
+        code = 5
+        if node is None:
+            raise
+        node.get_logger().error(f"internal error: {err!r}")
+        node.final_status("aborted", "internal_error", f"internal error: {err!r}")
     finally:
+        # A second signal must not cut the recording's finalization short.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None and node.recorder is not None:
             node.recorder.close()
         executor.shutdown()

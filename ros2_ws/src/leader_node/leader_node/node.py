@@ -101,8 +101,8 @@ class LeaderNode(Node):
             pose.pose.orientation.w = float(np.cos(intended.heading / 2))
         self.answered_ns, self.answer = ns, (wrench, pose)
         self.wrench_publisher.publish(wrench)
+        self.pose_publisher.publish(pose)     # the probe's too: the handshake covers it
         if ns != PROBE_NS:
-            self.pose_publisher.publish(pose)
             self.ticks += 1
             self.compute_time += time.perf_counter() - started
 
