@@ -243,3 +243,43 @@ def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path):
     assert len(recorded["/joint_states"]) >= 1000
     summary = json.loads((out / "summary.json").read_text())
     assert summary["outcome"] == "interrupted" and not summary["completed"]
+
+
+def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
+    """Started by hand (ros2 run), the leader must not spin forever without its plant."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+
+    reservation = DomainReservation()
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(reservation.domain_id))
+    leader = subprocess.Popen([sys.executable, "-m", "leader_node.node", "--ros-args", "-p",
+                               "watchdog_timeout:=1.0"], env=env, stderr=subprocess.PIPE,
+                              text=True)
+    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")}
+    os.environ.update({k: env[k] for k in saved})
+    rclpy.init()
+    node = rclpy.create_node("fake_plant")
+    publisher = node.create_publisher(Odometry, "/hand/odom", 10)
+    try:
+        deadline = time.monotonic() + 30
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        for _ in range(5):              # tick 0, a few times: then the plant goes quiet
+            message = Odometry()
+            message.pose.pose.orientation.w = 1.0
+            publisher.publish(message)
+            time.sleep(0.05)
+        assert leader.wait(timeout=20) == 3
+        assert "the plant has been silent" in leader.stderr.read()
+    finally:
+        if leader.poll() is None:
+            leader.kill()
+        node.destroy_node()
+        rclpy.shutdown()
+        reservation.release()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value

@@ -72,6 +72,10 @@ class ControllerNode(Node):
             description="gait file ('' = the shipped gait)", read_only=True)).value
         robot = declare("robot", "", ParameterDescriptor(
             description="robot parameter YAML ('' = the shipped one)", read_only=True)).value
+        self.watchdog = declare("watchdog_timeout", 30.0, ParameterDescriptor(
+            description="exit when the plant has been silent this long after tick 0 [s]",
+            read_only=True)).value
+        self.last_heard = None
         defaults = Gains()
         gains = {name: declare(name, getattr(defaults, name), ParameterDescriptor(
             description=f"{name} of the law (14)/(10): {unit}", read_only=True)).value
@@ -101,6 +105,8 @@ class ControllerNode(Node):
 
     def _on(self, topic: str, message):
         ns = stamp_ns(message.header.stamp)
+        if ns >= 0:
+            self.last_heard = time.monotonic()
         if ns == self.answered_ns:
             if topic == "/joint_states":           # a re-request: same reply again
                 self.publisher.publish(self.answer)
@@ -146,6 +152,10 @@ def spin(node) -> int:
     try:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
+            if node.last_heard is not None and time.monotonic() - node.last_heard > node.watchdog:
+                node.get_logger().error(f"the plant has been silent for {node.watchdog} s: "
+                                        "exiting")
+                return 3
         if node.ticks:
             node.get_logger().info(f"timing: {node.ticks} ticks, compute "
                                    f"{1e6 * node.compute_time / node.ticks:.0f} us per tick")

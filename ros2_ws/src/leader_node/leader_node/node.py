@@ -42,6 +42,10 @@ class LeaderNode(Node):
     def __init__(self):
         super().__init__("leader")
         declare = self.declare_parameter
+        self.watchdog = declare("watchdog_timeout", 30.0, ParameterDescriptor(
+            description="exit when the plant has been silent this long after tick 0 [s]",
+            read_only=True)).value
+        self.last_heard = None
         stiffness = declare("stiffness", 10.0, ParameterDescriptor(
             description="K_L [N/m]", read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e4)])).value
@@ -73,6 +77,8 @@ class LeaderNode(Node):
     def _on_hand(self, message: Odometry):
         started = time.perf_counter()
         ns = stamp_ns(message.header.stamp)
+        if ns >= 0:
+            self.last_heard = time.monotonic()
         if ns == self.answered_ns:
             for publisher, reply in zip((self.wrench_publisher, self.pose_publisher),
                                         self.answer):
@@ -116,6 +122,10 @@ def main(args=None) -> int:
     try:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
+            if node.last_heard is not None and time.monotonic() - node.last_heard > node.watchdog:
+                node.get_logger().error(f"the plant has been silent for {node.watchdog} s: "
+                                        "exiting")
+                return 3
         if node.ticks:
             node.get_logger().info(f"timing: {node.ticks} ticks, compute "
                                    f"{1e6 * node.compute_time / node.ticks:.0f} us per tick")
