@@ -4,6 +4,7 @@ lossless record; a clean abort when a peer dies; replay of every message in orde
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a domain id of its
 test's own.
 """
+import contextlib
 import json
 import os
 import signal
@@ -51,6 +52,39 @@ def dds_run(scenario, tmp_path_factory):
     result = run_scenario(scenario, out, duration=DURATION)
     assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
     return result
+
+
+def once_running(log_dir, action):
+    """on_start hook: run ``action(processes)`` once the plant has simulated 1 s."""
+    def hook(processes):
+        def wait_then_act():
+            log = log_dir / "logs" / "biped_sim.log"
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+                time.sleep(0.1)
+            action(processes)
+        threading.Thread(target=wait_then_act, daemon=True).start()
+    return hook
+
+
+@contextlib.contextmanager
+def local_ros_domain():
+    """A reserved domain for this test process's own rclpy (and its children): yields the
+    environment to give them; restores ours after."""
+    reservation = DomainReservation()
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(reservation.domain_id))
+    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")}
+    os.environ.update({k: env[k] for k in saved})
+    try:
+        yield env
+    finally:
+        reservation.release()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
 
 
 def messages(bag, topics=None):
@@ -116,19 +150,13 @@ def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_p
 
 def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(scenario,
                                                                                tmp_path):
-    def kill_controller_later(processes):
-        def kill():
-            # Wait for the run to be under way (the handshake can take a few seconds).
-            log = tmp_path / "logs" / "biped_sim.log"
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
-                time.sleep(0.1)
-            processes["biped_controller"].send_signal(signal.SIGKILL)
-            killed.append(time.monotonic())
-        threading.Thread(target=kill, daemon=True).start()
-
     killed = []
-    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=kill_controller_later)
+
+    def kill(processes):
+        processes["biped_controller"].send_signal(signal.SIGKILL)
+        killed.append(time.monotonic())
+    result = run_scenario(scenario, tmp_path, duration=30.0,
+                          on_start=once_running(tmp_path, kill))
     ended = time.monotonic()
     assert result.plant_code == 3
     assert killed and ended - killed[0] < 15.0
@@ -142,16 +170,8 @@ def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(s
 
 
 def test_a_dead_leader_is_named_as_the_silent_peer(scenario, tmp_path):
-    def kill_leader_later(processes):
-        def kill():
-            log = tmp_path / "logs" / "biped_sim.log"
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
-                time.sleep(0.1)
-            processes["leader"].send_signal(signal.SIGKILL)
-        threading.Thread(target=kill, daemon=True).start()
-
-    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=kill_leader_later)
+    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=once_running(
+        tmp_path, lambda processes: processes["leader"].send_signal(signal.SIGKILL)))
     assert result.plant_code == 3
     status = messages(result.bag, ["/biped/status"])["/biped/status"][-1].ros_msg.status[0]
     assert "no reply from leader " in status.message
@@ -164,53 +184,33 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
 
     recorded = [m.ros_msg.position for m in messages(dds_run.bag, ["/joint_states"])
                 ["/joint_states"]][:2000]
-    reservation = DomainReservation()
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=str(reservation.domain_id))
-    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")}
-    os.environ.update({k: env[k] for k in saved})
-    rclpy.init()
-    node = rclpy.create_node("play_listener")
-    received = []
-    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(JointState, "/joint_states",
-                             lambda m: received.append(list(m.position)), qos)
-    player = subprocess.Popen(
-        [sys.executable, "-m", "biped_bringup.cli", "play", str(dds_run.bag), "--rate", "4",
-         "--topics", "/joint_states", "--wait-subscribers", "20"], env=env,
-        stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and len(received) < TICKS:
-            rclpy.spin_once(node, timeout_sec=0.1)
-            if player.poll() is not None and len(received) >= TICKS:
-                break
-        player.wait(timeout=30)
-    finally:
-        node.destroy_node()
-        rclpy.shutdown()
-        reservation.release()
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+    with local_ros_domain() as env:
+        rclpy.init()
+        node = rclpy.create_node("play_listener")
+        received = []
+        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        node.create_subscription(JointState, "/joint_states",
+                                 lambda m: received.append(list(m.position)), qos)
+        player = subprocess.Popen(
+            [sys.executable, "-m", "biped_bringup.cli", "play", str(dds_run.bag), "--rate",
+             "4", "--topics", "/joint_states", "--wait-subscribers", "20"], env=env,
+            stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and len(received) < TICKS:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            player.wait(timeout=30)
+        finally:
+            node.destroy_node()
+            rclpy.shutdown()
     assert player.returncode == 0, player.stderr.read()
     assert len(received) == TICKS
     np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
 
 
 def test_sigterm_to_the_plant_finalizes_the_record(scenario, tmp_path):
-    def terminate_plant_later(processes):
-        def terminate():
-            log = tmp_path / "logs" / "biped_sim.log"
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
-                time.sleep(0.1)
-            processes["biped_sim"].send_signal(signal.SIGTERM)
-        threading.Thread(target=terminate, daemon=True).start()
-
-    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=terminate_plant_later)
+    result = run_scenario(scenario, tmp_path, duration=30.0, on_start=once_running(
+        tmp_path, lambda processes: processes["biped_sim"].send_signal(signal.SIGTERM)))
     assert result.plant_code == 130
     assert (result.bag / "metadata.yaml").exists()   # what ros2 bag play reads
     recorded = messages(result.bag, ["/joint_states", "/biped/status"])
@@ -250,36 +250,26 @@ def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
     import rclpy
     from nav_msgs.msg import Odometry
 
-    reservation = DomainReservation()
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=str(reservation.domain_id))
-    leader = subprocess.Popen([sys.executable, "-m", "leader_node.node", "--ros-args", "-p",
-                               "watchdog_timeout:=1.0"], env=env, stderr=subprocess.PIPE,
-                              text=True)
-    saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")}
-    os.environ.update({k: env[k] for k in saved})
-    rclpy.init()
-    node = rclpy.create_node("fake_plant")
-    publisher = node.create_publisher(Odometry, "/hand/odom", 10)
-    try:
-        deadline = time.monotonic() + 30
-        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        for _ in range(5):              # tick 0, a few times: then the plant goes quiet
-            message = Odometry()
-            message.pose.pose.orientation.w = 1.0
-            publisher.publish(message)
-            time.sleep(0.05)
-        assert leader.wait(timeout=20) == 3
-        assert "the plant has been silent" in leader.stderr.read()
-    finally:
-        if leader.poll() is None:
-            leader.kill()
-        node.destroy_node()
-        rclpy.shutdown()
-        reservation.release()
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+    with local_ros_domain() as env:
+        leader = subprocess.Popen([sys.executable, "-m", "leader_node.node", "--ros-args",
+                                   "-p", "watchdog_timeout:=1.0"], env=env,
+                                  stderr=subprocess.PIPE, text=True)
+        rclpy.init()
+        node = rclpy.create_node("fake_plant")
+        publisher = node.create_publisher(Odometry, "/hand/odom", 10)
+        try:
+            deadline = time.monotonic() + 30
+            while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            for _ in range(5):          # tick 0, a few times: then the plant goes quiet
+                message = Odometry()
+                message.pose.pose.orientation.w = 1.0
+                publisher.publish(message)
+                time.sleep(0.05)
+            assert leader.wait(timeout=20) == 3
+            assert "the plant has been silent" in leader.stderr.read()
+        finally:
+            if leader.poll() is None:
+                leader.kill()
+            node.destroy_node()
+            rclpy.shutdown()
