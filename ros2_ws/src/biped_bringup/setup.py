@@ -14,7 +14,16 @@ setup(
         (f"share/{package_name}/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
-    install_requires=["setuptools", *["numpy", "matplotlib", "biped_description", "biped_sim", "biped_controller", "biped_gait", "leader_node"]],
+    install_requires=[
+        "setuptools",
+        "numpy",
+        "matplotlib",
+        "biped_description",
+        "biped_sim",
+        "biped_controller",
+        "biped_gait",
+        "leader_node",
+    ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

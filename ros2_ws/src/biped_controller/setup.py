@@ -15,7 +15,13 @@ setup(
         (f"share/{package_name}/gaits", glob("gaits/*.yaml")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
-    install_requires=["setuptools", *["numpy", "pin", "pyyaml", "biped_description"]],
+    install_requires=[
+        "setuptools",
+        "numpy",
+        "pin",
+        "pyyaml",
+        "biped_description",
+    ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

@@ -15,7 +15,13 @@ setup(
         (f"share/{package_name}/urdf", glob("urdf/*.urdf")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
-    install_requires=["setuptools", *["numpy", "scipy", "pyyaml", "pin"]],
+    install_requires=[
+        "setuptools",
+        "numpy",
+        "scipy",
+        "pyyaml",
+        "pin",
+    ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

@@ -14,7 +14,14 @@ setup(
         (f"share/{package_name}/config", glob("config/*.yaml")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
-    install_requires=["setuptools", *["numpy", "scipy", "biped_description", "biped_sim", "biped_controller"]],
+    install_requires=[
+        "setuptools",
+        "numpy",
+        "scipy",
+        "biped_description",
+        "biped_sim",
+        "biped_controller",
+    ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

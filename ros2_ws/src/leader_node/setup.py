@@ -14,7 +14,11 @@ setup(
         (f"share/{package_name}/config", glob("config/*.yaml")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
-    install_requires=["setuptools", *["numpy", "scipy"]],
+    install_requires=[
+        "setuptools",
+        "numpy",
+        "scipy",
+    ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",

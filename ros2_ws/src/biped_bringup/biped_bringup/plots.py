@@ -26,10 +26,10 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
 from biped_bringup.play import bag_file  # noqa: E402
 from biped_controller.core.gait import gait_from_dict  # noqa: E402
+from biped_controller.node import sensors_from_messages  # noqa: E402
 from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
 from biped_description.kinematics import theta, theta_rate  # noqa: E402
 from biped_description.model import load_biped  # noqa: E402
-from biped_description.sensors import Sensors  # noqa: E402
 
 FINAL_STEPS = 2
 
@@ -49,10 +49,6 @@ class Recording:
     footsteps: np.ndarray
     scenario: dict
     gait: dict
-
-
-def _vector(v):
-    return np.array([v.x, v.y, v.z])
 
 
 def read_recording(run) -> Recording:
@@ -79,23 +75,11 @@ def read_recording(run) -> Recording:
         box = ticks[ns]
         if len(box) < 6:
             continue
-        joints, odom = box["/joint_states"], box["/odom"]
-        pose, twist = odom.pose.pose, odom.twist.twist
-        sensors = Sensors(
-            t=ns * 1e-9, joint_positions=np.array(joints.position),
-            joint_velocities=np.array(joints.velocity), base_position=_vector(pose.position),
-            base_orientation=np.array([pose.orientation.x, pose.orientation.y,
-                                       pose.orientation.z, pose.orientation.w]),
-            base_linear_velocity=_vector(twist.linear),
-            base_angular_velocity=_vector(twist.angular), hand_position=np.zeros(3),
-            hand_orientation=np.array([0, 0, 0, 1.0]), hand_linear_velocity=np.zeros(3),
-            hand_angular_velocity=np.zeros(3),
-            left_sole_force=_vector(box["/l_sole/wrench"].wrench.force),
-            right_sole_force=_vector(box["/r_sole/wrench"].wrench.force))
+        sensors, force = sensors_from_messages(ns, box)
         side, q, dq, _ = state_from_sensors(biped, data, sensors)
         p_intended = box["/leader/intended_pose"].pose.position
         rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,
-                     sensors.base_position[:2], _vector(box["/leader/wrench"].wrench.force),
+                     sensors.base_position[:2], force,
                      np.array([p_intended.x, p_intended.y])))
     if not rows:
         raise ValueError(f"{path}: no complete tick recorded")

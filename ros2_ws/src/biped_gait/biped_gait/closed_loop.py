@@ -156,7 +156,8 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                 duration=duration, step_length=float(displacement[:2] @ along),
                 step_width=float(displacement[:2] @ across), heading=float(heading),
                 speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
-                foot=event.result.p_stance.copy(), q_minus=event.q_minus, dq_minus=event.dq_minus, max_condition=max_condition,
+                foot=event.result.p_stance.copy(), q_minus=event.q_minus,
+                dq_minus=event.dq_minus, max_condition=max_condition,
                 failure=result.failure.reason.value if result.failure else None))
             step_start, hip_start, max_condition = event.time, hip, 0.0
             if progress:

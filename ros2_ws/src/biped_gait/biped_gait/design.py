@@ -2,7 +2,8 @@
 
 The pre-impact pose is built from the step's final stance-leg angle, the knee flexions, the
 torso's forward lean and the step width (the hips stay half way between the feet, so the
-body's weight acts close to the stance foot and the free yaw is little excited); the post-impact pose is the same configuration seen
+body's weight acts close to the stance foot and the free yaw is little excited); the
+post-impact pose is the same configuration seen
 from the other leg (relabelled, then mirrored into the left chart), so the constraints are
 impact-consistent in position. Between the two, the outputs move linearly in s, the swing
 hip and knee bend to give the swing foot a chosen clearance and a clean downward strike. The

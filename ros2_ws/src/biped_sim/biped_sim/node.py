@@ -31,7 +31,6 @@ from sensor_msgs.msg import JointState
 
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.model import load_biped
-from biped_description.sensors import quaternion
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 

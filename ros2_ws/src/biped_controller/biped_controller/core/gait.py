@@ -1,6 +1,7 @@
 """Gaits: Bezier coefficients of the virtual constraints, and the layout of their files.
 
-Reading and writing the files is ``biped_controller.gait_file``. A gait file (YAML) has an explicit coefficient layout, one entry per output, each the four
+Reading and writing the files is ``biped_controller.gait_file``. A gait file (YAML) has an
+explicit coefficient layout, one entry per output, each the four
 coefficients ``[a0, a1, a2, a3]`` of a degree-3 Bezier polynomial in
 ``s = (theta - theta_plus) / (theta_minus - theta_plus)``:
 
