@@ -21,6 +21,7 @@ from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
 from biped_controller.gait_file import load_gait
+from biped_description.resources import share_path
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
 from leader_node.core.impedance import LeaderImpedance
@@ -273,3 +274,16 @@ def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
                 leader.kill()
             node.destroy_node()
             rclpy.shutdown()
+
+
+@pytest.mark.slow
+def test_a_leader_much_slower_than_the_biped_stalls_its_step(tmp_path):
+    """Paper V-B: the force's moment about the stance ankle keeps the step from ending."""
+    scenario = load_scenario(share_path("biped_bringup", "config/scenarios/slow_leader.yaml"))
+    result = run_scenario(scenario, tmp_path)
+    assert result.plant_code == 2
+    summary = summarize(result, scenario)
+    assert not summary["completed"] and summary["failure"]["reason"] == "theta_stalled"
+    status = messages(result.bag, ["/biped/status"])["/biped/status"][-1].ros_msg.status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert values["state"] == "failed" and values["failure"] == "theta_stalled"
