@@ -9,12 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from biped_description.model import ACTUATED, NQ, Chart
-
-#: B = [B_l, B_m]: u enters q3..q12; q1 and q2 (the stance pivot's yaw and pitch) are free.
-B = np.zeros((NQ, len(ACTUATED)))
-B[ACTUATED, np.arange(len(ACTUATED))] = 1.0
-
+from biped_description.model import Chart
 
 def mass_matrix(chart: Chart, data: pin.Data, q) -> np.ndarray:
     """D(q) [kg m^2], symmetric, shape (12, 12)."""
