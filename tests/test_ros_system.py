@@ -277,13 +277,17 @@ def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_leader_much_slower_than_the_biped_stalls_its_step(tmp_path):
-    """Paper V-B: the force's moment about the stance ankle keeps the step from ending."""
-    scenario = load_scenario(share_path("biped_bringup", "config/scenarios/slow_leader.yaml"))
+@pytest.mark.parametrize("name, reason", [("slow_leader", "theta_stalled"),
+                                          ("sharp_turn", "torque_limit")])
+def test_a_slow_leader_or_a_sharp_turn_ends_the_run_with_the_predicted_failure(
+        tmp_path, name, reason):
+    """Paper V-B: the force's moment about the stance ankle either keeps the step from
+    ending (a slow leader) or exceeds what the actuators can hold (our sharp turn)."""
+    scenario = load_scenario(share_path("biped_bringup", f"config/scenarios/{name}.yaml"))
     result = run_scenario(scenario, tmp_path)
     assert result.plant_code == 2
     summary = summarize(result, scenario)
-    assert not summary["completed"] and summary["failure"]["reason"] == "theta_stalled"
+    assert not summary["completed"] and summary["failure"]["reason"] == reason
     status = messages(result.bag, ["/biped/status"])["/biped/status"][-1].ros_msg.status[0]
     values = {kv.key: kv.value for kv in status.values}
-    assert values["state"] == "failed" and values["failure"] == "theta_stalled"
+    assert values["state"] == "failed" and values["failure"] == reason

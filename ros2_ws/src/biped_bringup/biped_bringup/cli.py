@@ -91,14 +91,25 @@ def walk(args) -> int:
     from biped_gait.gaits import default_gait_path
 
     biped = load_biped(args.robot)
-    gait = load_gait(args.gait or default_gait_path())
     force = np.asarray(args.force, dtype=float)
     if not np.all(np.isfinite(force)):
         print(f"biped walk: --force must be finite, got {args.force}", file=sys.stderr)
         return 2
-    result = walk_loop(biped, gait, args.steps, dt=args.dt, gains=Gains(eps_l=args.eps_l),
-                       force=(lambda t, state: force) if np.any(force) else None,
-                       progress=not args.json)
+    if args.scenario:
+        from biped_bringup.in_process import walk_scenario
+        from biped_bringup.scenario import load_scenario
+
+        if np.any(force) or args.gait:
+            print("biped walk: --scenario sets the gait and the force (its leader's)",
+                  file=sys.stderr)
+            return 2
+        result, _ = walk_scenario(load_scenario(args.scenario), biped, record=False,
+                                  progress=not args.json)
+    else:
+        gait = load_gait(args.gait or default_gait_path())
+        result = walk_loop(biped, gait, args.steps, dt=args.dt, gains=Gains(eps_l=args.eps_l),
+                           force=(lambda t, state: force) if np.any(force) else None,
+                           progress=not args.json)
     if args.json:
         for record in result.steps:
             print(json.dumps(record.as_json()))
@@ -161,7 +172,8 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser(
         "run", help="run a scenario: plant, controller and leader over DDS, recorded")
-    run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: straight)")
+    run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: steering, "
+                            "the paper's Fig. 2 experiment)")
     run_parser.add_argument("--out", help="output directory (default: runs/<date-time>, "
                             "linked from runs/latest)")
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
@@ -186,6 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
+    walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
+                             "instead (the numbers of `biped run` without the middleware)")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)), default=20,
                              help="steps to walk")
     walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")

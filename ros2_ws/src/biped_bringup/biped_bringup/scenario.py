@@ -13,6 +13,9 @@ import yaml
 from biped_description.resources import share_path
 
 
+DEFAULT_SCENARIO = "config/scenarios/steering.yaml"
+
+
 class ScenarioError(ValueError):
     """A scenario file is malformed; the message names the field and the problem."""
 
@@ -158,8 +161,8 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
-    """Read a scenario (default: the shipped straight walk)."""
-    path = Path(path) if path else share_path("biped_bringup", "config/scenarios/straight.yaml")
+    """Read a scenario (default: the shipped steering scenario)."""
+    path = Path(path) if path else share_path("biped_bringup", DEFAULT_SCENARIO)
     try:
         data = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as err:

@@ -5,41 +5,72 @@ import numpy as np
 from mcap_ros2.reader import read_ros2_messages
 
 from biped_bringup.play import bag_file
+from biped_bringup.workspace import clearance
+from biped_description.params import load_params
 
 EXIT_MEANING = {0: "completed", 2: "failed", 3: "aborted: a peer went silent",
                 4: "aborted: bad input from a peer", 130: "interrupted"}
 
 
-def summarize(result, scenario) -> dict:
-    """Outcome, steps, distance, speeds, forces and timing of a run (DESIGN.md section 9)."""
+TOPICS = ("/leader/wrench", "/footstep", "/odom", "/hand/odom", "/leader/intended_pose",
+          "/biped/status")
+
+
+def _per_step_speeds(feet: np.ndarray, track: np.ndarray) -> list:
+    """Average horizontal speed [m/s] of a track (t, x, y) between consecutive footsteps."""
+    speeds = []
+    for (t0, *_), (t1, *_) in zip(feet[:-1], feet[1:]):
+        inside = (track[:, 0] >= t0) & (track[:, 0] <= t1)
+        if inside.sum() >= 2:
+            segment = track[inside]
+            speeds.append(float(np.linalg.norm(segment[-1, 1:3] - segment[0, 1:3])
+                                / (segment[-1, 0] - segment[0, 0])))
+    return speeds
+
+
+def _statistics(values: np.ndarray) -> dict | None:
+    if not len(values):
+        return None
+    return {"mean": float(values.mean()), "rms": float(np.sqrt(np.mean(values ** 2))),
+            "max": float(values.max()), "final": float(values[-1])}
+
+
+def summarize(result, scenario, body_radius: float | None = None) -> dict:
+    """Outcome, steps, distance, speeds, forces, obstacle clearance, tracking error and
+    timing of a run (DESIGN.md section 9).
+
+    body_radius [m]: the biped's (default: the shipped robot's), reported next to the
+    base's clearance. Tracking error: horizontal distance [m] from the hand to the leader's
+    intended position, per tick.
+    """
+    if body_radius is None:
+        body_radius = load_params().body_radius
     path = bag_file(result.bag)
-    forces, feet, hips, status = [], [], [], None
-    for message in read_ros2_messages(str(path), topics=["/leader/wrench", "/footstep",
-                                                         "/odom", "/biped/status"]):
-        topic, msg = message.channel.topic, message.ros_msg
-        if topic == "/leader/wrench":
-            f = msg.wrench.force
-            forces.append((message.log_time_ns * 1e-9, f.x, f.y, f.z))
-        elif topic == "/footstep":
-            p = msg.pose.position
-            feet.append((message.log_time_ns * 1e-9, p.x, p.y))
-        elif topic == "/odom":
-            p = msg.pose.pose.position
-            hips.append((message.log_time_ns * 1e-9, p.x, p.y))
-        else:
+    series = {topic: [] for topic in TOPICS}
+    status = None
+    for message in read_ros2_messages(str(path), topics=list(TOPICS)):
+        topic, msg, t = message.channel.topic, message.ros_msg, message.log_time_ns * 1e-9
+        if topic == "/biped/status":
             status = {kv.key: kv.value for kv in msg.status[0].values}
             status["message"] = msg.status[0].message
-    forces, feet, hips = (np.array(x) if x else np.zeros((0, 4)) for x in (forces, feet, hips))
+        elif topic == "/leader/wrench":
+            f = msg.wrench.force
+            series[topic].append((t, f.x, f.y, f.z))
+        else:
+            pose = msg.pose.pose if topic.endswith("odom") else msg.pose
+            series[topic].append((t, pose.position.x, pose.position.y))
+    def array(topic, width=3):
+        return np.array(series[topic]) if series[topic] else np.zeros((0, width))
+
+    forces, feet, hips = array("/leader/wrench", 4), array("/footstep"), array("/odom")
+    hands, intended = array("/hand/odom"), array("/leader/intended_pose")
     sim_time = float((status or {}).get("sim_time", hips[-1, 0] if len(hips) else 0.0))
     state = (status or {}).get("state", "unknown")
-    step_speeds = []
-    if len(feet) >= 2:
-        for (t0, *_), (t1, *_) in zip(feet[:-1], feet[1:]):
-            inside = (hips[:, 0] >= t0) & (hips[:, 0] <= t1)
-            if inside.sum() >= 2:
-                segment = hips[inside]
-                step_speeds.append(float(np.linalg.norm(segment[-1, 1:3] - segment[0, 1:3])
-                                         / (segment[-1, 0] - segment[0, 0])))
+    step_speeds = _per_step_speeds(feet, hips) if len(feet) >= 2 else []
+    leader_speeds = _per_step_speeds(feet, intended) if len(feet) >= 2 else []
+    ticks = min(len(hands), len(intended))
+    tracking = np.linalg.norm(hands[:ticks, 1:3] - intended[:ticks, 1:3], axis=1)
+    base_clearance = clearance(hips[:, 1:3], scenario.obstacles) if len(hips) else None
     return {
         "scenario": scenario.name,
         "outcome": EXIT_MEANING.get(result.plant_code, f"exit code {result.plant_code}"),
@@ -52,8 +83,13 @@ def summarize(result, scenario) -> dict:
         "sim_time": sim_time,
         "distance": float(np.linalg.norm(hips[-1, 1:3] - hips[0, 1:3])) if len(hips) else 0.0,
         "final_speed": step_speeds[-1] if step_speeds else None,
+        "final_leader_speed": leader_speeds[-1] if leader_speeds else None,
         "max_hand_force": float(np.linalg.norm(forces[:, 1:], axis=1).max())
         if len(forces) else None,
+        "min_obstacle_clearance": (float(base_clearance.min()) if base_clearance is not None
+                                   and scenario.obstacles else None),
+        "body_radius": body_radius,
+        "tracking_error": _statistics(tracking),
         "wall_time": result.wall_time,
         "real_time_factor": sim_time / result.wall_time if result.wall_time > 0 else None,
         "domain_id": result.domain_id,

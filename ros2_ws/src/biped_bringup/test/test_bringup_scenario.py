@@ -14,10 +14,17 @@ def good():
                           .read_text())
 
 
-def test_the_shipped_scenario_loads():
+def test_the_default_scenario_is_the_steering_experiment():
     scenario = load_scenario()
-    assert scenario.name == "straight" and scenario.duration == 10.0
+    assert scenario.name == "steering" and scenario.duration == 30.0
     assert scenario.stiffness == 10.0 and scenario.damping == 2.0
+    assert len(scenario.obstacles) == 2
+
+
+def test_every_shipped_scenario_loads():
+    names = {load_scenario(path).name
+             for path in share_path("biped_bringup", "config/scenarios").glob("*.yaml")}
+    assert {"steering", "straight", "slow_leader", "sharp_turn"} <= names
 
 
 def broken(good, path, value):

@@ -55,6 +55,7 @@ class RobotParams:
     torso_com_height: float
     torso_inertia: tuple[float, float, float]
     hip_width: float
+    body_radius: float
     thigh: Link
     shin: Link
     shoulder_position: tuple[float, float, float]
@@ -124,7 +125,7 @@ def params_from_dict(data: dict) -> RobotParams:
     """Validate a parsed parameter mapping; raise :class:`ParameterError` naming the field."""
     if not isinstance(data, dict):
         raise ParameterError("robot: expected a mapping at the top level")
-    _check_keys(data, {"schema_version", "gravity", "torso", "hip_width", "thigh", "shin",
+    _check_keys(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius", "thigh", "shin",
                        "shoulder_position", "upper_arm", "forearm", "limits"}, "robot")
     version = data.get("schema_version")
     if version != SCHEMA_VERSION:
@@ -141,6 +142,7 @@ def params_from_dict(data: dict) -> RobotParams:
         torso_com_height=_number(torso, "com_height", "torso"),
         torso_inertia=_vector(torso, "inertia", "torso", positive=True),
         hip_width=_number(data, "hip_width", "robot"),
+        body_radius=_number(data, "body_radius", "robot"),
         thigh=_link(data, "thigh"),
         shin=_link(data, "shin"),
         shoulder_position=_vector(data, "shoulder_position", "robot", positive=False),

@@ -17,6 +17,8 @@ torso:                              # torso with pelvis; its frame is base_link 
   inertia: [0.49, 0.42, 0.11]       # kg m^2
 
 hip_width: 0.20                     # m, hips at y = +-hip_width/2 in base_link
+body_radius: 0.20                   # m, a vertical cylinder about base_link that holds the torso
+                                    # and the legs in plan view: obstacles must stay outside it
 
 thigh:                              # one of two identical thighs, hip to knee
   mass: 6.8                         # kg

@@ -250,6 +250,7 @@ class PlantNode(Node):
         self.get_logger().info("handshake done: controller and leader answer")
         ticks = round(self.duration / self.period)
         last_status_steps = -1
+        step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
         self.compute_time, self.wall_start = 0.0, time.perf_counter()
         for k in range(ticks):
             ns = tick_ns(k, self.period_ns)
@@ -314,14 +315,19 @@ class PlantNode(Node):
                 pose.pose.orientation.z, pose.pose.orientation.w = (np.sin(heading / 2),
                                                                     np.cos(heading / 2))
                 self._publish("/footstep", pose, ns + self.period_ns)
+                step_speed = (np.linalg.norm(sensors.base_position[:2] - step_start[1])
+                              / max(event.time - step_start[0], 1e-9))
+                step_start = (event.time, sensors.base_position[:2])
             self.state = result.state
             ground = result.ground_reaction
             self.compute_time += time.perf_counter() - started
             if (k + 1) % round(1.0 / self.period) == 0:
+                hip = sensors.base_position
                 self.get_logger().info(
                     f"t = {self.state.t:6.2f} s  steps = {self.state.steps:3d}  "
-                    f"|F_hand| = {np.linalg.norm(hand_force):5.2f} N  "
-                    f"hip x = {sensors.base_position[0]:6.2f} m")
+                    f"last step {step_speed:5.3f} m/s  "
+                    f"F_hand = ({hand_force[0]:+5.2f}, {hand_force[1]:+5.2f}) N  "
+                    f"hip = ({hip[0]:6.2f}, {hip[1]:+5.2f}) m")
             if result.failure is not None:
                 self.get_logger().error(f"failure: {result.failure}")
                 self.status(ns + self.period_ns, "failed", result.failure.reason.value,

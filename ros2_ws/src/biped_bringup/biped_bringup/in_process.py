@@ -1,0 +1,28 @@
+"""A scenario run in one process: the same plant, controller and leader as ``biped run``
+without the middleware. The controller rebuilds its state from the sensors, as the node
+does, so the numbers equal the three-process run's (``tests/test_ros_system.py``)."""
+from __future__ import annotations
+
+from biped_bringup.scenario import Scenario
+from biped_controller.gait_file import load_gait
+from biped_description.model import Biped, load_biped
+from biped_gait.closed_loop import WalkResult, walk
+from leader_node.core.impedance import LeaderImpedance
+from leader_node.core.leader import Leader
+
+
+def scenario_leader(scenario: Scenario) -> Leader:
+    return Leader(scenario.waypoints, scenario.speed,
+                  LeaderImpedance(scenario.stiffness, scenario.damping))
+
+
+def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
+                  progress: bool = False) -> tuple[WalkResult, Leader]:
+    """Walk the scenario for its duration (or until a failure); return the walk and the
+    leader (whose ``intended(t, None)`` gives ``p_L(t)`` after the first tick)."""
+    biped = biped if biped is not None else load_biped()
+    leader = scenario_leader(scenario)
+    result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
+                  dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,
+                  record=record, progress=progress, max_time=scenario.duration)
+    return result, leader
