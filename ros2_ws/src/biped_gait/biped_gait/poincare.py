@@ -84,14 +84,16 @@ def multipliers(matrix: np.ndarray) -> np.ndarray:
 
 
 def fixed_point(biped: Biped, gait: Gait, x0: np.ndarray, iterations: int = 4,
-                tolerance: float = 1e-10, progress=None):
+                tolerance: float = 1e-10, progress=None, map_=step_map):
     """Newton on P_tilde(x_tilde) = x_tilde (the step map, yaw excluded).
 
-    Returns ``(x, residual, jacobian_of_the_step_map)``; q1 is carried along unchanged."""
+    ``map_(biped, gait, x)`` is the step map: this module's full-model one, or another
+    with its signature (``fhzd.step_map``). Returns ``(x, residual,
+    jacobian_of_the_step_map)``; q1 is carried along unchanged."""
     x = np.array(x0, dtype=float)
 
     def p(y):
-        return step_map(biped, gait, y)
+        return map_(biped, gait, y)
     residual = np.inf
     for iteration in range(iterations):
         image = p(x)
