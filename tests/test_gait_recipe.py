@@ -9,12 +9,12 @@ import pytest
 
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.gaits import default_gait_path, design_first_walk
+from biped_gait.gaits import FIRST_WALK, design_first_walk, gait_path
 
 
 @pytest.mark.slow
 def test_recipe_regenerates_the_shipped_gait():
-    shipped = load_gait(default_gait_path())
+    shipped = load_gait(gait_path(FIRST_WALK))
     regenerated = design_first_walk(load_biped())
     np.testing.assert_allclose(regenerated.leg, shipped.leg, atol=1e-9)
     np.testing.assert_allclose(regenerated.arm, shipped.arm, atol=1e-12)

@@ -134,6 +134,42 @@ def gait_design(args) -> int:
     return 0
 
 
+def gait_optimize(args) -> int:
+    from biped_controller.gait_file import load_gait, save_gait
+    from biped_gait.gaits import gait_path
+    from biped_gait.optimize import Requirements, optimize_gait, print_progress
+    from biped_gait.poincare import verify
+
+    biped = load_biped(args.robot)
+    shipped = gait_path(args.initial)
+    initial = load_gait(shipped if shipped.exists() else args.initial)
+    requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight)
+    name = args.name or Path(args.out).stem
+    gait, report = optimize_gait(biped, initial, requirements, name,
+                                 max_iterations=args.max_iterations, progress=print_progress)
+    print_progress(f"biped gait optimize: {report['message']} after {report['iterations']} "
+                   f"iterations, {report['wall_time']:.0f} s; measuring the gait")
+    measured = verify(biped, gait, progress=print_progress)
+    measured["optimization"] = {**report, "initial_gait": initial.name,
+                                "requirements": requirements.__dict__}
+    gait = type(gait)(**{**gait.__dict__, "measured": measured,
+                         "start": {"stance": "left", "q": np.array(measured["fixed_point"]["q"]),
+                                   "dq": np.array(measured["fixed_point"]["dq"])}})
+    save_gait(gait, args.out)
+    print_progress(f"biped gait optimize: wrote {args.out}: speed {measured['speed']:.4f} m/s, "
+                   f"residual {measured['residual']:.1e}, largest multiplier "
+                   f"{measured['largest_multiplier']:.4f}, heading sensitivity "
+                   f"{measured['heading_sensitivity']:.2e} rad/N")
+    # SLSQP may stop at its iteration limit; the gait counts if it verifies.
+    usable = (measured["residual"] < 1e-8 and measured["largest_multiplier"] < 1.0
+              and all(value > 0 for key, value in measured["margins"].items()
+                      if key != "condition"))
+    if not usable:
+        print_progress("biped gait optimize: the gait is not a stable cycle within its "
+                       "limits; see its measured values")
+    return 0 if usable else 1
+
+
 def gait_verify(args) -> int:
     from biped_controller.gait_file import load_gait
     from biped_gait.gaits import default_gait_path
@@ -142,8 +178,8 @@ def gait_verify(args) -> int:
     biped = load_biped(args.robot)
     gait = load_gait(args.file or default_gait_path())
     say = (lambda text: print(text, file=sys.stderr))
-    say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton, about two "
-        "minutes)")
+    say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton on the "
+        "FHZD), then the full model there (about ten seconds)")
     report = verify(biped, gait, progress=say)
     if args.json:
         print(json.dumps(report))
@@ -219,6 +255,23 @@ def build_parser() -> argparse.ArgumentParser:
     design_parser.add_argument("--out", required=True, help="gait file to write")
     design_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     design_parser.set_defaults(handler=gait_design)
+    optimize_parser = gait_commands.add_parser(
+        "optimize", help="a periodic gait by optimization (paper 20, 21), from an initial gait")
+    optimize_parser.add_argument("--speed", type=positive, required=True,
+                                 help="walking speed [m/s]")
+    optimize_parser.add_argument("--out", required=True, help="gait file to write")
+    optimize_parser.add_argument("--heading-weight", type=float, default=1.0,
+                                 help="weight of the heading sensitivity (21) in the cost; "
+                                      "0 switches it off (default 1)")
+    optimize_parser.add_argument("--initial", default="first_walk",
+                                 help="initial guess: a gait file or the name of a shipped "
+                                      "gait (default first_walk)")
+    optimize_parser.add_argument("--name", help="the gait's name (default: from --out)")
+    optimize_parser.add_argument("--max-iterations", type=int, default=40,
+                                 help="SLSQP iterations (default 40)")
+    optimize_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped "
+                                 "one)")
+    optimize_parser.set_defaults(handler=gait_optimize)
     verify_parser = gait_commands.add_parser(
         "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
     verify_parser.add_argument("file", nargs="?", help="gait file (default: the shipped gait)")

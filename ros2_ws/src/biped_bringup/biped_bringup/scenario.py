@@ -10,6 +10,7 @@ from pathlib import Path
 
 import yaml
 
+from biped_controller.gait_file import default_gait_file
 from biped_description.resources import share_path
 
 
@@ -113,7 +114,7 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
     if not isinstance(gait, str):
         raise ScenarioError(f"gait: expected a file name or 'default', got {gait!r}")
     if gait == "default":
-        gait = str(share_path("biped_controller", "gaits/first_walk.yaml"))
+        gait = str(default_gait_file())
     elif base is not None and not Path(gait).is_absolute():
         gait = str(base / gait)
     if not Path(gait).exists():

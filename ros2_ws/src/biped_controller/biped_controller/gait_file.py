@@ -7,7 +7,16 @@ import yaml
 
 from biped_controller.core.gait import Gait, GaitError, gait_from_dict
 
-__all__ = ["load_gait", "save_gait", "GaitError"]
+__all__ = ["load_gait", "save_gait", "default_gait_file", "GaitError"]
+
+#: The shipped nominal gait (optimized with the heading term; biped_gait.gaits has its recipe).
+DEFAULT_GAIT = "gaits/nominal.yaml"
+
+
+def default_gait_file() -> Path:
+    from biped_description.resources import share_path
+
+    return share_path("biped_controller", DEFAULT_GAIT)
 
 
 def load_gait(path: str | Path) -> Gait:

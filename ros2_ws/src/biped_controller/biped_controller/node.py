@@ -24,10 +24,9 @@ from sensor_msgs.msg import JointState
 
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import state_from_sensors
-from biped_controller.gait_file import load_gait
+from biped_controller.gait_file import default_gait_file, load_gait
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.model import load_biped
-from biped_description.resources import share_path
 from biped_description.sensors import Sensors
 
 PROBE_NS = -1_000_000_000
@@ -83,7 +82,7 @@ class ControllerNode(Node):
                                ("M_m", "[kg]"), ("K_m", "[N/m]"), ("N_m", "[N s/m]"),
                                ("eps_m", "[-]"))}
         self.biped = load_biped(robot or None)
-        self.gait = load_gait(gait or share_path("biped_controller", "gaits/first_walk.yaml"))
+        self.gait = load_gait(gait or default_gait_file())
         self.law = HZDController(self.biped, self.gait, Gains(**gains))
         self.data = {side: self.biped[side].model.createData() for side in ("left", "right")}
         self.pending = {}

@@ -130,7 +130,8 @@ class ReducedStep:
     t [s] (n,) and z (n, 10) at the solver's points; t_impact [s]; z_minus (10,) and the
     lifted pre-impact state q_minus, dq_minus [rad, rad/s]; outcome: the post-impact state
     in the next chart (what ``poincare.step`` returns); correction: the step's beta;
-    evaluations: of the reduced vector field.
+    evaluations: of the reduced vector field; impulse [N s]: the ground's on the new stance
+    foot at the strike (odom axes); dense: z(t) between 0 and t_impact, if asked for.
     """
 
     t: np.ndarray
@@ -142,6 +143,8 @@ class ReducedStep:
     outcome: StepOutcome
     correction: Correction
     evaluations: int
+    impulse: np.ndarray
+    dense: object = None
 
 
 class ForcedZeroDynamics:
@@ -296,7 +299,7 @@ class ForcedZeroDynamics:
 
     # -- one step ----------------------------------------------------------------------------
     def step(self, side: str, x: np.ndarray, force=np.zeros(3), t_max: float = 3.0,
-             tolerance: float = STEP_TOLERANCE) -> ReducedStep:
+             tolerance: float = STEP_TOLERANCE, dense: bool = False) -> ReducedStep:
         """Integrate the FHZD from post-impact state x (24,) of ``side``'s chart to the foot
         strike with a constant hand force (3,) [N, odom], then apply the full impact map.
 
@@ -319,7 +322,8 @@ class ForcedZeroDynamics:
         strike.terminal = True
         strike.direction = -1.0
         solution = solve_ivp(derivative, (0.0, t_max), z0, method="DOP853",
-                             rtol=tolerance, atol=tolerance, events=strike)
+                             rtol=tolerance, atol=tolerance, events=strike,
+                             dense_output=dense)
         if solution.status == -1:
             raise RuntimeError(f"FHZD integration failed: {solution.message}")
         if solution.status != 1:
@@ -333,7 +337,8 @@ class ForcedZeroDynamics:
         outcome = StepOutcome(np.r_[result.q, result.dq], other_side(self.side), t_impact,
                               result.p_stance)
         return ReducedStep(solution.t, solution.y.T, t_impact, z_minus, q_minus, dq_minus,
-                           outcome, self.correction, self._evaluations)
+                           outcome, self.correction, self._evaluations, result.impulse,
+                           solution.sol)
 
 
 # -- drop-ins for poincare.step / step_map / stride_map ------------------------------------------

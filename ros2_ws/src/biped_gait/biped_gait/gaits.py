@@ -7,12 +7,21 @@ import numpy as np
 
 from biped_controller.core.gait import Gait
 from biped_description.model import Biped
+from biped_controller.gait_file import default_gait_file
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_gait.design import GaitDesign, design_gait, impact_consistent
+from biped_gait.optimize import Requirements
 from biped_sim.core.checks import CheckLimits
 
 FIRST_WALK = "first_walk"
+NOMINAL = "nominal"
+NO_HEADING_TERM = "no_heading_term"
+#: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
+#: without the heading term (21). ``biped gait optimize --speed 0.577 --out nominal.yaml``
+#: (add ``--heading-weight 0`` for the other) regenerates them.
+NOMINAL_REQUIREMENTS = Requirements(speed=0.577, heading_weight=1.0)
+NO_HEADING_TERM_REQUIREMENTS = Requirements(speed=0.577, heading_weight=0.0)
 #: Offsets found by a Nelder-Mead search (objective: the worst ratio of torque, friction and
 #: impulse to their limits over a settled cycle, with a floor on speed): to a[2] of the
 #: seven leg outputs, then to step_width [m] and torso_lean [rad] of the base design below.
@@ -25,8 +34,13 @@ FIRST_WALK_BASE = dict(step_width=0.05, torso_lean=0.10, theta_minus=-0.18)
 SETTLING_LIMITS = CheckLimits(torque=(1e4,) * 11, friction_coefficient=100.0)
 
 
+def gait_path(name: str) -> Path:
+    """A shipped gait file by name (``first_walk``, ``nominal``, ``no_heading_term``)."""
+    return share_path("biped_controller", f"gaits/{name}.yaml")
+
+
 def default_gait_path() -> Path:
-    return share_path("biped_controller", f"gaits/{FIRST_WALK}.yaml")
+    return default_gait_file()
 
 
 def first_walk_design() -> GaitDesign:

@@ -165,12 +165,34 @@ def step_margins(biped: Biped, gait: Gait, x: np.ndarray, gains: Gains = Gains()
             "condition": float(max(condition))}
 
 
-def verify(biped: Biped, gait: Gait, progress=None) -> dict:
-    """Everything measured on a gait at its fixed point (``biped gait verify``)."""
+def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> dict:
+    """Everything measured on a gait at its fixed point (``biped gait verify``).
+
+    reduced: find the fixed point and the Jacobian with the FHZD step map (``fhzd``, the
+    same map to about 1e-10, 30 times faster); the residual, steps, margins and heading
+    sensitivity are then measured on the full model at that point.
+    """
+    from biped_gait import fhzd
+
     if gait.start is None or gait.start["stance"] != "left":
         raise ValueError("verify: the gait needs a left-stance start state near its cycle")
     x0 = np.r_[gait.start["q"], gait.start["dq"]]
-    x, residual, jac = fixed_point(biped, gait, x0, progress=progress)
+    x, residual, jac = fixed_point(biped, gait, x0, progress=progress,
+                                   map_=fhzd.step_map if reduced else step_map)
+    if reduced:
+        # Chord steps on the full model's map with the FHZD's Jacobian (equal to ~1e-5):
+        # the two maps differ by their integration errors, ~1e-9.
+        chord = jac[1:, 1:] - np.eye(len(x) - 1)
+        for _ in range(3):
+            error = (step_map(biped, gait, x) - x)[1:]
+            residual = float(np.linalg.norm(error))
+            if progress:
+                progress(f"  full model: |P(x) - x| = {residual:.3e}")
+            if residual < 1e-11:
+                break
+            x[1:] -= np.linalg.solve(chord, error)
+        else:
+            residual = float(np.linalg.norm((step_map(biped, gait, x) - x)[1:]))
     values, vectors = np.linalg.eig(jac)
     yaw = int(np.argmax(np.abs(vectors[0])))          # the direction that is pure heading
     others = np.delete(values, yaw)

@@ -103,8 +103,8 @@ class PlantNode(Node):
         self.period_ns = round(self.period * 1e9)
         self.biped = load_biped(robot or None)
         if not start:
-            from biped_description.resources import share_path
-            start = str(share_path("biped_controller", "gaits/first_walk.yaml"))
+            from biped_controller.gait_file import default_gait_file
+            start = str(default_gait_file())
         self.state = load_start(start)
         self.plant = HybridPlant(self.biped, dt=self.period)
         self.data = self.biped[self.state.stance].model.createData()

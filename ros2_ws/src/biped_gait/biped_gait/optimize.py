@@ -1,0 +1,282 @@
+"""Periodic gaits by optimization (paper 20) with the heading-sensitivity cost (21).
+
+The unknowns are the middle Bezier coefficients ``a1, a2`` of every output (seven leg
+outputs, three arm outputs) and the fixed point ``x*`` (post-impact state, left chart, yaw
+excluded). The end coefficients ``a0, a3`` and ``theta+/-`` stay those of the initial gait:
+they are the poses at the impacts, so they fix the step length and width. SLSQP solves
+
+    min  effort / effort_0 + heading_weight * (S / S_ref)^2
+    s.t. P_tilde(x*) = x_tilde*                  (the step map, mirrored; FHZD)
+         speed(x*) = requested speed
+         torque, friction cone, normal force, impulse, swing clearance, -dtheta/dt and
+         condition number of L_g L_f h within their limits (with margins)
+
+with effort = integral of |u|^2 dt over a step per metre walked [N^2 m s], S = dP^(q1)/dF_ex
+the yaw change over a step per newton of forward hand force [rad/N], S_ref = 1e-4 rad/N.
+Every map evaluation uses the forced hybrid zero dynamics (``fhzd``), exact on the
+closed loop after each impact and about 30 times faster than the full model. Constraints
+are sampled at fixed fractions of the step, so they are smooth in the unknowns.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import minimize
+
+from biped_controller.core.gait import Gait
+from biped_controller.core.law import HZDController
+from biped_description.joints import joint_torque_limits
+from biped_description.kinematics import mirror, swing_foot_height
+from biped_description.model import NQ, Biped
+from biped_gait.fhzd import ForcedZeroDynamics
+from biped_sim.core.ground import ground_reaction
+
+#: The Bezier columns the optimizer moves: a1 and a2 (a0, a3 are the impact poses).
+FREE_COLUMNS = (1, 2)
+#: Scale of the heading sensitivity in the cost [rad/N].
+SENSITIVITY_SCALE = 1e-4
+CONSTRAINTS = ("torque", "friction", "normal_force", "impulse", "clearance", "theta_rate",
+               "condition")
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """What the optimized gait must satisfy.
+
+    speed [m/s] along the line of travel; heading_weight [-] of (S / 1e-4 rad/N)^2 in the
+    cost (0 switches (21) off); torque_margin [N m] below every joint's limit;
+    friction_margin [-]: tangential force at most (1 - margin) mu times the normal force,
+    through the step and in the impact impulse; min_normal_force [N]; min_clearance [m] of
+    the swing foot at mid-step; min_theta_rate [rad/s] of -dtheta/dt; max_condition [-] of
+    L_g L_f h; force_step [N] of the central difference giving S; samples per step.
+    """
+
+    speed: float
+    heading_weight: float = 1.0
+    torque_margin: float = 5.0
+    friction_margin: float = 0.2
+    min_normal_force: float = 50.0
+    min_clearance: float = 0.02
+    min_theta_rate: float = 0.2
+    max_condition: float = 2000.0
+    force_step: float = 1.0
+    samples: int = 41
+
+    def __post_init__(self):
+        if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
+            raise ValueError(f"speed must lie in [0.05, 3] m/s, got {self.speed}")
+        if not (np.isfinite(self.heading_weight) and self.heading_weight >= 0):
+            raise ValueError(f"heading_weight must be >= 0, got {self.heading_weight}")
+
+
+@dataclass
+class Evaluation:
+    """Everything one set of unknowns gives: cost, the equality and inequality residuals
+    (feasible when ``equality == 0`` and ``inequality >= 0``), and what they came from."""
+
+    cost: float
+    equality: np.ndarray
+    inequality: np.ndarray
+    effort: float = np.nan
+    sensitivity: float = np.nan
+    speed: float = np.nan
+    period: float = np.nan
+    yaw: float = 0.0
+    margins: dict | None = None
+    failed: str | None = None
+
+
+class GaitProblem:
+    """The unknowns ``v = (a1, a2 of the 10 outputs, x_tilde)`` (20 + 23) and their
+    evaluation; evaluations and Jacobians are cached by ``v``."""
+
+    def __init__(self, biped: Biped, initial: Gait, requirements: Requirements):
+        if initial.start is None or initial.start["stance"] != "left":
+            raise ValueError("the initial gait needs a left-stance start state")
+        self.biped, self.initial, self.requirements = biped, initial, requirements
+        self.limits = joint_torque_limits(biped.params)
+        self.mu = biped.params.limits.friction_coefficient
+        self._chart = biped["left"]
+        self._data = self._chart.model.createData()
+        self._data_ext = self._chart.model_ext.createData()
+        self._cache, self._jacobians = {}, {}
+        self.evaluations = 0
+        self.v0 = np.r_[initial.leg[:, FREE_COLUMNS].ravel(),
+                        initial.arm[:, FREE_COLUMNS].ravel(),
+                        initial.start["q"][1:], initial.start["dq"]]
+        self.effort0 = 1.0
+        first = self.evaluate(self.v0)
+        if first.failed:
+            raise ValueError(f"the initial gait does not walk: {first.failed}")
+        self.effort0 = first.effort
+        self._cache.clear()      # its cost was computed before the normalization
+
+    def gait(self, v: np.ndarray, name: str | None = None) -> Gait:
+        leg, arm = self.initial.leg.copy(), self.initial.arm.copy()
+        n = len(FREE_COLUMNS)
+        leg[:, FREE_COLUMNS] = v[:7 * n].reshape(7, n)
+        arm[:, FREE_COLUMNS] = v[7 * n:10 * n].reshape(3, n)
+        x = self.state(v)
+        return replace(self.initial, name=name or self.initial.name, leg=leg, arm=arm,
+                       start={"stance": "left", "q": x[:NQ], "dq": x[NQ:]}, measured={})
+
+    @staticmethod
+    def state(v: np.ndarray) -> np.ndarray:
+        """The post-impact state with q1 = 0 (the unforced map is yaw-equivariant)."""
+        return np.r_[0.0, v[-2 * NQ + 1:]]
+
+    def evaluate(self, v: np.ndarray) -> Evaluation:
+        key = np.asarray(v, dtype=float).tobytes()
+        if key not in self._cache:
+            self.evaluations += 1
+            try:
+                self._cache[key] = self._evaluate(np.asarray(v, dtype=float))
+            except (ValueError, RuntimeError, np.linalg.LinAlgError) as err:
+                self._cache[key] = self._infeasible(str(err))
+        return self._cache[key]
+
+    def _infeasible(self, why: str) -> Evaluation:
+        return Evaluation(cost=1e6, equality=np.full(2 * NQ, 1e3),
+                          inequality=np.full(11 + len(CONSTRAINTS) - 1, -1e3), failed=why)
+
+    def _evaluate(self, v: np.ndarray) -> Evaluation:
+        req, gait, x = self.requirements, self.gait(v), self.state(v)
+        dynamics = ForcedZeroDynamics(self.biped, gait)
+        step = dynamics.step("left", x, dense=True)
+        outcome = step.outcome
+        image = np.r_[mirror(outcome.x[:NQ]), mirror(outcome.x[NQ:])]
+        # The period-2 orbit is symmetric about the line of travel when q1* = -yaw/2.
+        yaw, period = outcome.x[0], outcome.duration
+        along = np.array([np.cos(-yaw / 2), np.sin(-yaw / 2)])
+        speed = float(outcome.displacement[:2] @ along) / period
+
+        controller = HZDController(self.biped, gait, condition_every=1)
+        controller.start_step("left", x[:NQ], x[NQ:])
+        zero = np.zeros(3)
+        times = np.linspace(0.0, period, req.samples)
+        torque, effort, friction, normal, heights, phases, rates, conditions = (
+            [] for _ in range(8))
+        for z in step.dense(times).T:
+            q, dq = dynamics.lift(z)
+            command = controller("left", q, dq, zero)
+            ddq = dynamics.full_acceleration(z, zero)
+            grf = ground_reaction(self._chart, self._data_ext, q, dq, ddq, zero)
+            torque.append(np.abs(command.joint_torques))
+            effort.append(command.u @ command.u)
+            friction.append((1 - req.friction_margin) * self.mu * grf[2] - np.hypot(*grf[:2]))
+            normal.append(grf[2])
+            heights.append(swing_foot_height(self._chart, self._data, q))
+            phases.append(command.s)
+            rates.append(-z[6])
+            conditions.append(command.condition)
+        effort_per_metre = float(np.trapezoid(effort, times)) / np.linalg.norm(
+            outcome.displacement[:2])
+        impulse = step.impulse
+        margins = {
+            "torque": self.limits - np.max(torque, axis=0) - req.torque_margin,
+            "friction": min(friction) / 100.0,
+            "normal_force": (min(normal) - req.min_normal_force) / 100.0,
+            "impulse": (1 - req.friction_margin) * self.mu * impulse[2]
+            - np.hypot(*impulse[:2]),
+            "clearance": float(np.interp(0.5, phases, heights)) - req.min_clearance,
+            "theta_rate": min(rates) - req.min_theta_rate,
+            "condition": 1.0 - max(conditions) / req.max_condition,
+        }
+        # S on the orbit that is symmetric about +x, where F_ex points along the travel: the
+        # response to a lateral force is two orders larger, so q1 matters here.
+        push, on_orbit = np.array([req.force_step, 0.0, 0.0]), x.copy()
+        on_orbit[0] = -yaw / 2
+        ahead = dynamics.step("left", on_orbit, push).outcome.x[0]
+        behind = dynamics.step("left", on_orbit, -push).outcome.x[0]
+        sensitivity = float((ahead - behind) / (2 * req.force_step))
+        cost = (effort_per_metre / self.effort0
+                + req.heading_weight * (sensitivity / SENSITIVITY_SCALE) ** 2)
+        equality = np.r_[image[1:] - x[1:], (speed - req.speed) * 10.0]
+        inequality = np.r_[margins["torque"], [margins[k] for k in CONSTRAINTS[1:]]]
+        return Evaluation(cost, equality, inequality, effort_per_metre, sensitivity, speed,
+                          period, yaw, margins)
+
+    def jacobian(self, v: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """Forward differences of (cost, equality, inequality) stacked, one row each."""
+        key = np.asarray(v, dtype=float).tobytes()
+        if key not in self._jacobians:
+            base = self._stack(self.evaluate(v))
+            columns = []
+            for i in range(len(v)):
+                shifted = np.array(v, dtype=float)
+                shifted[i] += step
+                columns.append((self._stack(self.evaluate(shifted)) - base) / step)
+            self._jacobians = {key: np.array(columns).T}   # only the latest is reused
+        return self._jacobians[key]
+
+    @staticmethod
+    def _stack(evaluation: Evaluation) -> np.ndarray:
+        return np.r_[evaluation.cost, evaluation.equality, evaluation.inequality]
+
+
+def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name: str,
+                  max_iterations: int = 60, bound: float = 5.0,
+                  progress=None) -> tuple[Gait, dict]:
+    """Solve (20) from ``initial`` (its coefficients and start state are the initial
+    guess). Each unknown moves at most ``bound`` times its scale from there (coefficients
+    0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s). Returns the gait (its start
+    state the fixed point) and a report of the solve."""
+    say = progress or (lambda text: None)
+    started = time.perf_counter()
+    problem = GaitProblem(biped, initial, requirements)
+    n_eq = len(problem.evaluate(problem.v0).equality)
+    iteration = [0]
+
+    def report(u, v_of):
+        iteration[0] += 1
+        e = problem.evaluate(v_of(u))
+        say(f"  iteration {iteration[0]:3d}: cost {e.cost:.5f}  |P(x) - x| "
+            f"{np.linalg.norm(e.equality[:-1]):.2e}  speed {e.speed:.4f} m/s  "
+            f"S {e.sensitivity:+.3e} rad/N  worst margin {e.inequality.min():+.4f}  "
+            f"({time.perf_counter() - started:.0f} s, {problem.evaluations} evaluations)")
+
+    # SLSQP works on u = (v - v0) / scale, boxed: steps stay near the walking initial guess.
+    n_coefficients = 10 * len(FREE_COLUMNS)
+    scale = np.r_[np.full(7 * len(FREE_COLUMNS), 0.05), np.full(3 * len(FREE_COLUMNS), 0.02),
+                  np.full(NQ - 1, 0.01), np.full(NQ, 0.1)]
+    assert len(scale) == len(problem.v0) == n_coefficients + 2 * NQ - 1
+
+    def v_of(u):
+        return problem.v0 + scale * u
+
+    def rows(u, first, last):
+        return problem.jacobian(v_of(u))[first:last] * scale
+
+    say(f"optimizing {name}: speed {requirements.speed} m/s, heading weight "
+        f"{requirements.heading_weight}; {len(problem.v0)} unknowns, {n_eq} equalities")
+    report(np.zeros(len(scale)), v_of)
+    solution = minimize(
+        lambda u: problem.evaluate(v_of(u)).cost, np.zeros(len(scale)),
+        jac=lambda u: rows(u, 0, 1)[0], method="SLSQP",
+        bounds=[(-bound, bound)] * len(scale),
+        constraints=[
+            {"type": "eq", "fun": lambda u: problem.evaluate(v_of(u)).equality,
+             "jac": lambda u: rows(u, 1, 1 + n_eq)},
+            {"type": "ineq", "fun": lambda u: problem.evaluate(v_of(u)).inequality,
+             "jac": lambda u: rows(u, 1 + n_eq, None)}],
+        options={"maxiter": max_iterations, "ftol": 1e-9},
+        callback=lambda u: report(u, v_of))
+    solution.x = v_of(solution.x)
+    best = problem.evaluate(solution.x)
+    gait = problem.gait(solution.x, name)
+    gait.start["q"][0] = -best.yaw / 2      # the orbit symmetric about +x
+    return gait, {
+        "success": bool(solution.success), "message": str(solution.message),
+        "iterations": int(solution.nit), "evaluations": problem.evaluations,
+        "wall_time": time.perf_counter() - started, "cost": best.cost,
+        "effort": best.effort, "heading_sensitivity": best.sensitivity, "speed": best.speed,
+        "fixed_point_residual": float(np.linalg.norm(best.equality[:-1])),
+        "worst_margin": float(best.inequality.min()),
+    }
+
+
+def print_progress(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
