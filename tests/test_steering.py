@@ -10,7 +10,6 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +26,6 @@ from biped_description.params import load_params
 from biped_gait.closed_loop import walk
 from biped_gait.gaits import default_gait_path
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -158,12 +156,11 @@ def test_a_sharp_turn_exceeds_the_stance_ankle_roll_actuator(biped):
 @pytest.mark.slow
 def test_the_main_job_writes_its_recording_summary_and_figures(tmp_path, run):
     """``biped run`` with no argument: the default scenario over DDS, as the README says."""
-    out = tmp_path / "main"
     env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    completed = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "run", "--out",
-                                str(out)], env=env, cwd=tmp_path, capture_output=True,
-                               text=True, timeout=1800)
+    completed = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "run"], env=env,
+                               cwd=tmp_path, capture_output=True, text=True, timeout=1800)
     assert completed.returncode == 0, completed.stderr[-3000:]
+    out = (tmp_path / "runs" / "latest").resolve()
     assert "steps =" in completed.stderr and "m/s" in completed.stderr   # progress
     summary = json.loads((out / "summary.json").read_text())
     result, _ = run

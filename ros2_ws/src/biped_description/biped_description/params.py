@@ -125,8 +125,9 @@ def params_from_dict(data: dict) -> RobotParams:
     """Validate a parsed parameter mapping; raise :class:`ParameterError` naming the field."""
     if not isinstance(data, dict):
         raise ParameterError("robot: expected a mapping at the top level")
-    _check_keys(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius", "thigh", "shin",
-                       "shoulder_position", "upper_arm", "forearm", "limits"}, "robot")
+    _check_keys(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius",
+                       "thigh", "shin", "shoulder_position", "upper_arm", "forearm", "limits"},
+                "robot")
     version = data.get("schema_version")
     if version != SCHEMA_VERSION:
         raise ParameterError(f"robot.schema_version: expected {SCHEMA_VERSION}, got {version!r}")

@@ -75,7 +75,14 @@ class Requirements:
 @dataclass
 class Evaluation:
     """Everything one set of unknowns gives: cost, the equality and inequality residuals
-    (feasible when ``equality == 0`` and ``inequality >= 0``), and what they came from."""
+    (feasible when ``equality == 0`` and ``inequality >= 0``), and what they came from.
+
+    margins: each constraint's slack beyond its requirement, scaled to order one: torque
+    [N m] per joint (``PHYSICAL_JOINTS`` order), friction and normal_force [100 N],
+    impulse [N s], clearance [m], theta_rate [rad/s], condition [fraction of the bound].
+    effort [N^2 m s] per metre, sensitivity [rad/N], speed [m/s], period [s], yaw [rad]:
+    the heading change over the step from q1 = 0; failed: why the step could not be made.
+    """
 
     cost: float
     equality: np.ndarray
