@@ -46,9 +46,9 @@ def main() -> None:
     n = args.repeat
 
     full = poincare.step(biped, gait, "left", x, force)
-    reduced = fhzd.dynamics_for(biped, gait).step("left", x, force)
-    z = reduced.z[len(reduced.z) // 2]
     dynamics = fhzd.dynamics_for(biped, gait)
+    reduced = dynamics.step("left", x, force)
+    z = reduced.z[len(reduced.z) // 2]
     # step() above left the dynamics in this step's chart and beta.
     field_time = median_time(lambda: dynamics.acceleration(z, force), n, 2000)
     full_time = median_time(lambda: poincare.step(biped, gait, "left", x, force),

@@ -182,14 +182,15 @@ def test_no_strike_in_time_is_an_error(biped, gait, start):
 
 def test_fhzd_multipliers_at_the_shipped_fixed_point(biped, gait, start):
     """Newton (poincare.fixed_point) on the FHZD step map from the shipped start state, and
-    the multipliers of its Jacobian: the full model's (-1 yaw-neutral, 0.746, 0.187, the
-    rest below 0.13; full-model Jacobian comparison in the slow test below)."""
+    the multipliers of its Jacobian: -1 (yaw-neutral), then those the gait file records
+    (full-model Jacobian comparison in the slow test below)."""
     x, residual, jac = poincare.fixed_point(biped, gait, start, map_=fhzd.step_map)
     assert residual < 1e-9
     values = poincare.multipliers(jac)
     assert values[0] == pytest.approx(-1.0, abs=1e-6)
-    np.testing.assert_allclose(np.abs(values[1:3]), [0.746, 0.187], atol=2e-3)
-    assert np.all(np.abs(values[3:]) < 0.13)
+    recorded = [abs(complex(*v)) for v in gait.measured["step_multipliers"]]
+    np.testing.assert_allclose(np.abs(values[1:4]), recorded[:3], atol=1e-5)
+    assert np.all(np.abs(values[1:]) < 0.76)
 
 
 @pytest.mark.slow

@@ -76,6 +76,28 @@ def test_the_heading_term_makes_the_heading_at_least_three_times_less_sensitive(
     assert without["heading_sensitivity"] > 3.0 * with_term["heading_sensitivity"]
 
 
+def test_over_strides_a_forward_force_turns_both_gaits_alike(biped, nominal,
+                                                             without_heading_term):
+    """Mirror-image steps cancel (21)'s one-step yaw response over a stride: under a
+    constant forward push the heading stays put, under a pull it runs away, with or without
+    the heading term."""
+    def stride_headings(gait, force):
+        steps = walk(biped, gait, 16, force=lambda t, state: np.array([force, 0.0, 0.0])).steps
+        assert len(steps) == 16
+        return np.array([(a.heading + b.heading) / 2 for a, b in zip(steps[::2], steps[1::2])])
+
+    for force in (2.0, -2.0):
+        with_term = stride_headings(nominal[0], force)
+        without = stride_headings(without_heading_term[0], force)
+        if force > 0:
+            assert np.abs(with_term).max() < 0.01 and np.abs(with_term[-1]) < np.abs(with_term[0])
+            assert np.abs(with_term - without).max() < 1e-3
+        else:
+            assert abs(with_term[-1]) > 3 * abs(with_term[0])
+            assert abs(without[-1]) > 3 * abs(without[0])
+            assert with_term[-1] == pytest.approx(without[-1], rel=0.2)
+
+
 def _on_the_impact_surface(biped, q, dq, dq_star):
     """Correct q so the swing foot is on the ground, and dq so it leaves at x*'s rate."""
     chart = biped["left"]
@@ -109,7 +131,7 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
     along the impact surface: the unforced walk comes back. On the continuous closed loop
     (the FHZD step map, exact after each impact) to 1e-3 of the perturbation in 30 steps;
     in the 1 kHz plant down to the scatter that the control ticks' phase at each impact
-    leaves (about 2e-3 here). A 1 cm joint error needs more than the stance ankle roll's
+    leaves on the walk from x* itself. A 1 cm joint error needs more than the stance ankle roll's
     50 N m in the first tick (the correction term cancels it within half a step), so that
     walk runs with only the fall checks."""
     gait, report = nominal
@@ -117,6 +139,9 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
     x_star = np.r_[q_star, dq_star]
     cycle = walk(biped, gait, 30, start=PlantState(0.0, "left", q_star, dq_star)).steps
     reference = {s.stance: _reduced(s) for s in cycle[-2:]}
+    # The walk from x* itself scatters about its last steps by the ticks' phase at impact.
+    scatter = max(np.linalg.norm(_reduced(s) - reference[s.stance]) for s in cycle[5:])
+    assert scatter < 5e-3
     rng = np.random.default_rng(7)
     for _ in range(3):
         direction = rng.normal(size=12)
@@ -137,10 +162,10 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
                       limits=None if kind == "velocity" else SETTLING_LIMITS)
         assert result.failure is None
         distance = [np.linalg.norm(_reduced(s) - reference[s.stance]) for s in result.steps]
-        assert distance[0] > 0.05
-        # At the rate of the largest multiplier (0.748 a step) while above the scatter.
+        assert distance[0] > 30 * scatter
+        # At the rate of the largest multiplier (0.75 a step) while above the scatter.
         assert distance[10] < 2.0 * 0.75 ** 10 * distance[0]
-        assert max(distance[-5:]) < 1e-2 * distance[0]
+        assert max(distance[-5:]) < 2 * scatter
 
 
 def test_the_step_map_is_yaw_equivariant(biped, nominal):

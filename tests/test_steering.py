@@ -2,7 +2,8 @@
 
 The in-process run equals the three-process DDS run to the last bit
 (``test_ros_system.py``), so its behaviour is the main job's. The slow test at the end runs
-the main job itself and reads what it wrote.
+the main job itself and reads what it wrote. The steering scenario ends heading the way it
+started, so a second, shorter one checks that a heading the leader sets is kept.
 """
 from __future__ import annotations
 
@@ -16,16 +17,15 @@ import pytest
 from mcap_ros2.reader import read_ros2_messages
 
 from biped_bringup.in_process import walk_scenario
-from biped_description.resources import share_path
-from biped_bringup.scenario import load_scenario
+from biped_bringup.scenario import load_scenario, scenario_from_dict
 from biped_bringup.workspace import clearance
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
 from biped_description.params import load_params
+from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_gait.gaits import default_gait_path
-
 
 
 @pytest.fixture(scope="module")
@@ -141,6 +141,27 @@ def test_after_the_passage_the_biped_settles_near_the_unforced_cycle_and_keeps_i
     stride_heading = np.array([(a.heading + b.heading) / 2
                                for a, b in zip(steps[-10::2], steps[-9::2])])
     assert np.abs(stride_heading - leader_heading).max() < 0.02
+    assert np.ptp(stride_heading) < 0.01
+
+
+def test_the_heading_the_leader_sets_is_kept_once_the_force_is_near_zero(biped):
+    """Paper IV-B: a force can turn the biped, and none is needed to keep the new heading.
+    The leader turns left by 0.3 rad and walks on at the gait's speed."""
+    scenario = scenario_from_dict({
+        "scenario": "turn_and_hold", "duration": 20.0, "control_rate": 1000.0,
+        "leader": {"stiffness": 10.0, "damping": 2.0, "speed": [[0.0, 0.577]],
+                   "path": {"waypoints": [[0.31, -0.05], [2.5, -0.05], [4.5, 0.35],
+                                          [6.5, 0.95], [30.0, 8.25]]}}})
+    result, leader = walk_scenario(scenario, biped)
+    assert result.failure is None
+    series, steps = result.series, result.steps
+    heading = leader.trajectory(series["t"][-1]).heading
+    assert heading == pytest.approx(0.30, abs=0.01)
+    settled = _in(series, series["t"][-1] - 5.0, series["t"][-1] + 1.0)
+    assert np.abs(series["force"][settled, :2].mean(axis=0)).max() < 0.1
+    stride_heading = np.array([(a.heading + b.heading) / 2
+                               for a, b in zip(steps[-12::2], steps[-11::2])])
+    assert np.abs(stride_heading - heading).max() < 0.02
     assert np.ptp(stride_heading) < 0.01
 
 

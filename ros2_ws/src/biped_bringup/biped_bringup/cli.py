@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -140,33 +141,53 @@ def gait_optimize(args) -> int:
     from biped_gait.optimize import Requirements, optimize_gait, print_progress
     from biped_gait.poincare import verify
 
+    out = Path(args.out)
+    if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
+        print(f"biped gait optimize: cannot write {out}: {out.parent} is not a writable "
+              "directory", file=sys.stderr)
+        return 2
+    if Path(args.initial).is_file():
+        initial_file = Path(args.initial)
+    else:
+        try:
+            initial_file = gait_path(args.initial)
+        except FileNotFoundError:
+            names = sorted(p.stem for p in gait_path("nominal").parent.glob("*.yaml"))
+            print(f"biped gait optimize: --initial {args.initial}: no such file, nor a "
+                  f"shipped gait ({', '.join(names)})", file=sys.stderr)
+            return 2
     biped = load_biped(args.robot)
-    shipped = gait_path(args.initial)
-    initial = load_gait(shipped if shipped.exists() else args.initial)
-    requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight)
-    name = args.name or Path(args.out).stem
-    gait, report = optimize_gait(biped, initial, requirements, name,
-                                 max_iterations=args.max_iterations, progress=print_progress)
+    initial = load_gait(initial_file)
+    try:
+        requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight)
+        gait, report = optimize_gait(biped, initial, requirements, args.name or out.stem,
+                                     max_iterations=args.max_iterations,
+                                     progress=print_progress)
+    except ValueError as err:
+        print(f"biped gait optimize: {err}", file=sys.stderr)
+        return 2
     print_progress(f"biped gait optimize: {report['message']} after {report['iterations']} "
                    f"iterations, {report['wall_time']:.0f} s; measuring the gait")
     measured = verify(biped, gait, progress=print_progress)
     measured["optimization"] = {**report, "initial_gait": initial.name,
                                 "requirements": requirements.__dict__}
-    gait = type(gait)(**{**gait.__dict__, "measured": measured,
-                         "start": {"stance": "left", "q": np.array(measured["fixed_point"]["q"]),
-                                   "dq": np.array(measured["fixed_point"]["dq"])}})
-    save_gait(gait, args.out)
-    print_progress(f"biped gait optimize: wrote {args.out}: speed {measured['speed']:.4f} m/s, "
+    fixed = measured["fixed_point"]
+    gait = replace(gait, measured=measured, start={
+        "stance": "left", "q": np.array(fixed["q"]), "dq": np.array(fixed["dq"])})
+    save_gait(gait, out)
+    print_progress(f"biped gait optimize: wrote {out}: speed {measured['speed']:.4f} m/s, "
                    f"residual {measured['residual']:.1e}, largest multiplier "
                    f"{measured['largest_multiplier']:.4f}, heading sensitivity "
                    f"{measured['heading_sensitivity']:.2e} rad/N")
     # SLSQP may stop at its iteration limit; the gait counts if it verifies.
     usable = (measured["residual"] < 1e-8 and measured["largest_multiplier"] < 1.0
+              and abs(measured["speed"] / args.speed - 1.0) < 0.02
+              and measured["margins"]["condition"] < requirements.max_condition
               and all(value > 0 for key, value in measured["margins"].items()
                       if key != "condition"))
     if not usable:
-        print_progress("biped gait optimize: the gait is not a stable cycle within its "
-                       "limits; see its measured values")
+        print_progress(f"biped gait optimize: {out} was written, but the gait is not a stable "
+                       "cycle at the asked speed within its limits; see its measured values")
     return 0 if usable else 1
 
 
@@ -267,7 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  help="initial guess: a gait file or the name of a shipped "
                                       "gait (default first_walk)")
     optimize_parser.add_argument("--name", help="the gait's name (default: from --out)")
-    optimize_parser.add_argument("--max-iterations", type=int, default=40,
+    optimize_parser.add_argument("--max-iterations", type=lambda t: max(1, int(t)), default=40,
                                  help="SLSQP iterations (default 40)")
     optimize_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped "
                                  "one)")

@@ -59,6 +59,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         else:
             pose = msg.pose.pose if topic.endswith("odom") else msg.pose
             series[topic].append((t, pose.position.x, pose.position.y))
+
     def array(topic, width=3):
         return np.array(series[topic]) if series[topic] else np.zeros((0, width))
 
@@ -68,8 +69,8 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     state = (status or {}).get("state", "unknown")
     step_speeds = _per_step_speeds(feet, hips) if len(feet) >= 2 else []
     leader_speeds = _per_step_speeds(feet, intended) if len(feet) >= 2 else []
-    ticks = min(len(hands), len(intended))
-    tracking = np.linalg.norm(hands[:ticks, 1:3] - intended[:ticks, 1:3], axis=1)
+    _, at_hand, at_leader = np.intersect1d(hands[:, 0], intended[:, 0], return_indices=True)
+    tracking = np.linalg.norm(hands[at_hand, 1:3] - intended[at_leader, 1:3], axis=1)
     base_clearance = clearance(hips[:, 1:3], scenario.obstacles) if len(hips) else None
     return {
         "scenario": scenario.name,

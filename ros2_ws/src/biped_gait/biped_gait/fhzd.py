@@ -216,16 +216,6 @@ class ForcedZeroDynamics:
         self._lift_in_place(np.asarray(z, dtype=float))
         return self._q.copy(), self._dq.copy()
 
-    def rate_map(self, z: np.ndarray):
-        """(A, b) with ``dq = A dq_z`` and ``ddq = A ddq_z + b`` at z; A (12, 5), b (12,)."""
-        self._lift_in_place(np.asarray(z, dtype=float))
-        a = np.zeros((NQ, NZ))
-        a[0, 0] = 1.0
-        a[:, 1] = self._a_theta
-        a[_ARM, 2:] = np.eye(3)
-        return a, self._b.copy()
-
-    # -- the reduced dynamics (27) -----------------------------------------------------------
     def acceleration(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
         """ddq_z = (ddq1, ddtheta, ddq_m) (5,) [rad/s^2] at z under a hand force (3,) [N,
         odom axes]."""
@@ -278,11 +268,6 @@ class ForcedZeroDynamics:
         if info != 0:
             raise np.linalg.LinAlgError(f"FHZD: singular reduced mass matrix at z = {z}")
         return ddq_z
-
-    def derivative(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """dz/dt (10,) at z under a hand force (3,) [N, odom axes]."""
-        z = np.asarray(z, dtype=float)
-        return np.concatenate([z[NZ:], self.acceleration(z, np.asarray(force, dtype=float))])
 
     def full_acceleration(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
         """ddq (12,) [rad/s^2] of the lifted state: ``A ddq_z + b``."""

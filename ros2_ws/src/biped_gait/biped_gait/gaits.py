@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from biped_controller.core.gait import Gait
-from biped_description.model import Biped
 from biped_controller.gait_file import default_gait_file
+from biped_description.model import Biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_gait.design import GaitDesign, design_gait, impact_consistent

@@ -14,7 +14,7 @@ they are the poses at the impacts, so they fix the step length and width. SLSQP 
 with effort = integral of |u|^2 dt over a step per metre walked [N^2 m s], S = dP^(q1)/dF_ex
 the yaw change over a step per newton of forward hand force [rad/N], S_ref = 1e-4 rad/N.
 Every map evaluation uses the forced hybrid zero dynamics (``fhzd``), exact on the
-closed loop after each impact and about 30 times faster than the full model. Constraints
+closed loop after each impact and about 20 times faster than the full model. Constraints
 are sampled at fixed fractions of the step, so they are smooth in the unknowns.
 """
 from __future__ import annotations
@@ -32,12 +32,15 @@ from biped_description.joints import joint_torque_limits
 from biped_description.kinematics import mirror, swing_foot_height
 from biped_description.model import NQ, Biped
 from biped_gait.fhzd import ForcedZeroDynamics
+from biped_gait.poincare import HEADING_FORCE_STEP
 from biped_sim.core.ground import ground_reaction
 
 #: The Bezier columns the optimizer moves: a1 and a2 (a0, a3 are the impact poses).
 FREE_COLUMNS = (1, 2)
 #: Scale of the heading sensitivity in the cost [rad/N].
 SENSITIVITY_SCALE = 1e-4
+#: Relative speed change [-] the middle coefficients can be asked for: a0, a3 fix the step.
+SPEED_RANGE = 0.3
 CONSTRAINTS = ("torque", "friction", "normal_force", "impulse", "clearance", "theta_rate",
                "condition")
 
@@ -51,7 +54,8 @@ class Requirements:
     friction_margin [-]: tangential force at most (1 - margin) mu times the normal force,
     through the step and in the impact impulse; min_normal_force [N]; min_clearance [m] of
     the swing foot at mid-step; min_theta_rate [rad/s] of -dtheta/dt; max_condition [-] of
-    L_g L_f h; force_step [N] of the central difference giving S; samples per step.
+    L_g L_f h; force_step [N] of the central difference giving S (small: S is small and
+    the response's cubic term is not); samples per step.
     """
 
     speed: float
@@ -62,14 +66,25 @@ class Requirements:
     min_clearance: float = 0.02
     min_theta_rate: float = 0.2
     max_condition: float = 2000.0
-    force_step: float = 1.0
+    force_step: float = HEADING_FORCE_STEP
     samples: int = 41
 
     def __post_init__(self):
         if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
             raise ValueError(f"speed must lie in [0.05, 3] m/s, got {self.speed}")
-        if not (np.isfinite(self.heading_weight) and self.heading_weight >= 0):
-            raise ValueError(f"heading_weight must be >= 0, got {self.heading_weight}")
+        for name in ("heading_weight", "torque_margin", "min_normal_force", "min_clearance",
+                     "min_theta_rate"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a number >= 0, got {value}")
+        if not 0.0 <= self.friction_margin < 1.0:
+            raise ValueError(f"friction_margin must lie in [0, 1), got {self.friction_margin}")
+        if not self.max_condition > 1.0:
+            raise ValueError(f"max_condition must exceed 1, got {self.max_condition}")
+        if not (np.isfinite(self.force_step) and self.force_step > 0):
+            raise ValueError(f"force_step must be a positive force [N], got {self.force_step}")
+        if self.samples < 5:
+            raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 
 
 @dataclass
@@ -92,6 +107,7 @@ class Evaluation:
     speed: float = np.nan
     period: float = np.nan
     yaw: float = 0.0
+    step_displacement: np.ndarray | None = None
     margins: dict | None = None
     failed: str | None = None
 
@@ -120,6 +136,12 @@ class GaitProblem:
             raise ValueError(f"the initial gait does not walk: {first.failed}")
         self.effort0 = first.effort
         self._cache.clear()      # its cost was computed before the normalization
+        if abs(requirements.speed / first.speed - 1.0) > SPEED_RANGE:
+            raise ValueError(
+                f"speed {requirements.speed} m/s is more than {SPEED_RANGE:.0%} from the "
+                f"initial gait's {first.speed:.3f} m/s: its impact poses fix the step "
+                f"length ({np.linalg.norm(first.step_displacement):.3f} m), so start from a "
+                "gait with a step near the one wanted")
 
     def gait(self, v: np.ndarray, name: str | None = None) -> Gait:
         leg, arm = self.initial.leg.copy(), self.initial.arm.copy()
@@ -155,9 +177,10 @@ class GaitProblem:
         step = dynamics.step("left", x, dense=True)
         outcome = step.outcome
         image = np.r_[mirror(outcome.x[:NQ]), mirror(outcome.x[NQ:])]
-        # The period-2 orbit is symmetric about the line of travel when q1* = -yaw/2.
+        # The period-2 orbit is symmetric about +x when q1* = -yaw/2; this one starts at
+        # q1 = 0, so it is that orbit turned by +yaw/2, and so is its line of travel.
         yaw, period = outcome.x[0], outcome.duration
-        along = np.array([np.cos(-yaw / 2), np.sin(-yaw / 2)])
+        along = np.array([np.cos(yaw / 2), np.sin(yaw / 2)])
         speed = float(outcome.displacement[:2] @ along) / period
 
         controller = HZDController(self.biped, gait, condition_every=1)
@@ -204,7 +227,7 @@ class GaitProblem:
         equality = np.r_[image[1:] - x[1:], (speed - req.speed) * 10.0]
         inequality = np.r_[margins["torque"], [margins[k] for k in CONSTRAINTS[1:]]]
         return Evaluation(cost, equality, inequality, effort_per_metre, sensitivity, speed,
-                          period, yaw, margins)
+                          period, yaw, outcome.displacement[:2], margins)
 
     def jacobian(self, v: np.ndarray, step: float = 1e-6) -> np.ndarray:
         """Forward differences of (cost, equality, inequality) stacked, one row each."""
@@ -246,10 +269,8 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
             f"({time.perf_counter() - started:.0f} s, {problem.evaluations} evaluations)")
 
     # SLSQP works on u = (v - v0) / scale, boxed: steps stay near the walking initial guess.
-    n_coefficients = 10 * len(FREE_COLUMNS)
     scale = np.r_[np.full(7 * len(FREE_COLUMNS), 0.05), np.full(3 * len(FREE_COLUMNS), 0.02),
                   np.full(NQ - 1, 0.01), np.full(NQ, 0.1)]
-    assert len(scale) == len(problem.v0) == n_coefficients + 2 * NQ - 1
 
     def v_of(u):
         return problem.v0 + scale * u

@@ -21,6 +21,10 @@ from biped_sim.core.integrator import PlantState, simulate_step
 
 #: Tolerance of the step integration (relative and absolute).
 STEP_TOLERANCE = 1e-10
+#: Half-width [N] of the central difference giving the heading sensitivity (21). On the
+#: optimized gaits S is of order 1e-6 rad/N, so a larger step measures the cubic term
+#: (at +-2 N it reads 2.5 times the derivative).
+HEADING_FORCE_STEP = 0.25
 
 
 @dataclass(frozen=True)
@@ -111,7 +115,16 @@ def fixed_point(biped: Biped, gait: Gait, x0: np.ndarray, iterations: int = 4,
     return x, residual, jacobian(p, x)
 
 
-def heading_sensitivity(biped: Biped, gait: Gait, x: np.ndarray, delta: float = 2.0) -> float:
+def symmetric_orbit(biped: Biped, gait: Gait, x: np.ndarray) -> np.ndarray:
+    """x turned about the vertical so that its period-2 orbit is symmetric about +x: a step
+    from it turns the heading from -f/2 to +f/2."""
+    turned = np.array(x, dtype=float)
+    turned[0] -= (step(biped, gait, "left", x).x[0] + x[0]) / 2
+    return turned
+
+
+def heading_sensitivity(biped: Biped, gait: Gait, x: np.ndarray,
+                        delta: float = HEADING_FORCE_STEP) -> float:
     """|d P^(q1) / d F_ex| [rad/N] of (21): the yaw change over one step per newton of a
     constant forward hand force, by central differences of +-delta [N]."""
     ahead = step(biped, gait, "left", x, np.array([delta, 0.0, 0.0])).x[0]
@@ -169,8 +182,11 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> dic
     """Everything measured on a gait at its fixed point (``biped gait verify``).
 
     reduced: find the fixed point and the Jacobian with the FHZD step map (``fhzd``, the
-    same map to about 1e-10, 30 times faster); the residual, steps, margins and heading
-    sensitivity are then measured on the full model at that point.
+    same map to about 1e-10, some 20 times faster), so the multipliers are the FHZD
+    Jacobian's (equal to the full model's to 4e-7, ``tests/test_fhzd.py``); the point is
+    then refined on the full model, and the residual, steps, margins and heading
+    sensitivity are measured on it there. The returned fixed point lies on the orbit
+    symmetric about +x, where S is defined.
     """
     from biped_gait import fhzd
 
@@ -193,6 +209,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> dic
             x[1:] -= np.linalg.solve(chord, error)
         else:
             residual = float(np.linalg.norm((step_map(biped, gait, x) - x)[1:]))
+    x = symmetric_orbit(biped, gait, x)     # the map is yaw-equivariant; F_ex is not
     values, vectors = np.linalg.eig(jac)
     yaw = int(np.argmax(np.abs(vectors[0])))          # the direction that is pure heading
     others = np.delete(values, yaw)
@@ -217,6 +234,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> dic
         "step_width": float(abs(outcome.displacement[:2] @ across)),
         "speed": float(np.linalg.norm(stride) / (outcome.duration + second.duration)),
         "heading_sensitivity": heading_sensitivity(biped, gait, x),
+        "heading_force_step": HEADING_FORCE_STEP,
         "margins": step_margins(biped, gait, x),
         "fixed_point": {"q": x[:12].tolist(), "dq": x[12:].tolist()},
     }

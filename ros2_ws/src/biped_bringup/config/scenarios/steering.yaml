@@ -5,7 +5,7 @@
 # Units: m, s, m/s, N/m, N s/m, Hz.
 scenario: steering
 gait: default                   # a gait file, or "default" for the shipped gait
-duration: 30.0                  # s of sim time (about 59 steps)
+duration: 30.0                  # s of sim time (60 steps)
 control_rate: 1000.0            # Hz
 leader:
   stiffness: 10.0               # K_L [N/m] (paper V-B)
