@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from mcap_ros2.reader import read_ros2_messages
 
+from biped_bringup.in_process import scenario_leader
 from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
@@ -24,8 +25,6 @@ from biped_controller.gait_file import load_gait
 from biped_description.resources import share_path
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
-from leader_node.core.impedance import LeaderImpedance
-from leader_node.core.leader import Leader
 
 DURATION = 5.0
 TICKS = 5000
@@ -41,9 +40,7 @@ def scenario():
 @pytest.fixture(scope="module")
 def in_process(scenario):
     biped, gait = load_biped(), load_gait(scenario.gait)
-    leader = Leader(scenario.waypoints, scenario.speed,
-                    LeaderImpedance(scenario.stiffness, scenario.damping))
-    return walk(biped, gait, 10 ** 6, leader=leader, through_sensors=True, record=True,
+    return walk(biped, gait, 10 ** 6, leader=scenario_leader(scenario), through_sensors=True, record=True,
                 max_time=DURATION - 1e-9)
 
 

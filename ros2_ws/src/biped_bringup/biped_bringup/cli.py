@@ -100,8 +100,10 @@ def walk(args) -> int:
         from biped_bringup.in_process import walk_scenario
         from biped_bringup.scenario import load_scenario
 
-        if np.any(force) or args.gait:
-            print("biped walk: --scenario sets the gait and the force (its leader's)",
+        if (np.any(force) or args.gait or args.dt != 1e-3 or args.eps_l != Gains.eps_l
+                or args.steps != 20):
+            print("biped walk: --scenario sets the gait, the force (its leader's), the rate "
+                  "and the duration; --gait, --force, --dt, --eps-l and --steps do not apply",
                   file=sys.stderr)
             return 2
         result, _ = walk_scenario(load_scenario(args.scenario), biped, record=False,
