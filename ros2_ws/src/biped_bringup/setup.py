@@ -19,6 +19,7 @@ setup(
         "numpy",
         "matplotlib",
         "biped_description",
+        "biped_lockstep",
         "biped_sim",
         "biped_controller",
         "biped_gait",

@@ -21,6 +21,7 @@ setup(
         "pin",
         "pyyaml",
         "biped_description",
+        "biped_lockstep",
     ],
     zip_safe=True,
     maintainer="Biped steering maintainers",

@@ -18,6 +18,8 @@ setup(
         "setuptools",
         "numpy",
         "scipy",
+        "biped_description",
+        "biped_lockstep",
     ],
     zip_safe=True,
     maintainer="Biped steering maintainers",

@@ -22,14 +22,14 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
-from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
 from biped_bringup.play import bag_file  # noqa: E402
 from biped_controller.core.gait import gait_from_dict  # noqa: E402
-from biped_controller.node import sensors_from_messages  # noqa: E402
 from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
 from biped_description.kinematics import theta, theta_rate  # noqa: E402
 from biped_description.model import load_biped  # noqa: E402
+from biped_lockstep import messages  # noqa: E402
+from biped_lockstep import topics  # noqa: E402
 
 FINAL_STEPS = 2
 
@@ -55,19 +55,19 @@ def read_recording(run) -> Recording:
     path = bag_file(run)
     ticks, feet, embedded = {}, [], {}
     with open(path, "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = make_reader(stream)
         for record in reader.iter_metadata():
             if record.name == "rosbag2":
                 info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
                 embedded = info.get("custom_data") or {}
-        for _, channel, message, msg in reader.iter_decoded_messages(topics=[
-                "/joint_states", "/odom", "/l_sole/wrench", "/r_sole/wrench", "/leader/wrench",
-                "/leader/intended_pose", "/footstep"]):
-            if channel.topic == "/footstep":
-                p = msg.pose.position
-                feet.append((message.log_time * 1e-9, p.x, p.y))
+        for _, channel, message in reader.iter_messages(topics=[
+                topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH, topics.RIGHT_SOLE_WRENCH,
+                topics.LEADER_WRENCH, topics.INTENDED_POSE, topics.FOOTSTEP]):
+            if channel.topic == topics.FOOTSTEP:
+                p = messages.read_pose(message.data)[1]
+                feet.append((message.log_time * 1e-9, p[0], p[1]))
             else:
-                ticks.setdefault(message.log_time, {})[channel.topic] = msg
+                ticks.setdefault(message.log_time, {})[channel.topic] = message.data
     biped = load_biped()
     data = {side: biped[side].model.createData() for side in ("left", "right")}
     rows = []
@@ -75,12 +75,12 @@ def read_recording(run) -> Recording:
         box = ticks[ns]
         if len(box) < 6:
             continue
-        sensors, force = sensors_from_messages(ns, box)
+        sensors = messages.robot_sensors(box)
         side, q, dq, _ = state_from_sensors(biped, data, sensors)
-        p_intended = box["/leader/intended_pose"].pose.position
+        force = messages.read_wrench(box[topics.LEADER_WRENCH])[1]
+        p_intended = messages.read_pose(box[topics.INTENDED_POSE])[1]
         rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,
-                     sensors.base_position[:2], force,
-                     np.array([p_intended.x, p_intended.y])))
+                     sensors.base_position[:2], force, p_intended[:2]))
     if not rows:
         raise ValueError(f"{path}: no complete tick recorded")
     t, q, dq, stance, base, force, intended = (np.array(col) for col in zip(*rows))

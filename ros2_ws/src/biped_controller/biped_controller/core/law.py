@@ -74,6 +74,30 @@ class Command:
     saturated: tuple
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """The force-free part of one evaluation of the law (:meth:`HZDController.prepare`):
+    outputs and rates, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of
+    the hand force into generalized forces, the torso's rotation in odom, J_h D^-1 and its
+    actuated columns (the decoupling matrix), and the force-free terms of v."""
+
+    side: str
+    y: np.ndarray
+    dy: np.ndarray
+    theta: float
+    s: float
+    drift: np.ndarray
+    bias: np.ndarray
+    hand_force_map: np.ndarray
+    torso: np.ndarray
+    jm: np.ndarray
+    decoupling: np.ndarray
+    v_legs: np.ndarray
+    arm_damping: np.ndarray
+    arm_stiffness: np.ndarray
+    condition: float
+
+
 class HZDController:
     """HZD on the legs and impedance on the arm, fused in one linearizing law (12).
 
@@ -121,8 +145,14 @@ class HZDController:
         return self.correction
 
     def __call__(self, side: str, q, dq, force) -> Command:
+        """The law at the chart state (q, dq) of ``side`` with the measured hand force [N,
+        odom axes]."""
+        return self.finish(self.prepare(side, q, dq), force)
+
+    def prepare(self, side: str, q, dq) -> Prepared:
+        """Everything of the law that does not depend on the hand force (nearly all of its
+        cost), so that a node can evaluate it while the force is still on its way."""
         q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
-        force = as_vector("force", force, 3)
         if side != self.side:
             self.start_step(side, q, dq)
         gait, gains = self.gait, self.gains
@@ -151,27 +181,34 @@ class HZDController:
         m_inv = pin.computeMinverse(chart.model, data, q)   # the binding returns it whole
         bias = pin.nonLinearEffects(chart.model, data, q, dq).copy()
         hand_jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["hand"], LWA)
-        bias -= hand_jac[:3].T @ force
         # The Jacobian's kinematic pass placed the joints (not the frames); the torso's
         # orientation is its joint's.
-        torso = data.oMi[self._torso_joint[side]].rotation
-        force_torso = torso.T @ force
-
-        v = np.concatenate([
-            -(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7],
-            (force_torso - (gains.N_m / gains.eps_m) * dy[7:]
-             - (gains.K_m / gains.eps_m ** 2) * y[7:]) / gains.M_m,
-        ])
+        torso = data.oMi[self._torso_joint[side]].rotation.copy(order="K")
         jm = jac @ m_inv
         decoupling = jm[:, 2:]          # L_g L_f h = J_h D^-1 B, with B selecting q3..q12
-        u = np.linalg.solve(decoupling, v - drift + jm @ bias)
-        torques = joint_torques(side, u)
-        over = np.abs(torques) > self._torque_limits
-        saturated = (tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o) if over.any()
-                     else ())
         if self.condition_every and self._calls % self.condition_every == 0:
             self._condition = float(np.linalg.cond(decoupling))
         self._calls += 1
+        return Prepared(
+            side=side, y=y, dy=dy, theta=th, s=s, drift=drift, bias=bias,
+            hand_force_map=hand_jac[:3].T, torso=torso, jm=jm, decoupling=decoupling,
+            v_legs=-(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7],
+            arm_damping=(gains.N_m / gains.eps_m) * dy[7:],
+            arm_stiffness=(gains.K_m / gains.eps_m ** 2) * y[7:], condition=self._condition)
+
+    def finish(self, prepared: Prepared, force) -> Command:
+        """The law's torques once the hand force [N, odom axes] is known."""
+        force = as_vector("force", force, 3)
+        p = prepared
+        bias = p.bias - p.hand_force_map @ force
+        force_torso = p.torso.T @ force
+        v = np.concatenate([
+            p.v_legs, (force_torso - p.arm_damping - p.arm_stiffness) / self.gains.M_m])
+        u = np.linalg.solve(p.decoupling, v - p.drift + p.jm @ bias)
+        torques = joint_torques(p.side, u)
+        over = np.abs(torques) > self._torque_limits
+        saturated = (tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o) if over.any()
+                     else ())
         return Command(
-            u=u, joint_torques=torques, y=y, dy=dy, theta=th, s=s, condition=self._condition,
-            saturated=saturated)
+            u=u, joint_torques=torques, y=p.y, dy=p.dy, theta=p.theta, s=p.s,
+            condition=p.condition, saturated=saturated)

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
+import pinocchio as pin
+
 from biped_description.joints import joint_states
-from biped_description.kinematics import link_poses, link_velocities
+from biped_description.kinematics import LWA
 from biped_description.model import Biped
 from biped_description.sensors import Sensors, quaternion
 from biped_sim.core.integrator import PlantState
@@ -13,10 +15,13 @@ from biped_sim.core.integrator import PlantState
 def measure(biped: Biped, data, state: PlantState, ground_reaction) -> Sensors:
     """Sensors at ``state``; ``ground_reaction`` [N] acts on the stance foot (odom axes)."""
     chart = biped[state.stance]
+    # joint_states' kinematic pass (with velocities) places every frame for the rest.
     positions, velocities = joint_states(chart, data, state.q, state.dq)
-    poses = link_poses(chart, data, state.q, state.p_stance)
-    twists = link_velocities(chart, data, state.q, state.dq)
-    base, hand = poses["base_link"], poses["hand"]
+    offset = pin.SE3(np.eye(3), state.p_stance)
+    base_id, hand_id = chart.frame["base_link"], chart.frame["hand"]
+    base, hand = offset * data.oMf[base_id], offset * data.oMf[hand_id]
+    twists = {"base_link": pin.getFrameVelocity(chart.model, data, base_id, LWA),
+              "hand": pin.getFrameVelocity(chart.model, data, hand_id, LWA)}
     force = np.asarray(ground_reaction, dtype=float)
     zero = np.zeros(3)
     return Sensors(

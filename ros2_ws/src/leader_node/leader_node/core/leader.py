@@ -32,8 +32,13 @@ class Leader:
         return Sample(sample.position + self.offset, sample.velocity, sample.acceleration,
                       sample.heading)
 
-    def force(self, t: float, hand_position, hand_velocity) -> np.ndarray:
-        """F_e [N] in odom at time t [s] for the hand's position [m] and velocity [m/s]."""
+    def respond(self, t: float, hand_position, hand_velocity):
+        """(F_e [N] in odom, the intended sample) at time t [s] for the hand's position [m]
+        and velocity [m/s]."""
         sample = self.intended(t, hand_position)
         return self.impedance.force(sample.position, sample.velocity, hand_position,
-                                    hand_velocity)
+                                    hand_velocity), sample
+
+    def force(self, t: float, hand_position, hand_velocity) -> np.ndarray:
+        """F_e [N] in odom at time t [s] for the hand's position [m] and velocity [m/s]."""
+        return self.respond(t, hand_position, hand_velocity)[0]

@@ -1,32 +1,18 @@
 """Record a run to MCAP in the rosbag2 layout (``ros2 bag play`` takes the directory).
 
-Messages are written as the plant publishes or accepts them, with log time = sim time, so
-the record is lossless and deterministic. ``close`` finalizes the file and writes
-``metadata.yaml``; the plant node calls it on every way out (normal end, abort, Ctrl-C,
-SIGTERM).
+Messages are written as the serialized bytes the plant publishes or accepts, with log time
+= sim time, so the record is lossless and deterministic. ``close`` finalizes the file and
+writes ``metadata.yaml``; the plant node calls it on every way out (normal end, abort,
+Ctrl-C, SIGTERM).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-#: Every topic of a run and its type (DESIGN.md section 1).
-TOPICS = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/joint_states": "sensor_msgs/msg/JointState",
-    "/odom": "nav_msgs/msg/Odometry",
-    "/hand/odom": "nav_msgs/msg/Odometry",
-    "/l_sole/wrench": "geometry_msgs/msg/WrenchStamped",
-    "/r_sole/wrench": "geometry_msgs/msg/WrenchStamped",
-    "/footstep": "geometry_msgs/msg/PoseStamped",
-    "/biped/status": "diagnostic_msgs/msg/DiagnosticArray",
-    "/joint_commands": "sensor_msgs/msg/JointState",
-    "/leader/wrench": "geometry_msgs/msg/WrenchStamped",
-    "/leader/intended_pose": "geometry_msgs/msg/PoseStamped",
-}
+from biped_lockstep.topics import TYPES
 
 
 class Recorder:
@@ -43,12 +29,9 @@ class Recorder:
         self._writer.open()
         self._connections = {topic: self._writer.add_connection(topic, kind,
                                                                 typestore=typestore)
-                             for topic, kind in TOPICS.items()}
-        self.counts = {topic: 0 for topic in TOPICS}
+                             for topic, kind in TYPES.items()}
+        self.counts = {topic: 0 for topic in TYPES}
         self._open = True
-
-    def write(self, topic: str, message, time_ns: int) -> None:
-        self.write_serialized(topic, serialize_message(message), time_ns)
 
     def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
         if self._open:

@@ -1,0 +1,147 @@
+"""The time owner's side of the lock-step protocol (the plant node uses it).
+
+``handshake`` repeats the probe until every peer has answered on every output; then each
+``exchange(ns, sensors)`` publishes one tick's sensors, waits for the awaited replies,
+re-requests them after ``reply_timeout`` and raises :class:`PeerSilent` after
+``max_retries``. Everything published and every reply accepted is written to the recorder
+as the same bytes, while the peers compute (the sensors right after they are published,
+the replies during the next tick's wait); the replies the plant does not wait for (the
+intended pose) are recorded when they arrive, and ``drain`` collects the last of them and
+writes what is still queued at the end of a run.
+"""
+from __future__ import annotations
+
+import time
+from functools import partial
+
+from biped_lockstep import topics as t
+from biped_lockstep.messages import stamp_of
+from biped_lockstep.protocol import PEERS, silent_peers
+
+
+class PeerSilent(Exception):
+    """Replies did not come; ``nodes`` names the peers to blame."""
+
+    def __init__(self, nodes: list, text: str):
+        super().__init__(text)
+        self.nodes = nodes
+
+
+class TickExchange:
+    """Publishers of the sensors, ``/footstep`` and ``/biped/status``; raw subscriptions to
+    every peer's outputs."""
+
+    def __init__(self, node, executor, recorder=None, reply_timeout: float = 0.25,
+                 max_retries: int = 8, peers=PEERS):
+        self.node, self.executor, self.recorder = node, executor, recorder
+        self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
+        self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
+                            for topic in (*t.SENSOR_TOPICS, t.FOOTSTEP, t.STATUS)}
+        self.awaited = tuple(topic for peer in peers for topic in peer.awaited)
+        self.arriving = tuple(topic for peer in peers for topic in peer.outputs
+                              if topic not in peer.awaited)
+        self._replies = {topic: {} for topic in self.awaited}
+        self._last_arrived = {topic: t.PROBE_NS - 1 for topic in self.arriving}
+        self.arrived = {topic: 0 for topic in self.arriving}
+        for topic in (*self.awaited, *self.arriving):
+            node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
+                                     t.QOS, raw=True)
+        self.current_ns = t.PROBE_NS
+        self.wait_time = 0.0
+        self._unrecorded = []                           # (topic, bytes, ns)
+
+    # -- replies ---------------------------------------------------------------------------------
+    def _on(self, topic: str, data: bytes) -> None:
+        ns = stamp_of(data)
+        if topic in self._last_arrived:
+            # Delivery is in order per writer: a stamp not above the last is a repeat.
+            if ns > self._last_arrived[topic]:
+                self._last_arrived[topic] = ns
+                if ns >= 0:
+                    self.arrived[topic] += 1
+                    if self.recorder is not None:
+                        self.recorder.write_serialized(topic, data, ns)
+            return
+        box = self._replies[topic]
+        if ns >= self.current_ns and ns not in box:     # stale and duplicate ignored
+            box[ns] = data
+
+    def _missing(self, ns: int, topics) -> list:
+        return [topic for topic in topics
+                if (self._last_arrived[topic] < ns if topic in self._last_arrived
+                    else ns not in self._replies[topic])]
+
+    def _wait(self, ns: int, topics, timeout: float) -> list:
+        """Spin until every topic has its reply stamped ``ns``; the topics still missing."""
+        started = time.perf_counter()
+        deadline = time.monotonic() + timeout
+        spin_once = self.executor.spin_once
+        try:
+            while True:
+                missing = self._missing(ns, topics)
+                remaining = deadline - time.monotonic()
+                if not missing or remaining <= 0:
+                    return missing
+                spin_once(timeout_sec=min(remaining, 0.05))
+        finally:
+            self.wait_time += time.perf_counter() - started
+
+    # -- publishing ------------------------------------------------------------------------------
+    def publish(self, topic: str, data: bytes, ns: int) -> None:
+        """Publish and, for a tick of the run (ns >= 0), record."""
+        self._publishers[topic].publish(data)
+        if self.recorder is not None and ns >= 0:
+            self.recorder.write_serialized(topic, data, ns)
+
+    def record_queued(self) -> None:
+        """Write the replies accepted but not yet recorded."""
+        if self.recorder is not None:
+            for topic, data, ns in self._unrecorded:
+                self.recorder.write_serialized(topic, data, ns)
+        self._unrecorded.clear()
+
+    def handshake(self, probe: dict, timeout: float) -> list:
+        """Repeat the probe's sensors every 50 ms until every peer answered every output;
+        the silent peers ([] when done)."""
+        self._replies = {topic: {} for topic in self.awaited}
+        everything = (*self.awaited, *self.arriving)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for topic, data in probe.items():
+                self._publishers[topic].publish(data)
+            if not self._wait(t.PROBE_NS, everything, 0.05):
+                return []
+        return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
+
+    def exchange(self, ns: int, sensors: dict) -> dict:
+        """Publish (and record) one tick's sensors; the awaited replies (topic -> bytes).
+        Raises PeerSilent when they do not come after ``max_retries`` re-requests."""
+        self.current_ns = ns
+        for box in self._replies.values():
+            for old in [n for n in box if n < ns]:
+                del box[old]
+        for topic, data in sensors.items():
+            self._publishers[topic].publish(data)
+        self._unrecorded.extend((topic, data, ns) for topic, data in sensors.items())
+        self.record_queued()
+        missing = self._wait(ns, self.awaited, self.reply_timeout)
+        retries = 0
+        while missing and retries < self.max_retries:
+            retries += 1
+            for topic, data in sensors.items():        # replies are idempotent
+                self._publishers[topic].publish(data)
+            missing = self._wait(ns, self.awaited, self.reply_timeout)
+        if missing:
+            nodes = silent_peers(missing, self.peers)
+            raise PeerSilent(nodes, (
+                f"no reply from {', '.join(nodes)} for t = {ns * 1e-9:.3f} s after "
+                f"{retries} re-requests, {self.reply_timeout * (retries + 1):.2f} s"))
+        replies = {topic: self._replies[topic].pop(ns) for topic in self.awaited}
+        self._unrecorded.extend((topic, data, ns) for topic, data in replies.items())
+        return replies
+
+    def drain(self, last_ns: int, timeout: float) -> list:
+        """Wait up to ``timeout`` [s] for the unawaited replies up to ``last_ns``; the
+        topics whose last replies never came (``arrived`` counts what did)."""
+        self.record_queued()
+        return self._wait(last_ns, self.arriving, timeout)

@@ -1,0 +1,179 @@
+"""The per-tick messages as serialized bytes, to and from the cores' types.
+
+Every node publishes and subscribes raw CDR: the plant writes its sensors once, and the
+same bytes go on the wire and into the record. Messages in the project's own layout are
+read at fixed offsets (:mod:`biped_lockstep.cdr`); any other valid message of the type is
+read through rclpy.
+
+Frames: the odometry is ``odom`` -> ``base_link`` and ``odom`` -> ``hand``, twists in the
+child frame (nav_msgs/Odometry); wrenches and poses are in ``odom`` axes.
+"""
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.sensors import Sensors, rotation
+from biped_lockstep import cdr
+from biped_lockstep import topics as t
+
+CLOCK = cdr.clock_layout()
+JOINT_STATES = cdr.joint_state_layout(PHYSICAL_JOINTS, position=True, velocity=True,
+                                      effort=False)
+JOINT_COMMANDS = cdr.joint_state_layout(PHYSICAL_JOINTS, position=False, velocity=False,
+                                        effort=True)
+BASE_ODOM = cdr.odometry_layout("odom", "base_link")
+HAND_ODOM = cdr.odometry_layout("odom", "hand")
+WRENCH = cdr.wrench_layout("odom")
+POSE = cdr.pose_layout("odom")
+
+_STAMP = struct.Struct("<iI")
+_ZERO3 = np.zeros(3)
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def stamp_of(data: bytes) -> int:
+    """The stamp [ns] of a serialized message whose first field is a stamp or a header
+    (every per-tick message of the run)."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def _deserialize(topic: str, data: bytes):
+    from rclpy.serialization import deserialize_message
+    return deserialize_message(data, t.message_class(topic))
+
+
+def _vector(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def _quaternion(o) -> np.ndarray:
+    return np.array([o.x, o.y, o.z, o.w])
+
+
+# -- the plant's sensors -------------------------------------------------------------------------
+def sensor_messages(sensors: Sensors, ns: int) -> dict:
+    """topic -> bytes of the sensors the plant publishes each tick (``topics.SENSOR_TOPICS``)."""
+    return {
+        t.CLOCK: CLOCK.encode(ns),
+        t.JOINT_STATES: JOINT_STATES.encode(ns, sensors.joint_positions,
+                                            sensors.joint_velocities),
+        t.ODOM: BASE_ODOM.encode(ns, sensors.base_position, sensors.base_orientation,
+                                 sensors.base_linear_velocity, sensors.base_angular_velocity),
+        t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
+                                      sensors.hand_linear_velocity,
+                                      sensors.hand_angular_velocity),
+        t.LEFT_SOLE_WRENCH: WRENCH.encode(ns, sensors.left_sole_force, _ZERO3),
+        t.RIGHT_SOLE_WRENCH: WRENCH.encode(ns, sensors.right_sole_force, _ZERO3),
+    }
+
+
+def read_joint_states(data: bytes):
+    """(ns, names, positions, velocities) of a sensor_msgs/JointState."""
+    decoded = JOINT_STATES.decode(data)
+    if decoded is not None:
+        ns, (position, velocity) = decoded
+        return ns, PHYSICAL_JOINTS, position, velocity
+    message = _deserialize(t.JOINT_STATES, data)
+    return (t.stamp_ns(message.header.stamp), tuple(message.name),
+            np.array(message.position, float), np.array(message.velocity, float))
+
+
+def read_odometry(data: bytes, layout: cdr.FixedLayout = BASE_ODOM):
+    """(ns, position, orientation xyzw, linear, angular velocity in the child frame)."""
+    decoded = layout.decode(data)
+    if decoded is not None:
+        return (decoded[0], *decoded[1])
+    message = _deserialize(t.ODOM, data)
+    pose, twist = message.pose.pose, message.twist.twist
+    return (t.stamp_ns(message.header.stamp), _vector(pose.position),
+            _quaternion(pose.orientation), _vector(twist.linear), _vector(twist.angular))
+
+
+def read_wrench(data: bytes):
+    """(ns, force [N]) of a geometry_msgs/WrenchStamped."""
+    decoded = WRENCH.decode(data)
+    if decoded is not None:
+        return decoded[0], decoded[1][0]
+    message = _deserialize(t.LEADER_WRENCH, data)
+    return t.stamp_ns(message.header.stamp), _vector(message.wrench.force)
+
+
+def robot_sensors(inputs: dict) -> Sensors:
+    """The robot's own sensors (encoders, base odometry, foot forces) from one tick's
+    messages (topic -> bytes); the hand's entries are left at rest."""
+    ns, names, positions, velocities = read_joint_states(inputs[t.JOINT_STATES])
+    if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (len(PHYSICAL_JOINTS),)
+            or velocities.shape != positions.shape):
+        raise ValueError(f"{t.JOINT_STATES}: expected positions and velocities of "
+                         f"{PHYSICAL_JOINTS}, got {len(positions)} and {len(velocities)} "
+                         f"for {list(names)}")
+    _, position, orientation, linear, angular = read_odometry(inputs[t.ODOM])
+    return Sensors(
+        t=ns * 1e-9, joint_positions=positions, joint_velocities=velocities,
+        base_position=position, base_orientation=orientation,
+        base_linear_velocity=linear, base_angular_velocity=angular,
+        hand_position=_ZERO3, hand_orientation=_IDENTITY,
+        hand_linear_velocity=_ZERO3, hand_angular_velocity=_ZERO3,
+        left_sole_force=read_wrench(inputs[t.LEFT_SOLE_WRENCH])[1],
+        right_sole_force=read_wrench(inputs[t.RIGHT_SOLE_WRENCH])[1])
+
+
+def hand_motion(data: bytes):
+    """(ns, position [m], linear velocity [m/s] in odom axes) from ``/hand/odom``."""
+    ns, position, orientation, linear, _ = read_odometry(data, HAND_ODOM)
+    return ns, position, rotation(orientation) @ linear
+
+
+# -- the replies -----------------------------------------------------------------------------
+def command_message(ns: int, joint_torques) -> bytes:
+    """``/joint_commands``: effort [N m] of the physical joints."""
+    return JOINT_COMMANDS.encode(ns, joint_torques)
+
+
+def read_command(data: bytes):
+    """(ns, names, effort [N m]) of a ``/joint_commands`` message."""
+    decoded = JOINT_COMMANDS.decode(data)
+    if decoded is not None:
+        return decoded[0], PHYSICAL_JOINTS, decoded[1][0]
+    message = _deserialize(t.JOINT_COMMANDS, data)
+    return (t.stamp_ns(message.header.stamp), tuple(message.name),
+            np.array(message.effort, float))
+
+
+def wrench_message(ns: int, force) -> bytes:
+    """A force [N] in odom axes, no moment."""
+    return WRENCH.encode(ns, force, _ZERO3)
+
+
+def read_pose(data: bytes):
+    """(ns, position [m], orientation xyzw) of a geometry_msgs/PoseStamped."""
+    decoded = POSE.decode(data)
+    if decoded is not None:
+        return (decoded[0], *decoded[1])
+    message = _deserialize(t.INTENDED_POSE, data)
+    return (t.stamp_ns(message.header.stamp), _vector(message.pose.position),
+            _quaternion(message.pose.orientation))
+
+
+def pose_message(ns: int, position, heading: float) -> bytes:
+    """A position [m] in odom and a heading [rad] about z."""
+    return POSE.encode(ns, position, (0.0, 0.0, np.sin(heading / 2), np.cos(heading / 2)))
+
+
+# -- the plant's status and footsteps -----------------------------------------------------------
+def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
+    """``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values`` (key ->
+    str); ERROR level when ``error``."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from rclpy.serialization import serialize_message
+    array = DiagnosticArray()
+    array.header.stamp = t.time_of(ns)
+    entry = DiagnosticStatus(name="biped_sim", hardware_id="biped", message=text,
+                             level=DiagnosticStatus.ERROR if error else DiagnosticStatus.OK)
+    entry.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
+    array.status = [entry]
+    return serialize_message(array)

@@ -1,0 +1,164 @@
+"""A base for the nodes that answer the plant's ticks (the controller and the leader).
+
+A subclass declares its parameters, builds its core and implements ``answer(ns, inputs)``
+(topic -> bytes in, topic -> bytes out), and ``prepare(ns, inputs)`` if its reply declares
+``prepared_from``. The base subscribes to the inputs of its
+:class:`~biped_lockstep.protocol.Reply` as raw CDR, gathers them by stamp, calls ``answer``
+once per stamp, repeats the same reply to a re-request, ignores stale stamps, exits when
+the plant reports the end of the run or has been silent for ``watchdog_timeout``, and
+reports where its time went.
+"""
+from __future__ import annotations
+
+import signal
+import time
+from functools import partial
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+
+from biped_lockstep import topics as t
+from biped_lockstep.messages import stamp_of
+from biped_lockstep.protocol import Reply
+
+
+class ReplyingNode(Node):
+    """One peer of the lock-step protocol; ``kwargs`` go to ``rclpy.node.Node`` (e.g.
+    ``parameter_overrides`` in a test)."""
+
+    def __init__(self, reply: Reply, **kwargs):
+        super().__init__(reply.node, **kwargs)
+        self.reply = reply
+        self.watchdog_timeout = self.declare_parameter(
+            "watchdog_timeout", 30.0, ParameterDescriptor(
+                description="exit when the plant has been silent this long after tick 0 [s]",
+                read_only=True,
+                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=1e6)])
+        ).value
+        self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, t.QOS)
+                         for topic in reply.outputs}
+        for topic in reply.inputs:
+            self.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
+                                     t.QOS, raw=True)
+        self.create_subscription(DiagnosticArray, t.STATUS, self._on_status, t.QOS)
+        self._pending, self._prepared = {}, {}
+        self._answered_ns, self._answer = None, {}
+        self.finished = False
+        self.last_heard = None
+        self.ticks, self.compute_time, self.busy_time = 0, 0.0, 0.0
+
+    def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
+        """The reply (output topic -> bytes) to one tick's inputs (topic -> bytes), given
+        what ``prepare`` returned; for ``ns == topics.PROBE_NS`` a reply that proves the
+        path, computed from nothing."""
+        raise NotImplementedError
+
+    def prepare(self, ns: int, inputs: dict):
+        """Work that needs only the reply's ``prepared_from`` inputs; passed to ``answer``."""
+        return None
+
+    def compute(self, function, *args):
+        """Call a core function, counting its time as compute rather than overhead."""
+        started = time.perf_counter()
+        try:
+            return function(*args)
+        finally:
+            self.compute_time += time.perf_counter() - started
+
+    def _publish(self, replies: dict) -> None:
+        for topic, data in replies.items():
+            self._outputs[topic].publish(data)
+
+    def _on(self, topic: str, data: bytes) -> None:
+        started = time.perf_counter()
+        ns = stamp_of(data)
+        if ns >= 0:
+            self.last_heard = time.monotonic()
+        if ns == self._answered_ns:
+            if topic == self.reply.trigger:          # a re-request: the same reply again
+                self._publish(self._answer)
+            return
+        if self._answered_ns is not None and ns < self._answered_ns:
+            return                                    # stale
+        box = self._pending.setdefault(ns, {})
+        if topic in box:
+            return                                    # a re-request before the answer
+        box[topic] = data
+        early = self.reply.prepared_from
+        if early and topic in early and all(name in box for name in early):
+            self._prepared[ns] = self.prepare(ns, box)
+        if len(box) < len(self.reply.inputs):
+            if ns >= 0:
+                self.busy_time += time.perf_counter() - started
+            return
+        del self._pending[ns]
+        for old in [n for n in self._pending if n < ns]:
+            del self._pending[old]
+        prepared = self._prepared.pop(ns, None)
+        self._prepared.clear()
+        self._answered_ns, self._answer = ns, self.answer(ns, box, prepared)
+        self._publish(self._answer)
+        if ns >= 0:
+            self.ticks += 1
+            self.busy_time += time.perf_counter() - started
+
+    def _on_status(self, message: DiagnosticArray) -> None:
+        for status in message.status:
+            if {kv.key: kv.value for kv in status.values}.get("state") in t.FINAL_STATES:
+                self.finished = True
+
+    def timing(self) -> str:
+        """Compute and message handling per tick [us] (the rest is the executor, transport
+        and waiting for the next tick)."""
+        n = max(self.ticks, 1)
+        return (f"timing: {self.ticks} ticks, compute {1e6 * self.compute_time / n:.0f} us "
+                f"per tick, messages {1e6 * (self.busy_time - self.compute_time) / n:.0f} us "
+                "per tick")
+
+    def spin(self) -> int:
+        """Answer ticks until the plant reports the end of the run (0), falls silent past
+        the watchdog (3), or a signal arrives (130)."""
+        executor = EventsExecutor()
+        executor.add_node(self)
+        try:
+            while rclpy.ok() and not self.finished:
+                executor.spin_once(timeout_sec=0.1)
+                if (self.last_heard is not None
+                        and time.monotonic() - self.last_heard > self.watchdog_timeout):
+                    self.get_logger().error(f"the plant has been silent for "
+                                            f"{self.watchdog_timeout} s: exiting")
+                    return 3
+            if self.ticks:
+                self.get_logger().info(self.timing())
+            return 0
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 130
+        finally:
+            executor.shutdown()
+
+
+def _interrupt(*_):
+    raise KeyboardInterrupt
+
+
+def run(node_class, args=None) -> int:
+    """The ``main`` of a replying node: init, construct, spin, shut down; SIGTERM acts as
+    Ctrl-C."""
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, _interrupt)
+    node = None
+    try:
+        node = node_class()
+        return node.spin()
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+

@@ -1,0 +1,53 @@
+"""The reply protocol, declared as data: who answers what, and what the plant waits for.
+
+At tick k the plant publishes ``topics.SENSOR_TOPICS`` stamped t_k. Each peer, once it
+holds every one of its ``inputs`` stamped t_k, publishes its ``outputs`` stamped t_k; a
+repeat of its ``trigger`` input for a tick it already answered (a re-request) gets the same
+reply again. A peer with ``prepared_from`` inputs starts its work once those are in (the
+controller evaluates everything of its law but the hand force's terms while the leader
+computes the force), and finishes it when the rest arrive. The plant holds the ``awaited`` outputs over [t_k, t_k+1); the other outputs it
+records when they arrive. Peers are listed in the order the replies flow: a peer whose
+inputs include an earlier peer's output waits for it, so when both are silent the earlier
+one is named.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from biped_lockstep import topics as t
+
+
+@dataclass(frozen=True)
+class Reply:
+    """What one peer node answers each tick."""
+
+    node: str
+    inputs: tuple
+    outputs: tuple
+    awaited: tuple
+    prepared_from: tuple = ()
+
+    @property
+    def trigger(self) -> str:
+        return self.inputs[0]
+
+
+LEADER = Reply("leader", inputs=(t.HAND_ODOM,),
+               outputs=(t.LEADER_WRENCH, t.INTENDED_POSE), awaited=(t.LEADER_WRENCH,))
+CONTROLLER = Reply("biped_controller",
+                   inputs=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH, t.RIGHT_SOLE_WRENCH,
+                           t.LEADER_WRENCH),
+                   outputs=(t.JOINT_COMMANDS,), awaited=(t.JOINT_COMMANDS,),
+                   prepared_from=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH,
+                                  t.RIGHT_SOLE_WRENCH))
+PEERS = (LEADER, CONTROLLER)
+
+
+def silent_peers(missing_topics, peers=PEERS) -> list:
+    """The peers to blame for replies that did not come: the first in the flow whose
+    outputs are missing (the later ones may only be waiting for it)."""
+    missing = set(missing_topics)
+    for peer in peers:
+        if missing & set(peer.outputs):
+            return [peer.node]
+    return []

@@ -1,0 +1,73 @@
+"""Every topic of a run, its message type, the QoS, and the stamps of the lock-step protocol.
+
+Stamps are sim time ``t_k = k * control_period`` in integer nanoseconds; the probe that
+precedes tick 0 is stamped ``PROBE_NS`` (-1 s).
+"""
+from __future__ import annotations
+
+CLOCK = "/clock"
+JOINT_STATES = "/joint_states"
+ODOM = "/odom"
+HAND_ODOM = "/hand/odom"
+LEFT_SOLE_WRENCH = "/l_sole/wrench"
+RIGHT_SOLE_WRENCH = "/r_sole/wrench"
+FOOTSTEP = "/footstep"
+STATUS = "/biped/status"
+JOINT_COMMANDS = "/joint_commands"
+LEADER_WRENCH = "/leader/wrench"
+INTENDED_POSE = "/leader/intended_pose"
+
+#: topic -> ROS type name (package/msg/Type), in recording order.
+TYPES = {
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    ODOM: "nav_msgs/msg/Odometry",
+    HAND_ODOM: "nav_msgs/msg/Odometry",
+    LEFT_SOLE_WRENCH: "geometry_msgs/msg/WrenchStamped",
+    RIGHT_SOLE_WRENCH: "geometry_msgs/msg/WrenchStamped",
+    FOOTSTEP: "geometry_msgs/msg/PoseStamped",
+    STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+    JOINT_COMMANDS: "sensor_msgs/msg/JointState",
+    LEADER_WRENCH: "geometry_msgs/msg/WrenchStamped",
+    INTENDED_POSE: "geometry_msgs/msg/PoseStamped",
+}
+
+#: What the plant publishes every tick: the sensors and /clock.
+SENSOR_TOPICS = (CLOCK, JOINT_STATES, ODOM, HAND_ODOM, LEFT_SOLE_WRENCH, RIGHT_SOLE_WRENCH)
+
+PROBE_NS = -1_000_000_000
+#: Plant states after which the run is over (``/biped/status`` key ``state``).
+FINAL_STATES = frozenset({"finished", "failed", "aborted"})
+
+
+def __getattr__(name: str):
+    # QOS is made on first use, so that reading recordings needs no rclpy.
+    if name == "QOS":
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        #: Reliable, keep last 50, volatile: the protocol never has more than one tick in
+        #: flight.
+        return QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    raise AttributeError(name)
+
+
+def message_class(topic: str):
+    """The Python message class of a topic of the run."""
+    package, _, name = TYPES[topic].split("/")
+    module = __import__(f"{package}.msg", fromlist=[name])
+    return getattr(module, name)
+
+
+def tick_ns(k: int, period_ns: int) -> int:
+    """The stamp [ns] of tick k."""
+    return k * period_ns
+
+
+def time_of(ns: int):
+    """builtin_interfaces/Time of a stamp [ns]."""
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_ns(stamp) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec

@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>biped_lockstep</name>
+  <version>0.1.0</version>
+  <description>The lock-step layer shared by the biped's nodes: topic names and types, QoS, stamps and the probe, fixed-layout CDR codecs for the per-tick messages, the reply protocol as data, a base for the replying nodes, the time owner's exchange and the MCAP recorder. ROS glue only, no physics.</description>
+  <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+  <exec_depend>biped_description</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
