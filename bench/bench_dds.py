@@ -1,44 +1,83 @@
 """Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
 
-Run: .venv/bin/python bench/bench_dds.py [--duration S]
+Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime]
 Runs the default scenario as three ROS 2 processes (localhost only, a private domain id)
-with recording, then prints the real-time factor and the per-tick split read from the
-nodes' logs: plant, controller and leader compute, and the rest (transport and waiting).
+with recording, then prints the real-time factor (ticks only, and the whole run with
+start-up) and, per node, the compute (physics, law, impedance) apart from the ROS overhead
+(message encoding and decoding, publishing, recording, the executor), read from the nodes'
+logs. With --repeat the figures of every run are printed, then their medians.
 """
 from __future__ import annotations
 
 import argparse
 import re
+import statistics
 import tempfile
 from pathlib import Path
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
 
+FIELDS = ("wall", "compute", "messages", "waiting")
 
-def per_tick(log: Path, key: str) -> float:
-    match = re.findall(rf"{key} (\d+) us per tick", log.read_text())
-    return float(match[-1]) if match else float("nan")
+
+def timing(log: Path) -> dict:
+    """The per-tick figures [us] of a node's last ``timing:`` line."""
+    lines = [line for line in log.read_text().splitlines() if "timing:" in line]
+    if not lines:
+        raise SystemExit(f"{log}: no timing line (did the run end early?)")
+    patterns = {"wall": r"(\d+) us wall per tick"}
+    return {key: float(match.group(1)) for key in FIELDS
+            if (match := re.search(patterns.get(key, rf"{key} (\d+) us per tick"),
+                                   lines[-1]))}
+
+
+def one_run(duration: float, realtime: bool) -> dict:
+    with tempfile.TemporaryDirectory() as out:
+        result = run_scenario(load_scenario(), Path(out), duration=duration,
+                              realtime=realtime)
+        if result.plant_code != 0:
+            raise SystemExit(f"the run ended with code {result.plant_code}:\n"
+                             + (result.logs / "biped_sim.log").read_text()[-2000:])
+        figures = {node: timing(result.logs / f"{node}.log")
+                   for node in ("biped_sim", "biped_controller", "leader")}
+        figures["whole"] = duration / result.wall_time
+    return figures
+
+
+def report(f: dict, duration: float) -> None:
+    plant, controller, leader = f["biped_sim"], f["biped_controller"], f["leader"]
+    tick = plant["wall"]
+    print(f"  real-time factor (ticks only)  {1e3 / tick:.2f}   ({tick:.0f} us per tick)")
+    print(f"  whole run incl. start-up       {f['whole']:.2f}   ({duration:.1f} s sim)")
+    print(f"  {'per tick [us]':18s} {'compute':>8s} {'ROS':>8s}")
+    print(f"  {'plant':18s} {plant['compute']:8.0f} {plant['messages']:8.0f}   "
+          f"(then waits {plant['waiting']:.0f} for the replies)")
+    for name, node in (("controller", controller), ("leader", leader)):
+        print(f"  {name:18s} {node['compute']:8.0f} {node['messages']:8.0f}")
+    print("  (compute: physics and sensing, law and reconstruction, impedance and path; "
+          "ROS: codecs, publishing, recording, callbacks)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="sim time [s]")
+    parser.add_argument("--repeat", type=int, default=1, help="runs, one after the other")
+    parser.add_argument("--realtime", action="store_true", help="pace to the wall clock")
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as out:
-        result = run_scenario(load_scenario(), Path(out), duration=args.duration)
-        logs = result.logs
-        wall = re.findall(r"(\d+) us wall per tick", (logs / "biped_sim.log").read_text())
-        tick = float(wall[-1]) if wall else float("nan")
-        plant = per_tick(logs / "biped_sim.log", "compute")
-        controller = per_tick(logs / "biped_controller.log", "compute")
-        leader = per_tick(logs / "leader.log", "compute")
-    print(f"three-process run, {args.duration:.1f} s sim at 1 kHz, recording on")
-    print(f"  real-time factor (ticks only)  {1e3 / tick:.2f}   ({tick:.0f} us per tick)")
-    print(f"  whole run incl. start-up       {args.duration / result.wall_time:.2f}")
-    print(f"  per tick: plant {plant:.0f} us, controller {controller:.0f} us, "
-          f"leader {leader:.0f} us, transport and waiting {tick - plant - controller - leader:.0f}"
-          " us")
+    runs = []
+    for i in range(args.repeat):
+        runs.append(one_run(args.duration, args.realtime))
+        print(f"three-process run {i + 1} of {args.repeat}, {args.duration:.1f} s sim at "
+              f"1 kHz, recording on{', paced' if args.realtime else ''}")
+        report(runs[-1], args.duration)
+    if args.repeat > 1:
+        median = {node: {key: statistics.median(r[node][key] for r in runs)
+                         for key in runs[0][node]}
+                  for node in ("biped_sim", "biped_controller", "leader")}
+        median["whole"] = statistics.median(r["whole"] for r in runs)
+        print(f"median of {args.repeat} runs")
+        report(median, args.duration)
 
 
 if __name__ == "__main__":

@@ -41,8 +41,10 @@ def run(args) -> int:
     duration = args.duration or scenario.duration
     print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
           f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 processes "
-          f"(localhost only), recording to {out / 'run'}", file=sys.stderr)
-    result = run_scenario(scenario, out, duration=args.duration, progress=True)
+          f"(localhost only){', paced to the wall clock' if args.realtime else ''}, "
+          f"recording to {out / 'run'}", file=sys.stderr)
+    result = run_scenario(scenario, out, duration=args.duration, progress=True,
+                          realtime=args.realtime)
     summary = summarize(result, scenario)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     from biped_bringup.plots import make_figures
@@ -52,6 +54,11 @@ def run(args) -> int:
           f"{summary['sim_time']:.2f} s sim in {summary['wall_time']:.1f} s wall "
           f"(real-time factor {summary['real_time_factor']:.2f}); wrote {out}",
           file=sys.stderr)
+    if summary["realtime"] is not None:
+        late = summary["realtime"]
+        print(f"biped run: paced to the wall clock; {late['overruns']} of {late['ticks']} "
+              f"ticks ended late, the worst by {1e3 * late['worst_lateness']:.2f} ms",
+              file=sys.stderr)
     return 0 if summary["completed"] else 1
 
 
@@ -237,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "linked from runs/latest)")
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
                             "scenario's)")
+    run_parser.add_argument("--realtime", action="store_true", help="pace the ticks to the "
+                            "wall clock (real-time factor 1); overruns are counted, printed "
+                            "and reported in summary.json")
     run_parser.set_defaults(handler=run)
 
     plot_parser = commands.add_parser("plot", help="make a run's figures from its recording")

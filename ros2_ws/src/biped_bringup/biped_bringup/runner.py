@@ -79,14 +79,16 @@ def localhost_environment(domain_id: int) -> dict:
     return env
 
 
-def node_parameters(scenario: Scenario, bag: Path, duration: float | None) -> dict:
-    """Each node's parameters for a scenario (the plant embeds the scenario's file)."""
+def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
+                    realtime: bool = False) -> dict:
+    """Each node's parameters for a scenario (the plant embeds the scenario's file and
+    starts from its gait's fixed point)."""
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
     return {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
                       "start_state": scenario.gait, "output": str(bag),
-                      "scenario_file": scenario.source},
+                      "scenario_file": scenario.source, "realtime": realtime},
         "biped_controller": {"gait": scenario.gait},
         "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping,
                    "waypoints": flat(scenario.waypoints), "speed_profile": flat(scenario.speed)},
@@ -116,10 +118,11 @@ def _echo_new_lines(path: Path, shown: int) -> int:
 def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
                  domain_id: int | None = None, extra_parameters: dict | None = None,
                  timeout: float | None = None, on_start=None,
-                 progress: bool = False) -> RunResult:
+                 progress: bool = False, realtime: bool = False) -> RunResult:
     """Start the three nodes, wait for the plant to end, stop the others.
 
-    on_start(processes) is called once all three are started (tests use it to kill one).
+    on_start(processes) is called once all three are started (tests use it to kill one);
+    realtime: the plant paces its ticks to the wall clock.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -131,7 +134,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     reservation = DomainReservation(domain_id)
     domain_id = reservation.domain_id
     env = localhost_environment(domain_id)
-    parameters = node_parameters(scenario, bag, duration)
+    parameters = node_parameters(scenario, bag, duration, realtime)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
     processes, files = {}, []

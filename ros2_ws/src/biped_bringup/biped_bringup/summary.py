@@ -35,6 +35,16 @@ def _statistics(values: np.ndarray) -> dict | None:
             "max": float(values.max()), "final": float(values[-1])}
 
 
+def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
+    """Overruns of a run paced to the wall clock (from the plant's last status), or None
+    for a run that was not paced."""
+    if not status or "overruns" not in status:
+        return None
+    return {"ticks": round(sim_time * scenario.control_rate),
+            "overruns": int(status["overruns"]),
+            "worst_lateness": float(status["worst_lateness"])}
+
+
 def summarize(result, scenario, body_radius: float | None = None) -> dict:
     """Outcome, steps, distance, speeds, forces, obstacle clearance, tracking error and
     timing of a run (DESIGN.md section 9).
@@ -93,6 +103,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         "tracking_error": _statistics(tracking),
         "wall_time": result.wall_time,
         "real_time_factor": sim_time / result.wall_time if result.wall_time > 0 else None,
+        "realtime": _pacing(status, sim_time, scenario),
         "domain_id": result.domain_id,
         "exit_codes": result.codes,
     }

@@ -57,17 +57,18 @@ def _quaternion(o) -> np.ndarray:
 # -- the plant's sensors -------------------------------------------------------------------------
 def sensor_messages(sensors: Sensors, ns: int) -> dict:
     """topic -> bytes of the sensors the plant publishes each tick (``topics.SENSOR_TOPICS``)."""
+    # In the order the peers need them: the leader's input first, /clock (no peer's) last.
     return {
-        t.CLOCK: CLOCK.encode(ns),
+        t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
+                                      sensors.hand_linear_velocity,
+                                      sensors.hand_angular_velocity),
         t.JOINT_STATES: JOINT_STATES.encode(ns, sensors.joint_positions,
                                             sensors.joint_velocities),
         t.ODOM: BASE_ODOM.encode(ns, sensors.base_position, sensors.base_orientation,
                                  sensors.base_linear_velocity, sensors.base_angular_velocity),
-        t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
-                                      sensors.hand_linear_velocity,
-                                      sensors.hand_angular_velocity),
         t.LEFT_SOLE_WRENCH: WRENCH.encode(ns, sensors.left_sole_force, _ZERO3),
         t.RIGHT_SOLE_WRENCH: WRENCH.encode(ns, sensors.right_sole_force, _ZERO3),
+        t.CLOCK: CLOCK.encode(ns),
     }
 
 

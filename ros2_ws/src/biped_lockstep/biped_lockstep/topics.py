@@ -33,7 +33,7 @@ TYPES = {
 }
 
 #: What the plant publishes every tick: the sensors and /clock.
-SENSOR_TOPICS = (CLOCK, JOINT_STATES, ODOM, HAND_ODOM, LEFT_SOLE_WRENCH, RIGHT_SOLE_WRENCH)
+SENSOR_TOPICS = (HAND_ODOM, JOINT_STATES, ODOM, LEFT_SOLE_WRENCH, RIGHT_SOLE_WRENCH, CLOCK)
 
 PROBE_NS = -1_000_000_000
 #: Plant states after which the run is over (``/biped/status`` key ``state``).
