@@ -35,7 +35,7 @@ class _Layout:
             self.buffer += bytes(pad)
 
     def finish(self) -> None:
-        """Fast DDS pads a message to a multiple of 8 bytes."""
+        """End on a multiple of 8 bytes, as rclpy's serializer does (at least)."""
         self._align(8)
 
     def stamp(self) -> None:
@@ -74,7 +74,8 @@ class FixedLayout:
     """A message type with one layout: ``encode(ns, *fields)`` and ``decode(data)``.
 
     fields: float64 arrays in the order the layout declares them. ``decode`` returns
-    ``(ns, fields)``, or None when ``data`` has another layout.
+    ``(ns, fields)``, or None when ``data`` has another layout. The template covers the
+    whole message (every length and count is in it), so bytes after it are slack.
     """
 
     def __init__(self, layout: _Layout):
@@ -82,6 +83,7 @@ class FixedLayout:
         self.template = bytes(layout.buffer)
         self.stamp_offset = layout.stamp_offset
         self.fields = tuple(layout.fields)
+        self.padding = tuple(layout.padding)
         # Padding is not compared: other writers (rclpy among them) leave it uninitialized.
         variable = sorted([(self.stamp_offset, 8)] + layout.padding
                           + [(offset, 8 * count) for offset, count in self.fields])
@@ -108,7 +110,8 @@ class FixedLayout:
         return bytes(buffer)
 
     def decode(self, data: bytes):
-        if len(data) != len(self.template):
+        # rclpy's serializer may leave slack after the last field: bytes no reader reads.
+        if len(data) < len(self.template):
             return None
         view = memoryview(data)
         for a, b, expected in self._constant:

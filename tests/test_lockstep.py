@@ -1,0 +1,144 @@
+"""The lock-step layer: where the imports may go, the protocol as declared, nodes built in
+a test process with parameter overrides, and pacing to the wall clock."""
+import ast
+import re
+import time
+from pathlib import Path
+
+import pytest
+
+from biped_lockstep import protocol
+from biped_lockstep import topics as t
+from biped_lockstep.pacing import Pacer
+
+SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
+
+
+def imported_packages(package: str) -> dict:
+    """module path -> the top-level packages it imports (anywhere in the file)."""
+    found = {}
+    for path in sorted((SRC / package / package).rglob("*.py")):
+        roots = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                roots |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                roots.add(node.module.split(".")[0])
+        found[path.relative_to(SRC)] = roots
+    return found
+
+
+@pytest.mark.parametrize("package, forbidden", [
+    # The plant must never depend on what it simulates against.
+    ("biped_sim", {"biped_controller", "leader_node", "biped_gait", "biped_bringup"}),
+    # The lock-step layer is ROS glue: no physics, no node of its own.
+    ("biped_lockstep", {"pinocchio", "scipy", "biped_sim", "biped_controller",
+                        "leader_node", "biped_gait", "biped_bringup"}),
+    ("biped_controller", {"biped_sim", "leader_node", "biped_gait", "biped_bringup"}),
+    ("leader_node", {"biped_sim", "biped_controller", "biped_gait", "biped_bringup"}),
+])
+def test_imports_go_one_way(package, forbidden):
+    modules = imported_packages(package)
+    assert modules
+    for path, roots in modules.items():
+        assert not roots & forbidden, f"{path} imports {sorted(roots & forbidden)}"
+
+
+def test_the_protocol_covers_every_reply_topic_once():
+    outputs = [topic for peer in protocol.PEERS for topic in peer.outputs]
+    assert len(outputs) == len(set(outputs))
+    for peer in protocol.PEERS:
+        assert set(peer.awaited) <= set(peer.outputs)
+        assert set(peer.prepared_from) <= set(peer.inputs)
+        for topic in (*peer.inputs, *peer.outputs):
+            assert topic in t.TYPES
+        # Every input is the plant's sensors or an earlier peer's output.
+        earlier = {x for p in protocol.PEERS[:protocol.PEERS.index(peer)] for x in p.outputs}
+        assert set(peer.inputs) <= set(t.SENSOR_TOPICS) | earlier
+    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs) | {t.FOOTSTEP, t.STATUS})
+
+
+def test_the_first_silent_peer_in_the_flow_is_named():
+    assert protocol.silent_peers([t.LEADER_WRENCH, t.JOINT_COMMANDS]) == ["leader"]
+    assert protocol.silent_peers([t.JOINT_COMMANDS]) == ["biped_controller"]
+    assert protocol.silent_peers([t.INTENDED_POSE]) == ["leader"]
+    assert protocol.silent_peers([]) == []
+
+
+def test_pacing_holds_each_tick_to_the_wall_clock_and_counts_late_ones():
+    pacer = Pacer(0.01, realtime=True)
+    pacer.start()
+    started = time.perf_counter()
+    for k in range(5):
+        pacer.wait(k)
+        assert time.perf_counter() - started >= k * 0.01 - 1e-4
+        if k == 3:
+            time.sleep(0.025)            # this tick ends well after its deadline
+        pacer.done(k)
+    assert pacer.overruns >= 1 and pacer.worst_lateness >= 0.01
+    free = Pacer(0.01, realtime=False)
+    free.start()
+    started = time.perf_counter()
+    for k in range(50):
+        free.wait(k)
+        free.done(k)
+    assert time.perf_counter() - started < 0.1 and free.overruns == 0
+
+
+@pytest.fixture()
+def rclpy_context():
+    from test_ros_system import local_ros_domain
+    import rclpy
+    with local_ros_domain():
+        rclpy.init()
+        try:
+            yield
+        finally:
+            rclpy.shutdown()
+
+
+def test_every_node_is_built_in_a_test_process_with_parameter_overrides(rclpy_context,
+                                                                        tmp_path):
+    from rclpy.parameter import Parameter
+
+    from biped_controller.gait_file import default_gait_file
+    from biped_controller.node import ControllerNode
+    from biped_sim.node import PlantNode
+    from leader_node.node import LeaderNode
+
+    gait = str(default_gait_file())
+    plant = PlantNode(parameter_overrides=[
+        Parameter("start_state", value=gait), Parameter("duration", value=2.5),
+        Parameter("realtime", value=True)])
+    controller = ControllerNode(parameter_overrides=[Parameter("eps_l", value=0.01)])
+    leader = LeaderNode(parameter_overrides=[Parameter("stiffness", value=25.0),
+                                             Parameter("waypoints", value=[0.0, 0.0, 5.0, 1.0])])
+    try:
+        assert plant.duration == 2.5 and plant.realtime and plant.state.stance in ("left",
+                                                                                   "right")
+        assert controller.law.gains.eps_l == 0.01
+        assert leader.leader.impedance.stiffness == 25.0
+        assert controller.get_parameter("watchdog_timeout").value == 30.0
+    finally:
+        for node in (plant, controller, leader):
+            node.destroy_node()
+    with pytest.raises(ValueError, match="start_state is required"):
+        PlantNode()
+
+
+def test_a_paced_run_keeps_to_the_wall_clock_and_reports_its_overruns(tmp_path):
+    from biped_bringup.runner import run_scenario
+    from biped_bringup.scenario import load_scenario
+    from biped_bringup.summary import summarize
+
+    scenario = load_scenario()
+    result = run_scenario(scenario, tmp_path, duration=1.0, realtime=True)
+    assert result.plant_code == 0
+    log = (result.logs / "biped_sim.log").read_text()
+    wall = float(re.search(r"(\d+) us wall per tick", log).group(1))
+    assert wall >= 1000.0 - 1.0        # never ahead of the wall clock
+    summary = summarize(result, scenario)
+    late = summary["realtime"]
+    assert late["ticks"] == 1000 and 0 <= late["overruns"] <= 1000
+    assert (late["overruns"] == 0) == (late["worst_lateness"] == 0.0)
+    assert f"realtime: {late['overruns']} overruns" in log
