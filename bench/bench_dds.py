@@ -1,8 +1,8 @@
 """Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
 
-Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime]
-Runs the default scenario as three ROS 2 processes (localhost only, a private domain id)
-with recording, then prints the real-time factor (ticks only, and the whole run with
+Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime] [--compose]
+Runs the default scenario as three ROS 2 processes (or, with --compose, as three nodes of
+one process), localhost only on a private domain id, with recording, then prints the real-time factor (ticks only, and the whole run with
 start-up) and, per node, the compute (physics, law, impedance) apart from the ROS overhead
 (message encoding and decoding, publishing, recording, the executor), read from the nodes'
 logs. With --repeat the figures of every run are printed, then their medians.
@@ -21,25 +21,25 @@ from biped_bringup.scenario import load_scenario
 FIELDS = ("wall", "compute", "messages", "waiting")
 
 
-def timing(log: Path) -> dict:
-    """The per-tick figures [us] of a node's last ``timing:`` line."""
-    lines = [line for line in log.read_text().splitlines() if "timing:" in line]
+def timing(log: Path, node: str) -> dict:
+    """The per-tick figures [us] of a node's last ``timing:`` line in a log."""
+    lines = [line for line in log.read_text().splitlines() if f"[{node}]: timing:" in line]
     if not lines:
-        raise SystemExit(f"{log}: no timing line (did the run end early?)")
+        raise SystemExit(f"{log}: no timing line of {node} (did the run end early?)")
     patterns = {"wall": r"(\d+) us wall per tick"}
     return {key: float(match.group(1)) for key in FIELDS
             if (match := re.search(patterns.get(key, rf"{key} (\d+) us per tick"),
                                    lines[-1]))}
 
 
-def one_run(duration: float, realtime: bool) -> dict:
+def one_run(duration: float, realtime: bool, compose: bool) -> dict:
     with tempfile.TemporaryDirectory() as out:
         result = run_scenario(load_scenario(), Path(out), duration=duration,
-                              realtime=realtime)
+                              realtime=realtime, compose=compose)
         if result.plant_code != 0:
             raise SystemExit(f"the run ended with code {result.plant_code}:\n"
                              + (result.logs / "biped_sim.log").read_text()[-2000:])
-        figures = {node: timing(result.logs / f"{node}.log")
+        figures = {node: timing(result.logs / f"{'biped_sim' if compose else node}.log", node)
                    for node in ("biped_sim", "biped_controller", "leader")}
         figures["whole"] = duration / result.wall_time
     return figures
@@ -64,12 +64,15 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=5.0, help="sim time [s]")
     parser.add_argument("--repeat", type=int, default=1, help="runs, one after the other")
     parser.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    parser.add_argument("--compose", action="store_true", help="the three nodes in one "
+                        "process")
     args = parser.parse_args()
     runs = []
+    kind = "three nodes in one process" if args.compose else "three-process run"
     for i in range(args.repeat):
-        runs.append(one_run(args.duration, args.realtime))
-        print(f"three-process run {i + 1} of {args.repeat}, {args.duration:.1f} s sim at "
-              f"1 kHz, recording on{', paced' if args.realtime else ''}")
+        runs.append(one_run(args.duration, args.realtime, args.compose))
+        print(f"{kind} {i + 1} of {args.repeat}, {args.duration:.1f} s sim at 1 kHz, "
+              f"recording on{', paced' if args.realtime else ''}")
         report(runs[-1], args.duration)
     if args.repeat > 1:
         median = {node: {key: statistics.median(r[node][key] for r in runs)

@@ -1,8 +1,9 @@
 """Speed of the in-process closed loop: simulated seconds per wall second at 1 kHz.
 
-Run: .venv/bin/python bench/bench_walk.py [--steps N] [--profile]
-Walks the shipped gait unforced (the default) or with a constant hand force, reports the
-real-time factor and, with --profile, where the time goes.
+Run: .venv/bin/python bench/bench_walk.py [--steps N] [--repeat N] [--profile]
+Walks the shipped gait unforced and with a constant hand force, reports the real-time
+factor, the law's and the plant's cost per tick side by side (timed on the walk's own
+states) and, with --profile, where the time goes.
 """
 from __future__ import annotations
 
@@ -10,13 +11,35 @@ import argparse
 import cProfile
 import io
 import pstats
+import time
 
 import numpy as np
 
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.closed_loop import walk
+from biped_gait.closed_loop import start_state, walk
 from biped_gait.gaits import default_gait_path
+
+
+def per_tick_costs(biped, gait, force, ticks: int = 2000) -> tuple:
+    """Median cost [us] of one law evaluation and one plant tick along a forced walk."""
+    from biped_controller.core.law import HZDController
+    from biped_sim.core.integrator import HybridPlant
+
+    plant, law = HybridPlant(biped), HZDController(biped, gait)
+    law_times, plant_times = [], []
+    state = start_state(gait)
+    for _ in range(ticks):
+        started = time.perf_counter()
+        command = law(state.stance, state.q, state.dq, force)
+        middle = time.perf_counter()
+        result = plant.advance(state, command.joint_torques, force)
+        law_times.append(middle - started)
+        plant_times.append(time.perf_counter() - middle)
+        state = result.state
+        if result.failure is not None:
+            break
+    return 1e6 * float(np.median(law_times)), 1e6 * float(np.median(plant_times))
 
 
 def main() -> None:
@@ -37,6 +60,10 @@ def main() -> None:
         print(f"{label:16s} {len(result.steps)} steps, {result.final.t:.2f} s sim, {ticks} ticks:"
               f" {np.median(factors):.1f}x real time (median of {args.repeat}),"
               f" {1e6 * result.wall_time / ticks:.0f} us per tick")
+    law_us, plant_us = per_tick_costs(biped, gait, force)
+    print(f"per tick: law {law_us:.0f} us (prepare + finish), plant {plant_us:.0f} us "
+          f"(one RK4 tick with its checks), the rest of the loop "
+          f"{1e6 * result.wall_time / ticks - law_us - plant_us:.0f} us")
     if args.profile:
         profiler = cProfile.Profile()
         profiler.enable()

@@ -123,6 +123,19 @@ def test_the_dds_run_is_the_in_process_closed_loop(dds_run, in_process):
     np.testing.assert_array_equal(base, np.array(in_process.series["base_position"]))
 
 
+def test_the_three_nodes_in_one_process_are_the_same_run(scenario, in_process, tmp_path):
+    result = run_scenario(scenario, tmp_path, duration=DURATION, compose=True)
+    assert result.plant_code == 0 and list(result.codes) == ["biped_sim"]
+    recorded = messages(result.bag)
+    for topic in PER_TICK:
+        assert len(recorded[topic]) == TICKS, topic
+    dds = np.array([m.ros_msg.position for m in recorded["/joint_states"]])
+    np.testing.assert_array_equal(dds, np.array(in_process.series["joint_positions"]))
+    log = (result.logs / "biped_sim.log").read_text()
+    for node in ("biped_sim", "biped_controller", "leader"):
+        assert f"[{node}]: timing: {TICKS} ticks" in log
+
+
 def test_the_summary_comes_from_the_record(dds_run, scenario, in_process):
     summary = summarize(dds_run, scenario)
     assert summary["completed"] and summary["steps"] == len(in_process.steps)

@@ -18,6 +18,7 @@ setup(
     install_requires=[
         "setuptools",
         "numpy",
+        "numba",
         "pin",
         "pyyaml",
         "biped_description",

@@ -40,11 +40,11 @@ def run(args) -> int:
             latest.symlink_to(out.name)
     duration = args.duration or scenario.duration
     print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
-          f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 processes "
-          f"(localhost only){', paced to the wall clock' if args.realtime else ''}, "
+          f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 "
+          f"{'nodes of one process' if args.compose else 'processes'} (localhost only){', paced to the wall clock' if args.realtime else ''}, "
           f"recording to {out / 'run'}", file=sys.stderr)
     result = run_scenario(scenario, out, duration=args.duration, progress=True,
-                          realtime=args.realtime)
+                          realtime=args.realtime, compose=args.compose)
     summary = summarize(result, scenario)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     from biped_bringup.plots import make_figures
@@ -247,6 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--realtime", action="store_true", help="pace the ticks to the "
                             "wall clock (real-time factor 1); overruns are counted, printed "
                             "and reported in summary.json")
+    run_parser.add_argument("--compose", action="store_true", help="run the three nodes in "
+                            "one process (as a component container): the same topics and "
+                            "record, faster on few cores")
     run_parser.set_defaults(handler=run)
 
     plot_parser = commands.add_parser("plot", help="make a run's figures from its recording")

@@ -76,7 +76,7 @@ def read_recording(run) -> Recording:
         if len(box) < 6:
             continue
         sensors = messages.robot_sensors(box)
-        side, q, dq, _ = state_from_sensors(biped, data, sensors)
+        side, q, dq = state_from_sensors(biped, data, sensors)
         force = messages.read_wrench(box[topics.LEADER_WRENCH])[1]
         p_intended = messages.read_pose(box[topics.INTENDED_POSE])[1]
         rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,

@@ -22,6 +22,8 @@ from biped_bringup.scenario import Scenario
 
 NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
          ("biped_sim", "biped_sim.node"))
+#: The three nodes in one process.
+COMPOSED = "biped_bringup.compose"
 #: ROS 2 domain ids valid on Linux without port clashes are 0..101; runs pick from these.
 DOMAIN_IDS = range(1, 101)
 LOCK_DIRECTORY = Path("/tmp")
@@ -73,9 +75,13 @@ class RunResult:
 
 
 def localhost_environment(domain_id: int) -> dict:
+    """This process's environment, localhost only on ``domain_id``; Fast DDS publishes
+    from the publishing thread (``SYNCHRONOUS``) unless the caller chose otherwise: one
+    thread hop less per message, measured faster here (README, "Speed")."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     return env
 
 
@@ -118,11 +124,13 @@ def _echo_new_lines(path: Path, shown: int) -> int:
 def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
                  domain_id: int | None = None, extra_parameters: dict | None = None,
                  timeout: float | None = None, on_start=None,
-                 progress: bool = False, realtime: bool = False) -> RunResult:
+                 progress: bool = False, realtime: bool = False,
+                 compose: bool = False) -> RunResult:
     """Start the three nodes, wait for the plant to end, stop the others.
 
     on_start(processes) is called once all three are started (tests use it to kill one);
-    realtime: the plant paces its ticks to the wall clock.
+    realtime: the plant paces its ticks to the wall clock; compose: the three nodes run in
+    one process (``biped_bringup.compose``), logging to ``biped_sim.log``.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -139,10 +147,18 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         parameters[node].update(extra)
     processes, files = {}, []
     start = time.monotonic()
+    if compose:
+        nodes = (("biped_sim", COMPOSED),)
+        (params_dir / "biped_sim.yaml").write_text(yaml.safe_dump(
+            {node: {"ros__parameters": parameters[node]} for node in parameters}))
+    else:
+        nodes = NODES
+        for node, _ in nodes:
+            (params_dir / f"{node}.yaml").write_text(yaml.safe_dump(
+                {"/**": {"ros__parameters": parameters[node]}}))
     try:
-        for node, module in NODES:
+        for node, module in nodes:
             params_file = params_dir / f"{node}.yaml"
-            params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters[node]}}))
             log = open(logs / f"{node}.log", "w")
             files.append(log)
             # A session of its own: a Ctrl-C in the terminal reaches the runner only, which

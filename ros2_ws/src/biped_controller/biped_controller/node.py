@@ -45,7 +45,7 @@ class ControllerNode(peer.ReplyingNode):
         self.data = {side: self.biped[side].model.createData() for side in ("left", "right")}
 
     def _prepare_law(self, inputs: dict):
-        side, q, dq, _ = state_from_sensors(self.biped, self.data,
+        side, q, dq = state_from_sensors(self.biped, self.data,
                                             messages.robot_sensors(inputs))
         return self.law.prepare(side, q, dq)
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from biped_description.kinematics import LWA, update_frames, zyx_angles, zyx_rate_matrix
+from biped_description.kinematics import (LWA, solve, update_frames, zyx_angles,
+                                          zyx_rate_matrix)
 from biped_description.model import ACTUATED, LEFT, Chart, check_side
 
 PHYSICAL_JOINTS = (
@@ -70,5 +71,5 @@ def joint_states(chart: Chart, data: pin.Data, q, dq):
     omega = pin.getFrameVelocity(chart.model, data, shin, LWA).angular
     swing_ankle = _INDEX[f"{chart.swing}_ankle_roll"]
     position[swing_ankle] = -angles[2]
-    velocity[swing_ankle] = -np.linalg.solve(zyx_rate_matrix(angles), omega)[2]
+    velocity[swing_ankle] = -solve(zyx_rate_matrix(angles), omega)[2]
     return position, velocity

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.linalg import _umath_linalg
 
 from biped_description.model import MIRROR_SIGNS, NQ, Chart, other_side
 
@@ -27,6 +28,17 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"{name}: not finite at index {bad}")
     return array
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for one vector b: LAPACK gesv, the routine of np.linalg.solve, without
+    its per-call overhead (a few microseconds, which matter every tick); LinAlgError if a
+    is singular."""
+    with np.errstate(invalid="ignore"):
+        x = _umath_linalg.solve1(a, b, signature="dd->d")
+    if not np.isfinite(x).all():
+        raise np.linalg.LinAlgError("singular matrix")
+    return x
 
 
 def theta(q: np.ndarray) -> float:

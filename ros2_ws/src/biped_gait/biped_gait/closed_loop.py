@@ -126,7 +126,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         else:
             hand_force = zero if force is None else np.asarray(force(state.t, state), float)
         if through_sensors:
-            side, q, dq, _ = state_from_sensors(biped, chart_data, sensors)
+            side, q, dq = state_from_sensors(biped, chart_data, sensors)
             command = controller(side, q, dq, hand_force)
         else:
             command = controller(state.stance, state.q, state.dq, hand_force)

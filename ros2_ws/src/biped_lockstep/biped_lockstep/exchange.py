@@ -106,12 +106,15 @@ class TickExchange:
         self._replies = {topic: {} for topic in self.awaited}
         everything = (*self.awaited, *self.arriving)
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            for topic, data in probe.items():
-                self._publishers[topic].publish(data)
-            if not self._wait(t.PROBE_NS, everything, 0.05):
-                return []
-        return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
+        try:
+            while time.monotonic() < deadline:
+                for topic, data in probe.items():
+                    self._publishers[topic].publish(data)
+                if not self._wait(t.PROBE_NS, everything, 0.05):
+                    return []
+            return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
+        finally:
+            self.wait_time = 0.0            # the ticks' waiting, not the handshake's
 
     def exchange(self, ns: int, sensors: dict) -> dict:
         """Publish (and record) one tick's sensors; the awaited replies (topic -> bytes).

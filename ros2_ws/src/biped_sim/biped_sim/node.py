@@ -247,13 +247,19 @@ def _interrupt(*_):
     raise KeyboardInterrupt
 
 
-def main(args=None) -> int:
+def main(args=None, peers=()) -> int:
+    """Run the plant node; ``peers``: node classes (the controller's and the leader's) to
+    run in this same process on the plant's executor, a composition of the three."""
     rclpy.init(args=args)
     signal.signal(signal.SIGTERM, _interrupt)
     node = None
     code = 1
+    composed = []
     try:
         node = PlantNode()
+        for peer in peers:
+            composed.append(peer())
+            node.events.add_node(composed[-1])
         code = node.run()
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130
@@ -273,7 +279,12 @@ def main(args=None) -> int:
         if node is not None:
             if node.recorder is not None:
                 node.recorder.close()
+            for peer in composed:
+                if peer.ticks:
+                    peer.get_logger().info(peer.timing())
             node.events.shutdown()
+            for peer in composed:
+                peer.destroy_node()
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()

@@ -9,21 +9,17 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from biped_controller.core import kernels
 from biped_description.joints import PHYSICAL_TO_CHART
-from biped_description.kinematics import LWA, as_vector, update_frames, zyx_angles
+from biped_description.kinematics import LWA, as_vector, solve, update_frames
 from biped_description.model import NQ, Chart
 
 
-def _rotation(axis: str, angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    if axis == "x":
-        return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
-    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
-
-
 def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
-                base_position, base_rotation, base_linear_velocity, base_angular_velocity):
-    """(q, dq, p_stance) in the chart of the foot in contact (``chart.side``).
+                base_position, base_rotation, base_linear_velocity, base_angular_velocity,
+                with_position: bool = True):
+    """(q, dq, p_stance) in the chart of the foot in contact (``chart.side``); p_stance is
+    None unless ``with_position``.
 
     Valid while that foot is at rest on the ground; the base's linear velocity is then
     implied by the rest, and is not used.
@@ -38,13 +34,12 @@ def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
     q[2:] = to_chart @ positions
     dq[2:] = to_chart @ velocities
     # The stance shin's orientation: torso -> hip roll -> hip pitch -> knee (physical order).
-    hip_roll, hip_pitch, knee = -q[5], -q[4], -q[3]
-    shin = (np.asarray(base_rotation) @ _rotation("x", hip_roll) @ _rotation("y", hip_pitch)
-            @ _rotation("y", knee))
-    q[:3] = zyx_angles(shin)
+    q[:3] = kernels.shin_angles(np.asarray(base_rotation, dtype=float), -q[5], -q[4], -q[3])
     # The base's angular velocity fixes the pivot's three rates given the joint rates.
     jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["base_link"], LWA)[3:]
-    dq[:3] = np.linalg.solve(jac[:, :3], omega - jac[:, 3:] @ dq[3:])
+    dq[:3] = solve(jac[:, :3], omega - jac[:, 3:] @ dq[3:])
+    if not with_position:
+        return q, dq, None
     update_frames(chart, data, q)
     p_stance = base_position - data.oMf[chart.frame["base_link"]].translation
     return q, dq, p_stance
@@ -58,13 +53,13 @@ def contact_side(left_normal_force: float, right_normal_force: float) -> str:
 
 
 def state_from_sensors(biped, data: dict, sensors):
-    """(stance side, q, dq, p_stance) from one tick's ``Sensors``; ``data`` maps each side
-    to a ``pin.Data`` of its chart. The stance foot is the one the ground pushes harder."""
+    """(stance side, q, dq) from one tick's ``Sensors``; ``data`` maps each side to a
+    ``pin.Data`` of its chart. The stance foot is the one the ground pushes harder."""
     side = contact_side(float(np.linalg.norm(sensors.left_sole_force)),
                         float(np.linalg.norm(sensors.right_sole_force)))
     rotation = sensors.base_rotation
-    q, dq, p_stance = chart_state(
+    q, dq, _ = chart_state(
         biped[side], data[side], sensors.joint_positions, sensors.joint_velocities,
         sensors.base_position, rotation, rotation @ sensors.base_linear_velocity,
-        rotation @ sensors.base_angular_velocity)
-    return side, q, dq, p_stance
+        rotation @ sensors.base_angular_velocity, with_position=False)
+    return side, q, dq

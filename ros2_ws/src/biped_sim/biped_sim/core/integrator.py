@@ -22,7 +22,7 @@ from biped_description.kinematics import as_vector, theta_rate
 from biped_description.model import NQ, Biped, check_side, other_side
 from biped_sim.core import checks
 from biped_sim.core.checks import CheckLimits, Failure
-from biped_sim.core.flow import acceleration, state_derivative
+from biped_sim.core.flow import acceleration, actuation, held_state_derivative, state_derivative
 from biped_sim.core.ground import ground_reaction
 from biped_sim.core.guard import crossed, swing_foot_height
 from biped_sim.core.impact import ImpactResult, impact_map
@@ -133,11 +133,12 @@ class HybridPlant:
                 raise RuntimeError(f"reference integration failed: {solution.message}")
             return solution.y[:, -1]
         h = duration / self.substeps
+        tau_u = actuation(u)
         for _ in range(self.substeps):
-            k1 = state_derivative(chart, data, x, u, force)
-            k2 = state_derivative(chart, data, x + 0.5 * h * k1, u, force)
-            k3 = state_derivative(chart, data, x + 0.5 * h * k2, u, force)
-            k4 = state_derivative(chart, data, x + h * k3, u, force)
+            k1 = held_state_derivative(chart, data, x, tau_u, force)
+            k2 = held_state_derivative(chart, data, x + 0.5 * h * k1, tau_u, force)
+            k3 = held_state_derivative(chart, data, x + 0.5 * h * k2, tau_u, force)
+            k4 = held_state_derivative(chart, data, x + h * k3, tau_u, force)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return x
 
