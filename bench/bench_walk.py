@@ -42,6 +42,38 @@ def per_tick_costs(biped, gait, force, ticks: int = 2000) -> tuple:
     return 1e6 * float(np.median(law_times)), 1e6 * float(np.median(plant_times))
 
 
+def pinocchio_floor(biped, gait, force, repeat: int = 2000) -> float:
+    """Median cost [us] of the Pinocchio calls one tick makes, alone: the plant's four RK4
+    stages and end-of-tick acceleration (hand Jacobian + ABA each), its ground reaction
+    (RNEA on the extended model) and frame placements; the law's D^-1, C dq + G and hand
+    Jacobian. No numpy, no glue: what Python bindings cost per tick at the least."""
+    import pinocchio as pin
+
+    from biped_description.kinematics import LWA
+    from biped_sim.core.impact import extended
+
+    state = start_state(gait)
+    chart = biped[state.stance]
+    data, data_ext = chart.model.createData(), chart.model_ext.createData()
+    q, dq, tau = state.q, state.dq, np.zeros(12)
+    q_e, dq_e = extended(q, dq)
+    ddq_e = np.zeros(15)
+    hand = chart.frame["hand"]
+    times = []
+    for _ in range(repeat):
+        started = time.perf_counter()
+        for _ in range(5):
+            pin.computeFrameJacobian(chart.model, data, q, hand, LWA)
+            pin.aba(chart.model, data, q, dq, tau)
+        pin.rnea(chart.model_ext, data_ext, q_e, dq_e, ddq_e)
+        pin.framesForwardKinematics(chart.model, data, q)
+        pin.computeMinverse(chart.model, data, q)
+        pin.nonLinearEffects(chart.model, data, q, dq)
+        pin.computeFrameJacobian(chart.model, data, q, hand, LWA)
+        times.append(time.perf_counter() - started)
+    return 1e6 * float(np.median(times))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20)
@@ -61,9 +93,11 @@ def main() -> None:
               f" {np.median(factors):.1f}x real time (median of {args.repeat}),"
               f" {1e6 * result.wall_time / ticks:.0f} us per tick")
     law_us, plant_us = per_tick_costs(biped, gait, force)
-    print(f"per tick: law {law_us:.0f} us (prepare + finish), plant {plant_us:.0f} us "
-          f"(one RK4 tick with its checks), the rest of the loop "
-          f"{1e6 * result.wall_time / ticks - law_us - plant_us:.0f} us")
+    print(f"per tick, side by side: law {law_us:.0f} us (prepare + finish), plant "
+          f"{plant_us:.0f} us (one RK4 tick with its checks)")
+    floor = pinocchio_floor(biped, gait, force)
+    print(f"the Pinocchio calls of a tick alone: {floor:.0f} us, a ceiling of "
+          f"{1e3 / floor:.0f}x real time for any Python loop that makes them")
     if args.profile:
         profiler = cProfile.Profile()
         profiler.enable()

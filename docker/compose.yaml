@@ -18,4 +18,5 @@ services:
   sim:
     <<: *node
     command: ["ros2", "run", "biped_sim", "biped_sim", "--ros-args",
-              "-p", "duration:=10.0", "-p", "output:=/runs/docker"]
+              "-p", "duration:=10.0", "-p", "output:=/runs/docker", "-p",
+              "start_state:=/ws/install/biped_controller/share/biped_controller/gaits/nominal.yaml"]
