@@ -1,11 +1,13 @@
 """Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
 
-Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime] [--compose]
+Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime]
+                                         [--compose]
 Runs the default scenario as three ROS 2 processes (or, with --compose, as three nodes of
-one process), localhost only on a private domain id, with recording, then prints the real-time factor (ticks only, and the whole run with
-start-up) and, per node, the compute (physics, law, impedance) apart from the ROS overhead
-(message encoding and decoding, publishing, recording, the executor), read from the nodes'
-logs. With --repeat the figures of every run are printed, then their medians.
+one process), localhost only on a private domain id, with recording, then prints the
+real-time factor (ticks only, and the whole run with start-up) and, per node, the compute
+(physics, law, impedance) apart from the ROS overhead (message encoding and decoding,
+publishing, recording, the executor), read from the nodes' logs. With --repeat the
+figures of every run are printed, then their medians.
 """
 from __future__ import annotations
 

@@ -1,31 +1,20 @@
 """The lock-step layer: where the imports may go, the protocol as declared, nodes built in
 a test process with parameter overrides, and pacing to the wall clock."""
-import ast
 import re
 import time
-from pathlib import Path
 
 import pytest
 
 from biped_lockstep import protocol
 from biped_lockstep import topics as t
 from biped_lockstep.pacing import Pacer
-
-SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
+from test_core_purity import SRC, imported_roots
 
 
 def imported_packages(package: str) -> dict:
     """module path -> the top-level packages it imports (anywhere in the file)."""
-    found = {}
-    for path in sorted((SRC / package / package).rglob("*.py")):
-        roots = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                roots |= {alias.name.split(".")[0] for alias in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.level == 0:
-                roots.add(node.module.split(".")[0])
-        found[path.relative_to(SRC)] = roots
-    return found
+    return {path.relative_to(SRC): imported_roots(path)
+            for path in sorted((SRC / package / package).rglob("*.py"))}
 
 
 @pytest.mark.parametrize("package, forbidden", [

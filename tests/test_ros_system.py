@@ -40,8 +40,8 @@ def scenario():
 @pytest.fixture(scope="module")
 def in_process(scenario):
     biped, gait = load_biped(), load_gait(scenario.gait)
-    return walk(biped, gait, 10 ** 6, leader=scenario_leader(scenario), through_sensors=True, record=True,
-                max_time=DURATION - 1e-9)
+    return walk(biped, gait, 10 ** 6, leader=scenario_leader(scenario), through_sensors=True,
+                record=True, max_time=DURATION - 1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -41,7 +41,8 @@ def run(args) -> int:
     duration = args.duration or scenario.duration
     print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
           f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 "
-          f"{'nodes of one process' if args.compose else 'processes'} (localhost only){', paced to the wall clock' if args.realtime else ''}, "
+          f"{'nodes of one process' if args.compose else 'processes'} (localhost only)"
+          f"{', paced to the wall clock' if args.realtime else ''}, "
           f"recording to {out / 'run'}", file=sys.stderr)
     result = run_scenario(scenario, out, duration=args.duration, progress=True,
                           realtime=args.realtime, compose=args.compose)

@@ -61,8 +61,9 @@ def read_recording(run) -> Recording:
                 info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
                 embedded = info.get("custom_data") or {}
         for _, channel, message in reader.iter_messages(topics=[
-                topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH, topics.RIGHT_SOLE_WRENCH,
-                topics.LEADER_WRENCH, topics.INTENDED_POSE, topics.FOOTSTEP]):
+                topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
+                topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
+                topics.FOOTSTEP]):
             if channel.topic == topics.FOOTSTEP:
                 p = messages.read_pose(message.data)[1]
                 feet.append((message.log_time * 1e-9, p[0], p[1]))

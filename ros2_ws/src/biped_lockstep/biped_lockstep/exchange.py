@@ -50,7 +50,7 @@ class TickExchange:
         self.wait_time = 0.0
         self._unrecorded = []                           # (topic, bytes, ns)
 
-    # -- replies ---------------------------------------------------------------------------------
+    # -- replies ---------------------------------------------------------------------------
     def _on(self, topic: str, data: bytes) -> None:
         ns = stamp_of(data)
         if topic in self._last_arrived:
@@ -86,7 +86,7 @@ class TickExchange:
         finally:
             self.wait_time += time.perf_counter() - started
 
-    # -- publishing ------------------------------------------------------------------------------
+    # -- publishing ------------------------------------------------------------------------
     def publish(self, topic: str, data: bytes, ns: int) -> None:
         """Publish and, for a tick of the run (ns >= 0), record."""
         self._publishers[topic].publish(data)

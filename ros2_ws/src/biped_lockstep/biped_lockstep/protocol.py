@@ -5,10 +5,10 @@ holds every one of its ``inputs`` stamped t_k, publishes its ``outputs`` stamped
 repeat of its ``trigger`` input for a tick it already answered (a re-request) gets the same
 reply again. A peer with ``prepared_from`` inputs starts its work once those are in (the
 controller evaluates everything of its law but the hand force's terms while the leader
-computes the force), and finishes it when the rest arrive. The plant holds the ``awaited`` outputs over [t_k, t_k+1); the other outputs it
-records when they arrive. Peers are listed in the order the replies flow: a peer whose
-inputs include an earlier peer's output waits for it, so when both are silent the earlier
-one is named.
+computes the force), and finishes it when the rest arrive. The plant holds the
+``awaited`` outputs over [t_k, t_k+1); the other outputs it records when they arrive.
+Peers are listed in the order the replies flow: a peer whose inputs include an earlier
+peer's output waits for it, so when both are silent the earlier one is named.
 """
 from __future__ import annotations
 

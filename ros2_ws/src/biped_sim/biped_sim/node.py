@@ -107,7 +107,7 @@ class PlantNode(Node):
         self.current_ns = 0
         self.compute_time = 0.0
 
-    # -- status ----------------------------------------------------------------------------------
+    # -- status ----------------------------------------------------------------------------
     def status(self, ns: int, state: str, failure: str = "", text: str = "") -> None:
         values = {"state": state, "phase": f"{self.state.stance}_stance",
                   "steps": self.state.steps, "sim_time": f"{self.state.t:.6f}",
@@ -126,7 +126,7 @@ class PlantNode(Node):
         except Exception:  # noqa: BLE001 - the context may already be shut down
             pass
 
-    # -- one tick ----------------------------------------------------------------------------------
+    # -- one tick --------------------------------------------------------------------------
     def _inputs(self, k: int, ns: int, replies: dict):
         """(torques [N m], hand force [N]) from the replies; RunEnded if unusable."""
         _, names, torques = messages.read_command(replies[t.JOINT_COMMANDS])

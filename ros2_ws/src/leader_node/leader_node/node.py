@@ -29,11 +29,13 @@ class LeaderNode(peer.ReplyingNode):
     def __init__(self, **kwargs):
         super().__init__(LEADER, **kwargs)
         declare = self.declare_parameter
-        gains = FloatingPointRange(from_value=0.0, to_value=1e4)
+        non_negative = FloatingPointRange(from_value=0.0, to_value=1e4)
         stiffness = declare("stiffness", 10.0, ParameterDescriptor(
-            description="K_L [N/m]", read_only=True, floating_point_range=[gains])).value
+            description="K_L [N/m]", read_only=True,
+            floating_point_range=[non_negative])).value
         damping = declare("damping", 2.0, ParameterDescriptor(
-            description="N_L [N s/m]", read_only=True, floating_point_range=[gains])).value
+            description="N_L [N s/m]", read_only=True,
+            floating_point_range=[non_negative])).value
         waypoints = declare("waypoints", [0.0, 0.0, 100.0, 0.0], ParameterDescriptor(
             description="path x0, y0, x1, y1, ... [m] in odom; shifted to start at the hand",
             read_only=True)).value
