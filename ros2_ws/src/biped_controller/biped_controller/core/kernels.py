@@ -14,11 +14,28 @@ import math
 import numpy as np
 from numba import njit
 
-#: Compiled once per machine; later processes load the result from __pycache__.
+#: Compiled when this module is first imported on a machine (a few seconds; the signatures
+#: make it eager, so a node is ready before it answers its first tick), then loaded from
+#: __pycache__. Arrays of any layout are accepted.
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
+_VECTOR, _MATRIX = "float64[:]", "float64[:, :]"
 
 
-@njit(**_JIT)
+def _signature(*types: str) -> str:
+    return f"({', '.join(types)})"
+
+
+@njit(_signature(_MATRIX, _VECTOR), **_JIT)
+def _times(a, x):
+    """a @ x, summed in index order (the arrays are small and of any layout)."""
+    y = np.zeros(a.shape[0])
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            y[i] += a[i, j] * x[j]
+    return y
+
+
+@njit(_signature(_MATRIX, _MATRIX, _MATRIX, "float64", _VECTOR, _VECTOR, _VECTOR), **_JIT)
 def _cubic(alpha, first, second, s, value, slope, curve):
     """A degree-3 Bezier polynomial and its two s-derivatives, written into the outputs."""
     r = 1.0 - s
@@ -30,7 +47,8 @@ def _cubic(alpha, first, second, s, value, slope, curve):
         curve[i] = second[i, 0] * r + second[i, 1] * s
 
 
-@njit(**_JIT)
+@njit(_signature(_VECTOR, _VECTOR, "float64", "float64", _MATRIX, _MATRIX, _MATRIX, _MATRIX,
+                _MATRIX, _MATRIX, _VECTOR, "float64", "float64", _VECTOR), **_JIT)
 def outputs(q, dq, theta_plus, theta_minus, leg, leg_first, leg_second, arm, arm_first,
             arm_second, correction, upper_arm, forearm, gains):
     """(y, dy, jac, drift, v_force_free, theta, s) at the chart state (q, dq).
@@ -100,7 +118,7 @@ def outputs(q, dq, theta_plus, theta_minus, leg, leg_first, leg_second, arm, arm
     for i in range(10):
         jac[i, 1] += slopes[i]
         jac[i, 3] += 0.5 * slopes[i]
-    dy = jac @ dq
+    dy = _times(jac, dq)
 
     eps_l, k_l, n_l, _, k_m, n_m, eps_m = gains
     v = np.empty(10)
@@ -111,19 +129,20 @@ def outputs(q, dq, theta_plus, theta_minus, leg, leg_first, leg_second, arm, arm
     return y, dy, jac, drift, v, th, s
 
 
-@njit(**_JIT)
+@njit(_signature(_VECTOR, _VECTOR, _MATRIX, _VECTOR, _MATRIX, _MATRIX, _VECTOR, "float64"),
+      **_JIT)
 def right_hand_side(v_force_free, drift, jm, bias, hand_jacobian, torso, force, m_m):
     """v - L_f^2 h + J_h D^-1 (C dq + G - J_E^T F_e) of (12), with the hand force F_e [N,
     odom] added to v's arm part in torso axes, (10)/(15)."""
-    generalized = bias - hand_jacobian[:3].T @ force
-    force_torso = torso.T @ force
+    generalized = bias - _times(hand_jacobian[:3].T, force)
+    force_torso = _times(torso.T, force)
     v = v_force_free.copy()
     for i in range(3):
         v[7 + i] = (force_torso[i] + v_force_free[7 + i]) / m_m
-    return v - drift + jm @ generalized
+    return v - drift + _times(jm, generalized)
 
 
-@njit(**_JIT)
+@njit(_signature(_MATRIX, "float64", "float64", "float64"), **_JIT)
 def shin_angles(base_rotation, hip_roll, hip_pitch, knee):
     """ZYX (yaw, pitch, roll) [rad] of the stance shin in odom from the base's rotation and
     the stance leg's physical hip roll, hip pitch and knee angles [rad] (torso -> hip roll
@@ -131,9 +150,11 @@ def shin_angles(base_rotation, hip_roll, hip_pitch, knee):
     cr, sr = math.cos(hip_roll), math.sin(hip_roll)
     pitch = hip_pitch + knee                # two rotations about the same y axis
     cp, sp = math.cos(pitch), math.sin(pitch)
-    roll = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    about_y = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    r = base_rotation @ (roll @ about_y)
+    # roll about x, then pitch about y: R_x R_y
+    leg = np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])
+    r = np.empty((3, 3))
+    for i in range(3):
+        r[i] = _times(leg.T, base_rotation[i])
     return np.array([math.atan2(r[1, 0], r[0, 0]),
                      math.atan2(-r[2, 0], math.hypot(r[0, 0], r[1, 0])),
                      math.atan2(r[2, 1], r[2, 2])])
