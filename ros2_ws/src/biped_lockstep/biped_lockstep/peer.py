@@ -157,6 +157,9 @@ def run(node_class, args=None) -> int:
     except KeyboardInterrupt:
         return 130
     finally:
+        # The runner's stop signal may come while the node is already on its way out.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():
