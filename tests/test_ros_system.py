@@ -94,6 +94,16 @@ def messages(bag, topics=None):
     return by_topic
 
 
+def raw_messages(bag) -> dict:
+    """topic -> [(log time, serialized bytes)] as recorded."""
+    from mcap.reader import make_reader
+    by_topic = {}
+    with open(sorted(bag.glob("*.mcap"))[0], "rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages():
+            by_topic.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return by_topic
+
+
 def test_the_record_is_complete_and_decodes_with_an_independent_reader(dds_run):
     recorded = messages(dds_run.bag)
     assert (dds_run.bag / "metadata.yaml").exists()
@@ -157,6 +167,11 @@ def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_p
     assert len(a) == len(b) == TICKS
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x.ros_msg.position, y.ros_msg.position)
+    # Equal byte for byte, every message of every topic: no padding left uninitialized.
+    first, second = raw_messages(dds_run.bag), raw_messages(loaded.bag)
+    assert set(first) == set(second) and len(first) == 11
+    for topic in first:
+        assert first[topic] == second[topic], topic
 
 
 def test_a_dead_controller_aborts_the_run_in_bounded_time_and_keeps_the_record(scenario,

@@ -10,6 +10,7 @@ child frame (nav_msgs/Odometry); wrenches and poses are in ``odom`` axes.
 """
 from __future__ import annotations
 
+import functools
 import struct
 
 import numpy as np
@@ -168,13 +169,24 @@ def pose_message(ns: int, position, heading: float) -> bytes:
 # -- the plant's status and footsteps -----------------------------------------------------------
 def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
     """``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values`` (key ->
-    str); ERROR level when ``error``."""
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from rclpy.serialization import serialize_message
-    array = DiagnosticArray()
-    array.header.stamp = t.time_of(ns)
-    entry = DiagnosticStatus(name="biped_sim", hardware_id="biped", message=text,
-                             level=DiagnosticStatus.ERROR if error else DiagnosticStatus.OK)
-    entry.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
-    array.status = [entry]
-    return serialize_message(array)
+    str); ERROR level when ``error``. Serialized by rosbags, whose padding is zero (rclpy
+    leaves it uninitialized), so equal runs give equal bytes on this topic too."""
+    types = _typestore().types
+    status = types["diagnostic_msgs/msg/DiagnosticStatus"]
+    key_value = types["diagnostic_msgs/msg/KeyValue"]
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    array = types["diagnostic_msgs/msg/DiagnosticArray"](
+        header=types["std_msgs/msg/Header"](
+            stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+            frame_id=""),
+        status=[status(level=status.ERROR if error else status.OK, name="biped_sim",
+                       message=text, hardware_id="biped",
+                       values=[key_value(key=key, value=str(value))
+                               for key, value in values.items()])])
+    return bytes(_typestore().serialize_cdr(array, "diagnostic_msgs/msg/DiagnosticArray"))
+
+
+@functools.cache
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
