@@ -5,9 +5,8 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
       python3-pip python3-numpy python3-scipy python3-yaml python3-matplotlib \
       ros-jazzy-pinocchio \
     && rm -rf /var/lib/apt/lists/*
-# Not in Debian/ROS apt for Jazzy: the MCAP libraries; numba pinned as in requirements.lock.
-RUN pip3 install --break-system-packages mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9 \
-      numba==0.68.1
+# Not in Debian/ROS apt for Jazzy: the MCAP libraries.
+RUN pip3 install --break-system-packages mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9
 WORKDIR /ws
 COPY ros2_ws/src src
 RUN . /opt/ros/jazzy/setup.sh && colcon build --symlink-install

@@ -1,5 +1,5 @@
-"""Every core/ module imports only the standard library, numpy, scipy, numba, pinocchio and
-the robot description; none can reach rclpy or ROS message packages even indirectly."""
+"""Every core/ module imports only the standard library, numpy, scipy, pinocchio and the
+robot description; none can reach rclpy or ROS message packages even indirectly."""
 import ast
 import subprocess
 import sys
@@ -7,7 +7,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 CORES = ("biped_sim", "biped_controller", "leader_node")
-ALLOWED = {"numpy", "scipy", "numba", "pinocchio", "biped_description"}
+ALLOWED = {"numpy", "scipy", "pinocchio", "biped_description"}
 
 BLOCKER = """
 import importlib.abc, sys

@@ -18,7 +18,6 @@ setup(
     install_requires=[
         "setuptools",
         "numpy",
-        "numba",
         "pin",
         "pyyaml",
         "biped_description",

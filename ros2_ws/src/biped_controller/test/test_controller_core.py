@@ -182,53 +182,6 @@ def test_gait_file_round_trip_and_errors(gait, tmp_path):
         load_gait(tmp_path / "bad.yaml")
 
 
-def test_the_compiled_outputs_are_the_reference_formulas(biped, gait):
-    """kernels.outputs against Cubic, Correction and hand_in_shoulder written in numpy."""
-    from biped_controller.core import kernels
-    from biped_description.arm import hand_in_shoulder
-    from biped_description.kinematics import THETA_GRADIENT, theta, theta_rate
-    from biped_description.model import ARM, LEG_ACTUATED
-
-    gains = Gains()
-    packed = np.array([gains.eps_l, gains.K_l, gains.N_l, gains.M_m, gains.K_m, gains.N_m,
-                       gains.eps_m])
-    for trial in range(20):
-        q, dq = RNG.normal(scale=0.3, size=12), RNG.normal(size=12)
-        start = gait.theta_plus - 0.01 * trial
-        correction = Correction.cancelling(start, gait.theta_mid, RNG.normal(size=7),
-                                           RNG.normal(size=7))
-        leg, arm = Cubic(gait.leg_alpha("left")), Cubic(gait.arm_alpha("left"))
-        y, dy, jac, drift, v, th, s = kernels.outputs(
-            q, dq, gait.theta_plus, gait.theta_minus, leg.alpha, leg.first, leg.second,
-            arm.alpha, arm.first, arm.second,
-            np.concatenate([[correction.theta_start, correction.theta_mid], correction.a,
-                            correction.b]),
-            biped.params.upper_arm.length, biped.params.forearm.length, packed)
-        th_ref, dth = theta(q), theta_rate(dq)
-        ds = 1.0 / (gait.theta_minus - gait.theta_plus)
-        s_ref = gait.phase(th_ref)
-        h_d, h_d_s, h_d_ss = leg(s_ref)
-        h_c, h_c_1, h_c_2 = correction(th_ref)
-        h_m, h_m_s, h_m_ss = arm(s_ref)
-        hand, jac_hand, drift_hand = hand_in_shoulder(biped.params, q[ARM], dq[ARM])
-        slopes = np.concatenate([h_d_s * ds + h_c_1, h_m_s * ds])
-        jac_ref = np.zeros((10, 12))
-        jac_ref[np.arange(7), LEG_ACTUATED] = 1.0
-        jac_ref[7:, ARM] = jac_hand
-        jac_ref -= np.outer(slopes, THETA_GRADIENT)
-        y_ref = np.concatenate([q[LEG_ACTUATED] - h_d - h_c, hand - h_m])
-        drift_ref = np.concatenate([-(h_d_ss * ds * ds + h_c_2) * dth ** 2,
-                                    drift_hand - h_m_ss * ds * ds * dth ** 2])
-        v_ref = np.concatenate([-(gains.N_l / gains.eps_l) * (jac_ref @ dq)[:7]
-                                - (gains.K_l / gains.eps_l ** 2) * y_ref[:7],
-                                -(gains.N_m / gains.eps_m) * (jac_ref @ dq)[7:]
-                                - (gains.K_m / gains.eps_m ** 2) * y_ref[7:]])
-        assert th == pytest.approx(th_ref, abs=1e-15) and s == pytest.approx(s_ref, abs=1e-14)
-        for got, want in ((y, y_ref), (jac, jac_ref), (dy, jac_ref @ dq), (drift, drift_ref),
-                          (v, v_ref)):
-            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-11)
-
-
 def test_prepare_then_finish_is_the_law(biped, gait):
     controller = HZDController(biped, gait)
     q, dq = RNG.normal(scale=0.1, size=12), RNG.normal(scale=0.5, size=12)

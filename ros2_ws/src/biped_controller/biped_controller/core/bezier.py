@@ -34,13 +34,13 @@ class Cubic:
         if alpha.shape[1] != 4:
             raise ValueError(f"Cubic: expected 4 coefficients per output, got {alpha.shape[1]}")
         self.alpha = np.array(alpha, dtype=float)
-        self.first = 3.0 * np.diff(self.alpha, axis=1)
-        self.second = 6.0 * np.diff(self.alpha, n=2, axis=1)
+        self._first = 3.0 * np.diff(self.alpha, axis=1)
+        self._second = 6.0 * np.diff(self.alpha, n=2, axis=1)
 
     def __call__(self, s: float):
         """(h, dh/ds, d2h/ds2) at s."""
         r = 1.0 - s
         value = self.alpha @ np.array([r * r * r, 3.0 * s * r * r, 3.0 * s * s * r, s * s * s])
-        first = self.first @ np.array([r * r, 2.0 * s * r, s * s])
-        second = self.second @ np.array([r, s])
+        first = self._first @ np.array([r * r, 2.0 * s * r, s * s])
+        second = self._second @ np.array([r, s])
         return value, first, second

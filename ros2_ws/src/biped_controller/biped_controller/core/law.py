@@ -22,13 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from biped_controller.core import kernels
 from biped_controller.core.bezier import Cubic
 from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
+from biped_description.arm import hand_in_shoulder
 from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits, joint_torques
-from biped_description.kinematics import LWA, as_vector, solve, theta, theta_rate
-from biped_description.model import LEG_ACTUATED, NQ, Biped, check_side
+from biped_description.kinematics import (LWA, THETA_GRADIENT, as_vector, solve, theta,
+                                          theta_rate)
+from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped, check_side
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,9 @@ class Command:
 @dataclass(frozen=True)
 class Prepared:
     """The force-free part of one evaluation of the law (:meth:`HZDController.prepare`):
-    outputs y and rates dy, theta [rad] and s, the drift L_f^2 h, the generalized bias C dq
-    + G [N m], the hand Jacobian (6, 12), the torso's rotation in odom, J_h D^-1, and the
-    force-free terms of v."""
+    outputs and rates, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of
+    the hand force into generalized forces, the torso's rotation in odom, J_h D^-1 and its
+    actuated columns (the decoupling matrix), and the force-free terms of v."""
 
     side: str
     y: np.ndarray
@@ -88,16 +89,14 @@ class Prepared:
     s: float
     drift: np.ndarray
     bias: np.ndarray
-    hand_jacobian: np.ndarray
+    hand_force_map: np.ndarray
     torso: np.ndarray
     jm: np.ndarray
-    v_force_free: np.ndarray
+    decoupling: np.ndarray
+    v_legs: np.ndarray
+    arm_damping: np.ndarray
+    arm_stiffness: np.ndarray
     condition: float
-
-    @property
-    def decoupling(self) -> np.ndarray:
-        """L_g L_f h = J_h D^-1 B (10, 10), B selecting q3..q12."""
-        return self.jm[:, 2:]
 
 
 class HZDController:
@@ -117,13 +116,6 @@ class HZDController:
         self._data = {side: biped[side].model.createData() for side in ("left", "right")}
         self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
         self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
-        self._leg_coefficients = {side: (c.alpha, c.first, c.second)
-                                  for side, c in self._leg.items()}
-        self._arm_coefficients = {side: (c.alpha, c.first, c.second)
-                                  for side, c in self._arm.items()}
-        self._arm_lengths = (biped.params.upper_arm.length, biped.params.forearm.length)
-        self._gains = np.array([gains.eps_l, gains.K_l, gains.N_l, gains.M_m, gains.K_m,
-                                gains.N_m, gains.eps_m])
         self._torque_limits = joint_torque_limits(biped.params)
         self._torso_joint = {side: biped[side].model.frames[biped[side].frame["base_link"]]
                              .parentJoint for side in ("left", "right")}
@@ -150,8 +142,7 @@ class HZDController:
                                  f"theta_minus = {self.gait.theta_minus:.4f} rad")
             theta_mid = th + 0.5 * (self.gait.theta_minus - th)
         self.side = side
-        self.correction = c = Correction.cancelling(th, theta_mid, error, error_slope)
-        self._correction = np.concatenate([[c.theta_start, c.theta_mid], c.a, c.b])
+        self.correction = Correction.cancelling(th, theta_mid, error, error_slope)
         return self.correction
 
     def __call__(self, side: str, q, dq, force) -> Command:
@@ -165,31 +156,56 @@ class HZDController:
         q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
         if side != self.side:
             self.start_step(side, q, dq)
+        gait, gains = self.gait, self.gains
         chart, data = self.biped[side], self._data[side]
-        y, dy, jac, drift, v, th, s = kernels.outputs(
-            q, dq, self.gait.theta_plus, self.gait.theta_minus, *self._leg_coefficients[side],
-            *self._arm_coefficients[side], self._correction, *self._arm_lengths, self._gains)
+        th, dth = theta(q), theta_rate(dq)
+        s = gait.phase(th)
+        ds = 1.0 / (gait.theta_minus - gait.theta_plus)
+
+        h_d, h_d_s, h_d_ss = self._leg[side](s)
+        h_c, h_c_1, h_c_2 = self.correction(th)
+        slope_l = h_d_s * ds + h_c_1
+        curve_l = h_d_ss * ds * ds + h_c_2
+        h_m, h_m_s, h_m_ss = self._arm[side](s)
+        slope_m, curve_m = h_m_s * ds, h_m_ss * ds * ds
+        hand, jac_hand, drift_hand = hand_in_shoulder(self.biped.params, q[ARM], dq[ARM])
+
+        y = np.concatenate([q[LEG_ACTUATED] - h_d - h_c, hand - h_m])
+        slopes = np.concatenate([slope_l, slope_m])
+        jac = np.zeros((10, NQ))
+        jac[np.arange(7), LEG_ACTUATED] = 1.0
+        jac[7:, ARM] = jac_hand
+        jac -= np.outer(slopes, THETA_GRADIENT)
+        dy = jac @ dq
+        drift = np.concatenate([-curve_l * dth * dth, drift_hand - curve_m * dth * dth])
+
         m_inv = pin.computeMinverse(chart.model, data, q)   # the binding returns it whole
         bias = pin.nonLinearEffects(chart.model, data, q, dq).copy()
-        hand_jacobian = pin.computeFrameJacobian(chart.model, data, q, chart.frame["hand"],
-                                                 LWA)
+        hand_jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["hand"], LWA)
         # The Jacobian's kinematic pass placed the joints (not the frames); the torso's
         # orientation is its joint's.
-        torso = data.oMi[self._torso_joint[side]].rotation.copy()
+        torso = data.oMi[self._torso_joint[side]].rotation.copy(order="K")
         jm = jac @ m_inv
+        decoupling = jm[:, 2:]          # L_g L_f h = J_h D^-1 B, with B selecting q3..q12
         if self.condition_every and self._calls % self.condition_every == 0:
-            self._condition = float(np.linalg.cond(jm[:, 2:]))
+            self._condition = float(np.linalg.cond(decoupling))
         self._calls += 1
-        return Prepared(side, y, dy, th, s, drift, bias, hand_jacobian, torso, jm, v,
-                        self._condition)
+        return Prepared(
+            side=side, y=y, dy=dy, theta=th, s=s, drift=drift, bias=bias,
+            hand_force_map=hand_jac[:3].T, torso=torso, jm=jm, decoupling=decoupling,
+            v_legs=-(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7],
+            arm_damping=(gains.N_m / gains.eps_m) * dy[7:],
+            arm_stiffness=(gains.K_m / gains.eps_m ** 2) * y[7:], condition=self._condition)
 
     def finish(self, prepared: Prepared, force) -> Command:
         """The law's torques once the hand force [N, odom axes] is known."""
         force = as_vector("force", force, 3)
         p = prepared
-        rhs = kernels.right_hand_side(p.v_force_free, p.drift, p.jm, p.bias, p.hand_jacobian,
-                                      p.torso, force, self.gains.M_m)
-        u = solve(p.decoupling, rhs)
+        bias = p.bias - p.hand_force_map @ force
+        force_torso = p.torso.T @ force
+        v = np.concatenate([
+            p.v_legs, (force_torso - p.arm_damping - p.arm_stiffness) / self.gains.M_m])
+        u = solve(p.decoupling, v - p.drift + p.jm @ bias)
         torques = joint_torques(p.side, u)
         over = np.abs(torques) > self._torque_limits
         saturated = (tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o) if over.any()

@@ -9,10 +9,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from biped_controller.core import kernels
 from biped_description.joints import PHYSICAL_TO_CHART
-from biped_description.kinematics import LWA, as_vector, solve, update_frames
+from biped_description.kinematics import LWA, as_vector, solve, update_frames, zyx_angles
 from biped_description.model import NQ, Chart
+
+
+def _rotation(axis: str, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    if axis == "x":
+        return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
 
 
 def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
@@ -34,7 +40,10 @@ def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
     q[2:] = to_chart @ positions
     dq[2:] = to_chart @ velocities
     # The stance shin's orientation: torso -> hip roll -> hip pitch -> knee (physical order).
-    q[:3] = kernels.shin_angles(np.asarray(base_rotation, dtype=float), -q[5], -q[4], -q[3])
+    hip_roll, hip_pitch, knee = -q[5], -q[4], -q[3]
+    shin = (np.asarray(base_rotation) @ _rotation("x", hip_roll) @ _rotation("y", hip_pitch)
+            @ _rotation("y", knee))
+    q[:3] = zyx_angles(shin)
     # The base's angular velocity fixes the pivot's three rates given the joint rates.
     jac = pin.computeFrameJacobian(chart.model, data, q, chart.frame["base_link"], LWA)[3:]
     dq[:3] = solve(jac[:, :3], omega - jac[:, 3:] @ dq[3:])
