@@ -66,7 +66,7 @@ def owner(ticks: int, record: str) -> None:
         messages.read_command(replies[t.JOINT_COMMANDS])
         messages.read_wrench(replies[t.LEADER_WRENCH])
     wall = time.perf_counter() - started
-    link.drain(ns, 2.0)
+    link.drain(2.0)
     link.publish(t.STATUS, messages.status_message(ns, {"state": "finished"}, False,
                                                    "finished"), ns)
     if recorder is not None:
@@ -91,7 +91,8 @@ def main() -> None:
 
     with DomainReservation() as domain, tempfile.TemporaryDirectory() as out:
         env = localhost_environment(domain.domain_id)
-        peers = [subprocess.Popen([sys.executable, __file__, "--role", role], env=env)
+        peers = [subprocess.Popen([sys.executable, __file__, "--role", role], env=env,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                  for role in ("leader", "controller")]
         command = [sys.executable, __file__, "--role", "owner", "--ticks", str(args.ticks)]
         if args.record:

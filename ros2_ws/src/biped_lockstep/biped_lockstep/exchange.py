@@ -47,6 +47,8 @@ class TickExchange:
             node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
                                      t.QOS, raw=True)
         self.current_ns = t.PROBE_NS
+        #: The last tick whose awaited replies all came.
+        self.completed_ns = t.PROBE_NS
         self.wait_time = 0.0
         self._unrecorded = []                           # (topic, bytes, ns)
 
@@ -141,10 +143,13 @@ class TickExchange:
                 f"{retries} re-requests, {self.reply_timeout * (retries + 1):.2f} s"))
         replies = {topic: self._replies[topic].pop(ns) for topic in self.awaited}
         self._unrecorded.extend((topic, data, ns) for topic, data in replies.items())
+        self.completed_ns = ns
         return replies
 
-    def drain(self, last_ns: int, timeout: float) -> list:
-        """Wait up to ``timeout`` [s] for the unawaited replies up to ``last_ns``; the
-        topics whose last replies never came (``arrived`` counts what did)."""
+    def drain(self, timeout: float) -> list:
+        """Wait up to ``timeout`` [s] for the unawaited replies of every completed tick;
+        the topics whose last replies never came (``arrived`` counts what did)."""
         self.record_queued()
-        return self._wait(last_ns, self.arriving, timeout)
+        if self.completed_ns < 0:
+            return []
+        return self._wait(self.completed_ns, self.arriving, timeout)

@@ -215,8 +215,7 @@ class PlantNode(Node):
         self.link.record_queued()
         if not rclpy.ok():
             return
-        last = self.current_ns - (self.period_ns if self.current_ns > 0 else 0)
-        if self.link.drain(last, DRAIN_TIMEOUT):
+        if self.link.drain(DRAIN_TIMEOUT):
             self.get_logger().warning(f"the record lacks some intended poses: "
                                       f"{self.link.arrived} arrived")
 
