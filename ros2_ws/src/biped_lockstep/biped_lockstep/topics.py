@@ -62,12 +62,6 @@ def tick_ns(k: int, period_ns: int) -> int:
     return k * period_ns
 
 
-def time_of(ns: int):
-    """builtin_interfaces/Time of a stamp [ns]."""
-    from builtin_interfaces.msg import Time
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
 def stamp_ns(stamp) -> int:
     """A builtin_interfaces/Time as integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
