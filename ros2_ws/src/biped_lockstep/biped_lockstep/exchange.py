@@ -32,9 +32,12 @@ class TickExchange:
     every peer's outputs."""
 
     def __init__(self, node, executor, recorder=None, reply_timeout: float = 0.25,
-                 max_retries: int = 8, peers=PEERS):
+                 max_retries: int = 8, peers=PEERS, stop=None):
+        """stop: called between two spins of every wait, to end a run at a safe point
+        (it raises)."""
         self.node, self.executor, self.recorder = node, executor, recorder
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
+        self.stop = stop or (lambda: None)
         self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
                             for topic in (*t.SENSOR_TOPICS, t.FOOTSTEP, t.STATUS)}
         self.awaited = tuple(topic for peer in peers for topic in peer.awaited)
@@ -73,7 +76,7 @@ class TickExchange:
                 if (self._last_arrived[topic] < ns if topic in self._last_arrived
                     else ns not in self._replies[topic])]
 
-    def _wait(self, ns: int, topics, timeout: float) -> list:
+    def _wait(self, ns: int, topics, timeout: float, stoppable: bool = True) -> list:
         """Spin until every topic has its reply stamped ``ns``; the topics still missing."""
         started = time.perf_counter()
         deadline = time.monotonic() + timeout
@@ -84,6 +87,8 @@ class TickExchange:
                 remaining = deadline - time.monotonic()
                 if not missing or remaining <= 0:
                     return missing
+                if stoppable:
+                    self.stop()
                 spin_once(timeout_sec=min(remaining, 0.05))
         finally:
             self.wait_time += time.perf_counter() - started
@@ -152,4 +157,4 @@ class TickExchange:
         self.record_queued()
         if self.completed_ns < 0:
             return []
-        return self._wait(self.completed_ns, self.arriving, timeout)
+        return self._wait(self.completed_ns, self.arriving, timeout, stoppable=False)

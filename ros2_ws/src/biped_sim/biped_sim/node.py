@@ -59,8 +59,10 @@ class PlantNode(Node):
     """The biped plant: publishes sensors, applies torques and the hand force. ``kwargs``
     go to ``rclpy.node.Node`` (e.g. ``parameter_overrides``)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, stop=None, **kwargs):
+        """stop: called between ticks and between waits; raises to end the run (Ctrl-C)."""
         super().__init__("biped_sim", **kwargs)
+        self.check_stop = stop or (lambda: None)
 
         def declare(name, default, description, **ranges):
             return self.declare_parameter(name, default, ParameterDescriptor(
@@ -102,7 +104,7 @@ class PlantNode(Node):
         self.events = EventsExecutor()
         self.events.add_node(self)
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
-                                 self.max_retries)
+                                 self.max_retries, stop=self.check_stop)
         self.pacer = Pacer(self.period, self.realtime)
         self.current_ns = 0
         self.compute_time = 0.0
@@ -169,6 +171,7 @@ class PlantNode(Node):
         try:
             for k in range(ticks):
                 ns = self.current_ns = t.tick_ns(k, self.period_ns)
+                self.check_stop()
                 self.pacer.wait(k)
                 started = time.perf_counter()
                 sensors = measure(self.biped, self.data, self.state, ground)
@@ -242,20 +245,33 @@ class PlantNode(Node):
                                    f"lateness {1e3 * self.pacer.worst_lateness:.3f} ms")
 
 
-def _interrupt(*_):
-    raise KeyboardInterrupt
+class StopRequest:
+    """Ctrl-C and SIGTERM set it; the plant stops at the next safe point (between ticks,
+    or between two waits for a reply), never in the middle of writing the record."""
+
+    def __init__(self):
+        self.signal = None
+
+    def __call__(self, signum, _frame) -> None:
+        self.signal = signum
+
+    def check(self) -> None:
+        if self.signal is not None:
+            raise KeyboardInterrupt(f"signal {self.signal}")
 
 
 def main(args=None, peers=()) -> int:
     """Run the plant node; ``peers``: node classes (the controller's and the leader's) to
     run in this same process on the plant's executor, a composition of the three."""
     rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, _interrupt)
+    stop = StopRequest()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     node = None
     code = 1
     composed = []
     try:
-        node = PlantNode()
+        node = PlantNode(stop=stop.check)
         for peer in peers:
             composed.append(peer())
             node.events.add_node(composed[-1])
