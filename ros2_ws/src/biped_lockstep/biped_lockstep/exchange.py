@@ -35,7 +35,7 @@ class TickExchange:
                  max_retries: int = 8, peers=PEERS, stop=None):
         """stop: called between two spins of every wait, to end a run at a safe point
         (it raises)."""
-        self.node, self.executor, self.recorder = node, executor, recorder
+        self.executor, self.recorder = executor, recorder
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
         self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
