@@ -20,15 +20,21 @@ from biped_controller.core.law import Gains
 from biped_description.model import load_biped
 
 
+def _interrupt(*_):
+    raise KeyboardInterrupt
+
+
 def run(args) -> int:
     from biped_bringup.runner import run_scenario
     from biped_bringup.scenario import load_scenario
     from biped_bringup.summary import summarize
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
-    # Ctrl-C or SIGTERM stops the nodes once and lets the plant finalize its recording.
+    # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
+    # plant finalize its recording.
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGHUP, _interrupt)
     if args.out:
         out = Path(args.out)
     else:

@@ -1,17 +1,23 @@
 """Run a scenario as three ROS 2 processes (plant, controller, leader) on a private domain.
 
-DDS stays on this machine: every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
-and the run's own ``ROS_DOMAIN_ID``. The plant records the run (``run/``, rosbag2 with MCAP
-storage); each process's output goes to ``logs/``.
+DDS stays on this machine: every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``,
+the loopback transports and the run's own ``ROS_DOMAIN_ID``
+(``biped_lockstep.network``), and a fresh run key, so that the nodes hear only each other
+(``biped_lockstep.trust``). The nodes share the domain's lock and die with the runner. The
+plant records the run (``run/``, rosbag2 with MCAP storage); each process's output goes to
+``logs/``.
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import fcntl
 import os
 import random
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +25,8 @@ from pathlib import Path
 import yaml
 
 from biped_bringup.scenario import Scenario
+from biped_lockstep.network import localhost_environment
+from biped_lockstep.trust import KEY_VARIABLE, new_key
 
 NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
          ("biped_sim", "biped_sim.node"))
@@ -47,6 +55,9 @@ class DomainReservation:
             return
         raise RuntimeError(f"no free ROS domain id among {candidates[:5]}...")
 
+    def fileno(self) -> int:
+        return self._handle.fileno()
+
     def release(self) -> None:
         if self._handle is not None:
             self._handle.close()
@@ -74,15 +85,17 @@ class RunResult:
         return self.codes["biped_sim"]
 
 
-def localhost_environment(domain_id: int) -> dict:
-    """This process's environment, localhost only on ``domain_id``; Fast DDS publishes
-    from the publishing thread (``SYNCHRONOUS``) unless the caller chose otherwise: one
-    thread hop less per message, measured faster here (README, "Speed")."""
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(domain_id)
-    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
-    return env
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with(parent: int):
+    """A child's pre-exec hook: SIGTERM when ``parent`` dies, however it dies (SIGKILL,
+    SIGHUP of the terminal), so that no node of a run outlives its runner."""
+    def hook():
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:           # the parent died before the hook ran
+            os.kill(os.getpid(), signal.SIGTERM)
+    return hook
 
 
 def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
@@ -107,6 +120,38 @@ def _wait(process, timeout: float) -> None:
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait()
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@contextlib.contextmanager
+def _signals_ignored():
+    """While the nodes stop, a second Ctrl-C (or SIGTERM, SIGHUP) must not cut the
+    plant's finalization short nor leave the runner with a traceback."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {number: signal.signal(number, signal.SIG_IGN) for number in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+def _stop(processes: dict) -> None:
+    """Stop the plant first (it publishes the final status, on which its peers exit by
+    themselves), then whatever still runs."""
+    plant = processes.get("biped_sim")
+    if plant is not None and plant.poll() is None:
+        plant.send_signal(signal.SIGINT)
+        _wait(plant, 30)
+    for process in processes.values():
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    for process in processes.values():
+        _wait(process, 15)
 
 
 def plant_started(logs: Path) -> bool:
@@ -142,6 +187,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     reservation = DomainReservation(domain_id)
     domain_id = reservation.domain_id
     env = localhost_environment(domain_id)
+    env[KEY_VARIABLE] = new_key()
     parameters = node_parameters(scenario, bag, duration, realtime)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
@@ -163,9 +209,11 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
             files.append(log)
             # A session of its own: a Ctrl-C in the terminal reaches the runner only, which
             # then stops each node once (a second signal could cut the recording short).
+            # The domain's lock is inherited: the domain stays reserved while a node lives.
             processes[node] = subprocess.Popen(
                 [sys.executable, "-m", module, "--ros-args", "--params-file", str(params_file)],
-                env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+                env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                pass_fds=(reservation.fileno(),), preexec_fn=_die_with(os.getpid()))
         if on_start is not None:
             on_start(processes)
         limit = timeout if timeout is not None else 60.0 + 20.0 * (duration or scenario.duration)
@@ -184,13 +232,10 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     except KeyboardInterrupt:
         pass   # the nodes are stopped below; the plant finalizes its recording
     finally:
-        for node, process in processes.items():
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        for node, process in processes.items():
-            _wait(process, 15)
-        for log in files:
-            log.close()
-        reservation.release()
+        with _signals_ignored():
+            _stop(processes)
+            for log in files:
+                log.close()
+            reservation.release()
     return RunResult({node: p.returncode for node, p in processes.items()}, bag, logs,
                      domain_id, time.monotonic() - start)

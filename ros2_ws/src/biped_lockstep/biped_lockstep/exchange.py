@@ -17,6 +17,7 @@ from functools import partial
 from biped_lockstep import topics as t
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import PEERS, silent_peers
+from biped_lockstep.trust import Trust
 
 
 class PeerSilent(Exception):
@@ -29,13 +30,15 @@ class PeerSilent(Exception):
 
 class TickExchange:
     """Publishers of the sensors, ``/footstep`` and ``/biped/status``; raw subscriptions to
-    every peer's outputs."""
+    every peer's outputs. What it publishes is signed, and it hears only what is signed,
+    with the run's key (``trust``; see ``biped_lockstep.trust``)."""
 
     def __init__(self, node, executor, recorder=None, reply_timeout: float = 0.25,
-                 max_retries: int = 8, peers=PEERS, stop=None):
+                 max_retries: int = 8, peers=PEERS, stop=None, trust: Trust | None = None):
         """stop: called between two spins of every wait, to end a run at a safe point
         (it raises)."""
         self.executor, self.recorder = executor, recorder
+        self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
         self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
@@ -57,6 +60,9 @@ class TickExchange:
 
     # -- replies ---------------------------------------------------------------------------
     def _on(self, topic: str, data: bytes) -> None:
+        data = self.trust.accept(topic, data)
+        if data is None:
+            return
         ns = stamp_of(data)
         if topic in self._last_arrived:
             # Delivery is in order per writer: a stamp not above the last is a repeat.
@@ -96,7 +102,7 @@ class TickExchange:
     # -- publishing ------------------------------------------------------------------------
     def publish(self, topic: str, data: bytes, ns: int) -> None:
         """Publish and, for a tick of the run (ns >= 0), record."""
-        self._publishers[topic].publish(data)
+        self._publishers[topic].publish(self.trust.sign(topic, data))
         if self.recorder is not None and ns >= 0:
             self.recorder.write_serialized(topic, data, ns)
 
@@ -112,10 +118,11 @@ class TickExchange:
         the silent peers ([] when done)."""
         self._replies = {topic: {} for topic in self.awaited}
         everything = (*self.awaited, *self.arriving)
+        signed = {topic: self.trust.sign(topic, data) for topic, data in probe.items()}
         deadline = time.monotonic() + timeout
         try:
             while time.monotonic() < deadline:
-                for topic, data in probe.items():
+                for topic, data in signed.items():
                     self._publishers[topic].publish(data)
                 if not self._wait(t.PROBE_NS, everything, 0.05):
                     return []
@@ -130,7 +137,8 @@ class TickExchange:
         for box in self._replies.values():
             for old in [n for n in box if n < ns]:
                 del box[old]
-        for topic, data in sensors.items():
+        signed = {topic: self.trust.sign(topic, data) for topic, data in sensors.items()}
+        for topic, data in signed.items():
             self._publishers[topic].publish(data)
         self._unrecorded.extend((topic, data, ns) for topic, data in sensors.items())
         self.record_queued()
@@ -138,7 +146,7 @@ class TickExchange:
         retries = 0
         while missing and retries < self.max_retries:
             retries += 1
-            for topic, data in sensors.items():        # replies are idempotent
+            for topic, data in signed.items():         # replies are idempotent
                 self._publishers[topic].publish(data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
         if missing:

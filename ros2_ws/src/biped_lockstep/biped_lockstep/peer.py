@@ -6,7 +6,8 @@ A subclass declares its parameters, builds its core and implements ``answer(ns, 
 :class:`~biped_lockstep.protocol.Reply` as raw CDR, gathers them by stamp, calls ``answer``
 once per stamp, repeats the same reply to a re-request, ignores stale stamps, exits when
 the plant reports the end of the run or has been silent for ``watchdog_timeout``, and
-reports where its time went.
+reports where its time went. It signs what it publishes and hears only what is signed
+with the run's key (``biped_lockstep.trust``).
 """
 from __future__ import annotations
 
@@ -20,19 +21,27 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from biped_lockstep import topics as t
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import Reply
+from biped_lockstep.trust import Trust
 
 
 class ReplyingNode(Node):
     """One peer of the lock-step protocol; ``kwargs`` go to ``rclpy.node.Node`` (e.g.
     ``parameter_overrides`` in a test)."""
 
-    def __init__(self, reply: Reply, **kwargs):
+    def __init__(self, reply: Reply, trust: Trust | None = None, **kwargs):
+        """trust: the run's key (default: from the environment)."""
         super().__init__(reply.node, **kwargs)
         self.reply = reply
+        self.trust = trust if trust is not None else Trust.from_environment(
+            self.refusing)
+        if not self.trust.enabled:
+            self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process "
+                                      "on this ROS domain")
         self.watchdog_timeout = self.declare_parameter(
             "watchdog_timeout", 30.0, ParameterDescriptor(
                 description="exit when the plant has been silent this long after tick 0 [s]",
@@ -44,12 +53,16 @@ class ReplyingNode(Node):
         for topic in reply.inputs:
             self.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
                                      t.QOS, raw=True)
-        self.create_subscription(DiagnosticArray, t.STATUS, self._on_status, t.QOS)
+        self.create_subscription(DiagnosticArray, t.STATUS, self._on_status, t.QOS, raw=True)
         self._pending, self._prepared = {}, {}
         self._answered_ns, self._answer = None, {}
         self.finished = False
         self.last_heard = None
         self.ticks, self.compute_time, self.busy_time = 0, 0.0, 0.0
+
+    def refusing(self, topic: str) -> None:
+        self.get_logger().warning(f"refusing messages on {topic} not signed with this "
+                                  "run's key (another process on the domain)")
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
         """The reply (output topic -> bytes) to one tick's inputs (topic -> bytes), given
@@ -71,10 +84,13 @@ class ReplyingNode(Node):
 
     def _publish(self, replies: dict) -> None:
         for topic, data in replies.items():
-            self._outputs[topic].publish(data)
+            self._outputs[topic].publish(self.trust.sign(topic, data))
 
     def _on(self, topic: str, data: bytes) -> None:
         started = time.perf_counter()
+        data = self.trust.accept(topic, data)
+        if data is None:
+            return
         ns = stamp_of(data)
         if ns >= 0:
             self.last_heard = time.monotonic()
@@ -106,8 +122,11 @@ class ReplyingNode(Node):
             self.ticks += 1
             self.busy_time += time.perf_counter() - started
 
-    def _on_status(self, message: DiagnosticArray) -> None:
-        for status in message.status:
+    def _on_status(self, data: bytes) -> None:
+        data = self.trust.accept(t.STATUS, data)
+        if data is None:
+            return
+        for status in deserialize_message(data, DiagnosticArray).status:
             if {kv.key: kv.value for kv in status.values}.get("state") in t.FINAL_STATES:
                 self.finished = True
 
@@ -115,9 +134,10 @@ class ReplyingNode(Node):
         """Compute and message handling per tick [us] (the rest is the executor, transport
         and waiting for the next tick)."""
         n = max(self.ticks, 1)
+        refused = self.trust.refused_text()
         return (f"timing: {self.ticks} ticks, compute {1e6 * self.compute_time / n:.0f} us "
                 f"per tick, messages {1e6 * (self.busy_time - self.compute_time) / n:.0f} us "
-                "per tick")
+                "per tick" + (f"; refused unsigned messages: {refused}" if refused else ""))
 
     def spin(self) -> int:
         """Answer ticks until the plant reports the end of the run (0), falls silent past

@@ -28,6 +28,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.recorder import Recorder
+from biped_lockstep.trust import Trust
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 
@@ -101,19 +102,29 @@ class PlantNode(Node):
         self.data = self.biped[self.state.stance].model.createData()
         embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
         self.recorder = Recorder(output, embed) if output else None
+        self.trust = Trust.from_environment(self._refusing)
+        if not self.trust.enabled:
+            self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process on "
+                                      "this ROS domain")
         self.events = EventsExecutor()
         self.events.add_node(self)
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
-                                 self.max_retries, stop=self.check_stop)
+                                 self.max_retries, stop=self.check_stop, trust=self.trust)
         self.pacer = Pacer(self.period, self.realtime)
         self.current_ns = 0
         self.compute_time = 0.0
 
     # -- status ----------------------------------------------------------------------------
+    def _refusing(self, topic: str) -> None:
+        self.get_logger().warning(f"refusing messages on {topic} not signed with this run's "
+                                  "key (another process on the domain)")
+
     def status(self, ns: int, state: str, failure: str = "", text: str = "") -> None:
         values = {"state": state, "phase": f"{self.state.stance}_stance",
                   "steps": self.state.steps, "sim_time": f"{self.state.t:.6f}",
                   "failure": failure}
+        if self.trust.refused:
+            values["refused"] = self.trust.refused_text()
         if self.realtime:
             values.update(overruns=self.pacer.overruns,
                           worst_lateness=f"{self.pacer.worst_lateness:.6f}")
@@ -139,10 +150,12 @@ class PlantNode(Node):
         bad_force = (not np.all(np.isfinite(hand_force))
                      or np.linalg.norm(hand_force) > self.max_hand_force)
         if bad_torques or bad_force:
+            # The controller's torques follow from the leader's force: a bad force is the
+            # leader's, whatever the torques made of it.
             raise RunEnded(4, "aborted", "bad_input", (
                 f"bad reply at tick {k} (t = {ns * 1e-9:.3f} s) from "
-                + (f"biped_controller: torques {torques.tolist()} for joints {list(names)}"
-                   if bad_torques else f"leader: hand force {hand_force.tolist()} N")))
+                + (f"leader: hand force {hand_force.tolist()} N" if bad_force else
+                   f"biped_controller: torques {torques.tolist()} for joints {list(names)}")))
         return torques, hand_force
 
     def _footstep(self, event, ns: int) -> None:
@@ -243,6 +256,9 @@ class PlantNode(Node):
         if self.realtime:
             self.get_logger().info(f"realtime: {self.pacer.overruns} overruns, worst "
                                    f"lateness {1e3 * self.pacer.worst_lateness:.3f} ms")
+        if self.trust.refused:
+            self.get_logger().warning(f"refused messages not signed with this run's key: "
+                                      f"{self.trust.refused_text()}")
 
 
 class StopRequest:

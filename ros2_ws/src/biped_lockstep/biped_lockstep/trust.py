@@ -1,0 +1,105 @@
+"""Who is heard: the messages of a run carry a tag keyed by the run's own secret.
+
+DDS hears every process on a domain, and without its security plugins it cannot say who
+sent a message. So the nodes of one run share a secret key (32 random bytes that
+``biped run`` makes for each run and gives its nodes in the environment, ``BIPED_RUN_KEY``
+in hex; never sent over DDS, never written to a file). Every message a node publishes
+carries a 16-byte keyed BLAKE2b tag of (topic, payload) appended after its CDR payload; a
+CDR reader stops at the end of the message, so any ROS subscriber reads a signed message as
+usual. A node accepts a message only if its tag verifies, strips the tag, and counts the
+others as refused. The topic is in the tag, so that a message of this run cannot be
+replayed on another topic of the same type (``/joint_states`` as ``/joint_commands``); a
+replay on the same topic is a repeat, which the stamps already make harmless.
+
+``/clock`` is not signed: its type has a fixed size, so Fast DDS refuses longer payloads,
+and no node of the run acts on it.
+
+A node without a key (started by hand without ``BIPED_RUN_KEY``) hears every process on
+its domain and signs nothing, as a plain ROS node does.
+"""
+from __future__ import annotations
+
+import hashlib
+import hmac
+import os
+import secrets
+
+#: The environment variable that holds a run's key (hex).
+KEY_VARIABLE = "BIPED_RUN_KEY"
+KEY_BYTES = 32
+TAG_BYTES = 16
+#: Topics whose messages carry no tag (see the module's docstring).
+UNSIGNED = frozenset({"/clock"})
+
+
+def new_key() -> str:
+    """A fresh run key, hex."""
+    return secrets.token_hex(KEY_BYTES)
+
+
+class RunKeyError(ValueError):
+    """The run key in the environment is malformed."""
+
+
+class Trust:
+    """Signs what a node publishes and checks what it hears under one run key (or, with
+    no key, neither)."""
+
+    def __init__(self, key: bytes | None, on_first_refusal=None):
+        """on_first_refusal(topic): called when a topic's first message is refused."""
+        self.key = key
+        self.on_first_refusal = on_first_refusal or (lambda topic: None)
+        #: topic -> messages refused (a missing or wrong tag).
+        self.refused: dict = {}
+        self._keyed = {}
+
+    @classmethod
+    def from_environment(cls, on_first_refusal=None, environ=os.environ) -> "Trust":
+        text = environ.get(KEY_VARIABLE, "")
+        if not text:
+            return cls(None, on_first_refusal)
+        try:
+            key = bytes.fromhex(text)
+        except ValueError:
+            key = b""
+        if len(key) != KEY_BYTES:
+            raise RunKeyError(f"{KEY_VARIABLE} must be {KEY_BYTES} bytes in hex "
+                              f"({2 * KEY_BYTES} hex digits), got {len(text)} characters")
+        return cls(key, on_first_refusal)
+
+    @property
+    def enabled(self) -> bool:
+        return self.key is not None
+
+    def _tag(self, topic: str, payload: bytes) -> bytes:
+        keyed = self._keyed.get(topic)
+        if keyed is None:
+            keyed = self._keyed[topic] = hashlib.blake2b(
+                topic.encode() + b"\0", key=self.key, digest_size=TAG_BYTES)
+        digest = keyed.copy()
+        digest.update(payload)
+        return digest.digest()
+
+    def sign(self, topic: str, payload: bytes) -> bytes:
+        """The bytes to publish for ``payload`` on ``topic``."""
+        if self.key is None or topic in UNSIGNED:
+            return payload
+        return payload + self._tag(topic, payload)
+
+    def accept(self, topic: str, data: bytes) -> bytes | None:
+        """The payload of a message heard on ``topic``, or None (counted) if it is not
+        signed with this run's key."""
+        if self.key is None or topic in UNSIGNED:
+            return data
+        if len(data) > TAG_BYTES:
+            payload = data[:-TAG_BYTES]
+            if hmac.compare_digest(data[-TAG_BYTES:], self._tag(topic, payload)):
+                return payload
+        count = self.refused[topic] = self.refused.get(topic, 0) + 1
+        if count == 1:
+            self.on_first_refusal(topic)
+        return None
+
+    def refused_text(self) -> str:
+        """'' or e.g. '/joint_commands 5000, /leader/wrench 3'."""
+        return ", ".join(f"{topic} {count}" for topic, count in sorted(self.refused.items()))
