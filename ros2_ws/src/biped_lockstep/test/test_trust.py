@@ -1,0 +1,52 @@
+"""Run keys: what one run signs, only that run accepts, on that topic, unaltered."""
+import pytest
+
+from biped_lockstep.trust import KEY_VARIABLE, TAG_BYTES, RunKeyError, Trust, new_key
+
+PAYLOAD = bytes(range(7)) * 40
+
+
+def trust(key_hex: str | None = None) -> Trust:
+    return Trust.from_environment(environ={KEY_VARIABLE: key_hex or new_key()})
+
+
+def test_a_signed_message_is_accepted_as_its_payload():
+    run = trust()
+    signed = run.sign("/joint_commands", PAYLOAD)
+    assert len(signed) == len(PAYLOAD) + TAG_BYTES
+    assert run.accept("/joint_commands", signed) == PAYLOAD
+    assert run.refused == {}
+
+
+def test_another_key_an_altered_byte_another_topic_or_no_tag_is_refused_and_counted():
+    key = new_key()
+    run, other = trust(key), trust()
+    signed = run.sign("/joint_commands", PAYLOAD)
+    flipped = bytearray(signed)
+    flipped[40] ^= 1
+    first = []
+    receiver = Trust.from_environment(first.append, {KEY_VARIABLE: key})
+    for topic, data in (("/joint_commands", other.sign("/joint_commands", PAYLOAD)),
+                        ("/joint_commands", bytes(flipped)),
+                        ("/joint_states", signed),
+                        ("/joint_commands", PAYLOAD),
+                        ("/joint_commands", b"")):
+        assert receiver.accept(topic, data) is None
+    assert receiver.refused == {"/joint_commands": 4, "/joint_states": 1}
+    assert first == ["/joint_commands", "/joint_states"]
+    assert receiver.refused_text() == "/joint_commands 4, /joint_states 1"
+
+
+def test_clock_is_not_signed_and_without_a_key_nothing_is():
+    run = trust()
+    assert run.sign("/clock", PAYLOAD) == PAYLOAD and run.accept("/clock", PAYLOAD) == PAYLOAD
+    plain = Trust.from_environment(environ={})
+    assert not plain.enabled
+    assert plain.sign("/joint_commands", PAYLOAD) == PAYLOAD
+    assert plain.accept("/joint_commands", PAYLOAD) == PAYLOAD
+
+
+@pytest.mark.parametrize("text", ["zz" * 32, "ab" * 31, "ab" * 33, "not hex"])
+def test_a_malformed_key_is_refused_naming_the_variable(text):
+    with pytest.raises(RunKeyError, match=KEY_VARIABLE):
+        Trust.from_environment(environ={KEY_VARIABLE: text})

@@ -1,0 +1,274 @@
+"""Only the run's own nodes are heard: a process on the run's domain that is not part of the
+run (a second set of the nodes, an injector of torques, wrenches, statuses, sensors, or a
+flood of them) changes nothing the plant records, and is counted; DDS listens on loopback
+only; the nodes hold the domain's lock and die with ``biped run``.
+
+Every process here runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its
+test's own.
+"""
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from rclpy.serialization import deserialize_message
+
+from biped_bringup.runner import NODES, DomainReservation, node_parameters, run_scenario
+from biped_bringup.scenario import load_scenario
+from biped_lockstep.network import localhost_environment
+from biped_lockstep.trust import KEY_VARIABLE
+
+DURATION = 2.0
+INTRUDER = Path(__file__).with_name("intruder.py")
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario()
+
+
+@pytest.fixture(scope="module")
+def undisturbed(scenario, tmp_path_factory):
+    result = run_scenario(scenario, tmp_path_factory.mktemp("alone"), duration=DURATION)
+    assert result.plant_code == 0
+    return result
+
+
+def free_domain() -> int:
+    reservation = DomainReservation()
+    reservation.release()
+    return reservation.domain_id
+
+
+def outsider_environment(domain_id: int) -> dict:
+    env = localhost_environment(domain_id)
+    env.pop(KEY_VARIABLE, None)
+    return env
+
+
+def record(bag: Path) -> dict:
+    """topic -> [(log time, bytes)], with /biped/status as its decoded values less the
+    count of refused messages."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    by_topic = {}
+    with open(sorted(bag.glob("*.mcap"))[0], "rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages():
+            data = message.data
+            if channel.topic == "/biped/status":
+                status = deserialize_message(data, DiagnosticArray).status[0]
+                data = {kv.key: kv.value for kv in status.values if kv.key != "refused"}
+            by_topic.setdefault(channel.topic, []).append((message.log_time, data))
+    return by_topic
+
+
+def last_status(bag: Path) -> dict:
+    from diagnostic_msgs.msg import DiagnosticArray
+    with open(sorted(bag.glob("*.mcap"))[0], "rb") as stream:
+        statuses = [m.data for _, _, m in make_reader(stream).iter_messages(
+            topics=["/biped/status"])]
+    status = deserialize_message(statuses[-1], DiagnosticArray).status[0]
+    return {kv.key: kv.value for kv in status.values}
+
+
+def second_node_set(scenario, domain_id: int, out: Path) -> list:
+    """The three nodes of another run, without a key, on the same domain."""
+    out.mkdir()
+    parameters = node_parameters(scenario, out / "run", 30.0)
+    processes = []
+    for node, module in NODES:
+        params = out / f"{node}.yaml"
+        params.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters[node]}}))
+        processes.append(subprocess.Popen(
+            [sys.executable, "-m", module, "--ros-args", "--params-file", str(params)],
+            env=outsider_environment(domain_id), stdout=subprocess.DEVNULL,
+            stderr=subprocess.STDOUT))
+    return processes
+
+
+def intruders(modes, domain_id: int) -> list:
+    return [subprocess.Popen([sys.executable, str(INTRUDER), *modes],
+                             env=outsider_environment(domain_id))]
+
+
+def run_among(scenario, out: Path, start_outsiders):
+    domain_id = free_domain()
+    outsiders = []
+    try:
+        result = run_scenario(scenario, out, duration=DURATION, domain_id=domain_id,
+                              on_start=lambda _: outsiders.extend(start_outsiders(domain_id)))
+    finally:
+        for process in outsiders:
+            process.send_signal(signal.SIGINT)
+        for process in outsiders:
+            try:
+                process.wait(10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+    return result
+
+
+def assert_unchanged(result, undisturbed, refused_topics):
+    assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-3000:]
+    mine, alone = record(result.bag), record(undisturbed.bag)
+    assert set(mine) == set(alone)
+    for topic in alone:
+        assert mine[topic] == alone[topic], topic
+    refused = last_status(result.bag).get("refused", "")
+    counts = dict((topic, int(n)) for topic, n in re.findall(r"(\S+) (\d+)", refused))
+    for topic in refused_topics:
+        assert counts.get(topic, 0) > 0, refused
+
+
+def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, undisturbed,
+                                                                      tmp_path):
+    def outsiders(domain_id):
+        return (second_node_set(scenario, domain_id, tmp_path / "other")
+                + intruders(["zero-torque", "huge-wrench", "fake-status", "fake-sensors"],
+                            domain_id))
+    result = run_among(scenario, tmp_path / "run", outsiders)
+    assert_unchanged(result, undisturbed, ["/joint_commands", "/leader/wrench"])
+    peers = {name: (result.logs / f"{name}.log").read_text() for name in
+             ("biped_controller", "leader")}
+    assert "refusing messages on /biped/status" in peers["leader"]
+    assert "refusing messages on /joint_states" in peers["biped_controller"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("modes", [["zero-torque"], ["huge-wrench"], ["fake-status"],
+                                   ["fake-sensors"], ["flood"]])
+def test_each_injection_alone_changes_nothing(scenario, undisturbed, tmp_path, modes):
+    result = run_among(scenario, tmp_path, lambda domain_id: intruders(modes, domain_id))
+    refused = {"zero-torque": ["/joint_commands"], "huge-wrench": ["/leader/wrench"],
+               "flood": ["/joint_commands", "/leader/wrench"]}.get(modes[0], [])
+    assert_unchanged(result, undisturbed, refused)
+
+
+@pytest.mark.slow
+def test_a_second_node_set_alone_changes_nothing(scenario, undisturbed, tmp_path):
+    result = run_among(scenario, tmp_path / "run", lambda domain_id: second_node_set(
+        scenario, domain_id, tmp_path / "other"))
+    assert_unchanged(result, undisturbed, ["/joint_commands", "/leader/wrench"])
+
+
+# -- sockets ---------------------------------------------------------------------------------
+def udp_sockets(pid: int) -> list:
+    """(local address, port) of every UDP socket of a process."""
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            match = re.match(r"socket:\[(\d+)\]", os.readlink(f"/proc/{pid}/fd/{fd}"))
+        except OSError:
+            continue
+        if match:
+            inodes.add(match.group(1))
+    sockets = []
+    for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
+        fields = line.split()
+        if fields[9] in inodes:
+            address, port = fields[1].split(":")
+            sockets.append((".".join(str(b) for b in bytes.fromhex(address)[::-1]),
+                            int(port, 16)))
+    return sockets
+
+
+def rtps_ports(domain_id: int, participants: int = 10) -> set:
+    """The RTPS well-known ports of a domain (discovery and user traffic, unicast and
+    multicast): what DDS receives on."""
+    base = 7400 + 250 * domain_id
+    return {base, base + 1} | {base + offset + 2 * i for offset in (10, 11)
+                               for i in range(participants)}
+
+
+def test_dds_listens_on_loopback_only(scenario, tmp_path):
+    domain_id = free_domain()
+    seen = {}
+
+    def inspect(processes):
+        time.sleep(4.0)          # past the handshake: every transport is open
+        for name, process in processes.items():
+            seen[name] = udp_sockets(process.pid)
+    result = run_scenario(scenario, tmp_path, duration=DURATION, domain_id=domain_id,
+                          on_start=inspect)
+    assert result.plant_code == 0
+    assert set(seen) == {"leader", "biped_controller", "biped_sim"}
+    ports = rtps_ports(domain_id)
+    for name, sockets in seen.items():
+        receiving = [s for s in sockets if s[1] in ports]
+        assert receiving and all(address == "127.0.0.1" for address, _ in receiving), sockets
+        # rmw_fastrtps 8.4's own UDP transport keeps two send-only sockets (biped_lockstep.
+        # network); nothing else is bound off loopback.
+        elsewhere = [s for s in sockets if s[0] != "127.0.0.1"]
+        assert len(elsewhere) <= 2 and not set(p for _, p in elsewhere) & ports, sockets
+
+
+# -- the nodes live and die with biped run ---------------------------------------------------
+def node_processes(out: Path) -> dict:
+    """name -> pid of the nodes whose parameters are under ``out``."""
+    found = {}
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            command = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        for name, module in NODES:
+            if module.encode() in command and any(str(out).encode() in c for c in command):
+                found[name] = int(pid)
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def start_biped_run(out: Path) -> subprocess.Popen:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    runner = subprocess.Popen([sys.executable, "-m", "biped_bringup.cli", "run", "--duration",
+                               "60", "--out", str(out)], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 60
+    log = out / "logs" / "biped_sim.log"
+    while time.monotonic() < deadline and not (log.exists() and "t =   1.00 s"
+                                                 in log.read_text()):
+        time.sleep(0.1)
+    return runner
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGHUP])
+def test_the_nodes_hold_the_domain_and_stop_with_biped_run(tmp_path, how):
+    out = tmp_path / "run"
+    runner = start_biped_run(out)
+    nodes = node_processes(out)
+    assert set(nodes) == {"leader", "biped_controller", "biped_sim"}
+    domain_id = int(re.search(rb"ROS_DOMAIN_ID=(\d+)", Path(
+        f"/proc/{nodes['biped_sim']}/environ").read_bytes()).group(1))
+    if how == signal.SIGKILL:
+        for pid in nodes.values():
+            os.kill(pid, signal.SIGSTOP)    # so that they are surely alive below
+    runner.send_signal(how)
+    runner.wait(60)
+    if how == signal.SIGKILL:
+        with pytest.raises(RuntimeError):
+            DomainReservation(domain_id)    # still held by the nodes
+        for pid in nodes.values():
+            os.kill(pid, signal.SIGCONT)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and any(alive(pid) for pid in nodes.values()):
+        time.sleep(0.1)
+    assert not any(alive(pid) for pid in nodes.values())
+    DomainReservation(domain_id).release()  # free again
+    status = last_status(out / "run")
+    assert status["state"] == "aborted" and status["failure"] == "interrupted"
+    if how == signal.SIGHUP:                # the runner itself finished its work
+        summary = __import__("json").loads((out / "summary.json").read_text())
+        assert summary["outcome"] == "interrupted" and summary["failure"]["reason"] == \
+            "interrupted"
