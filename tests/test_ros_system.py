@@ -253,22 +253,32 @@ def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
 
-def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path):
+@pytest.mark.parametrize("signals", [[signal.SIGINT], [signal.SIGINT, signal.SIGINT],
+                                     [signal.SIGTERM]], ids=["ctrl-c", "ctrl-c-twice",
+                                                             "sigterm"])
+def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path, signals):
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "biped_bringup.cli", "run", "--out",
-                               str(out), "--duration", "20"], stderr=subprocess.DEVNULL)
+                               str(out), "--duration", "20"], stderr=subprocess.PIPE,
+                              text=True)
     log = out / "logs" / "biped_sim.log"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (log.exists() and "t =   1.00 s" in
                                                log.read_text()):
         time.sleep(0.1)
-    runner.send_signal(signal.SIGINT)
-    assert runner.wait(timeout=60) == 1
+    for number in signals:
+        runner.send_signal(number)
+        time.sleep(0.05)
+    _, stderr = runner.communicate(timeout=60)
+    assert runner.returncode == 1 and "Traceback" not in stderr, stderr
     assert (out / "run" / "metadata.yaml").exists()
-    recorded = messages(out / "run", ["/joint_states"])
+    recorded = messages(out / "run", ["/joint_states", "/biped/status"])
     assert len(recorded["/joint_states"]) >= 1000
+    values = {kv.key: kv.value for kv in recorded["/biped/status"][-1].ros_msg.status[0].values}
+    assert values["state"] == "aborted" and values["failure"] == "interrupted"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["outcome"] == "interrupted" and not summary["completed"]
+    assert summary["failure"]["reason"] == "interrupted"
 
 
 def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):

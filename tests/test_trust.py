@@ -21,6 +21,7 @@ from rclpy.serialization import deserialize_message
 
 from biped_bringup.runner import NODES, DomainReservation, node_parameters, run_scenario
 from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.trust import KEY_VARIABLE
 
@@ -119,10 +120,10 @@ def assert_unchanged(result, undisturbed, refused_topics):
     assert set(mine) == set(alone)
     for topic in alone:
         assert mine[topic] == alone[topic], topic
-    refused = last_status(result.bag).get("refused", "")
-    counts = dict((topic, int(n)) for topic, n in re.findall(r"(\S+) (\d+)", refused))
+    counts = summarize(result, load_scenario())["refused_messages"]
     for topic in refused_topics:
-        assert counts.get(topic, 0) > 0, refused
+        assert counts.get(topic, 0) > 0, counts
+    assert summarize(undisturbed, load_scenario())["refused_messages"] == {}
 
 
 def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, undisturbed,

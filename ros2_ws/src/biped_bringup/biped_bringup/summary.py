@@ -45,6 +45,13 @@ def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
             "worst_lateness": float(status["worst_lateness"])}
 
 
+def _refused(status: dict | None) -> dict:
+    """topic -> messages the plant refused as not signed with the run's key."""
+    text = (status or {}).get("refused", "")
+    return {topic: int(count) for topic, _, count in
+            (item.rpartition(" ") for item in text.split(", ") if item)}
+
+
 def summarize(result, scenario, body_radius: float | None = None) -> dict:
     """Outcome, steps, distance, speeds, forces, obstacle clearance, tracking error and
     timing of a run (DESIGN.md section 9).
@@ -104,6 +111,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         "wall_time": result.wall_time,
         "real_time_factor": sim_time / result.wall_time if result.wall_time > 0 else None,
         "realtime": _pacing(status, sim_time, scenario),
+        "refused_messages": _refused(status),
         "domain_id": result.domain_id,
         "exit_codes": result.codes,
     }
