@@ -71,7 +71,7 @@ def main(modes) -> None:
                 name="biped_sim", message="finished",
                 values=[KeyValue(key="state", value="finished")])]))
         if ("fake-sensors" in modes or "flood" in modes) and now["joint_states"] is not None:
-            sensors = deserialize_message(now["joint_states"][:-16], JointState)
+            sensors = deserialize_message(now["joint_states"], JointState)   # CDR ignores the tag
             publishers["/joint_states"].publish(stamp(sensors, ns + PERIOD_NS))
 
     last = -1

@@ -37,7 +37,7 @@ def scenario():
 @pytest.fixture(scope="module")
 def undisturbed(scenario, tmp_path_factory):
     result = run_scenario(scenario, tmp_path_factory.mktemp("alone"), duration=DURATION)
-    assert result.plant_code == 0
+    assert set(result.codes.values()) == {0}, result.codes
     return result
 
 
@@ -115,7 +115,9 @@ def run_among(scenario, out: Path, start_outsiders):
 
 
 def assert_unchanged(result, undisturbed, refused_topics):
-    assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-3000:]
+    # The peers, too, end on the plant's final status, not on the runner's stop signal.
+    assert set(result.codes.values()) == {0}, (result.codes, (
+        result.logs / "biped_sim.log").read_text()[-3000:])
     mine, alone = record(result.bag), record(undisturbed.bag)
     assert set(mine) == set(alone)
     for topic in alone:

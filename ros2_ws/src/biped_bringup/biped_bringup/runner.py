@@ -123,6 +123,8 @@ def _wait(process, timeout: float) -> None:
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: How long the peers get to exit on the plant's final status before they are stopped [s].
+PEER_GRACE = 5.0
 
 
 @contextlib.contextmanager
@@ -147,6 +149,9 @@ def _stop(processes: dict) -> None:
     if plant is not None and plant.poll() is None:
         plant.send_signal(signal.SIGINT)
         _wait(plant, 30)
+    deadline = time.monotonic() + PEER_GRACE
+    while time.monotonic() < deadline and any(p.poll() is None for p in processes.values()):
+        time.sleep(0.02)
     for process in processes.values():
         if process.poll() is None:
             process.send_signal(signal.SIGINT)

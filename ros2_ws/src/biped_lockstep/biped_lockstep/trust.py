@@ -4,9 +4,10 @@ DDS hears every process on a domain, and without its security plugins it cannot 
 sent a message. So the nodes of one run share a secret key (32 random bytes that
 ``biped run`` makes for each run and gives its nodes in the environment, ``BIPED_RUN_KEY``
 in hex; never sent over DDS, never written to a file). Every message a node publishes
-carries a 16-byte keyed BLAKE2b tag of (topic, payload) appended after its CDR payload; a
-CDR reader stops at the end of the message, so any ROS subscriber reads a signed message as
-usual. A node accepts a message only if its tag verifies, strips the tag, and counts the
+carries a trailer after its CDR payload: zeros up to a multiple of 4 bytes, a 15-byte keyed
+BLAKE2b tag of (topic, payload), and the count of those zeros (Fast DDS pads some payloads
+to a multiple of 4, which would hide a tag at the very end). A CDR reader stops at the end
+of the message, so any ROS subscriber reads a signed message as usual. A node accepts a message only if its tag verifies, strips the tag, and counts the
 others as refused. The topic is in the tag, so that a message of this run cannot be
 replayed on another topic of the same type (``/joint_states`` as ``/joint_commands``); a
 replay on the same topic is a repeat, which the stamps already make harmless.
@@ -27,7 +28,8 @@ import secrets
 #: The environment variable that holds a run's key (hex).
 KEY_VARIABLE = "BIPED_RUN_KEY"
 KEY_BYTES = 32
-TAG_BYTES = 16
+TAG_BYTES = 15
+TRAILER_BYTES = TAG_BYTES + 1
 #: Topics whose messages carry no tag (see the module's docstring).
 UNSIGNED = frozenset({"/clock"})
 
@@ -84,16 +86,17 @@ class Trust:
         """The bytes to publish for ``payload`` on ``topic``."""
         if self.key is None or topic in UNSIGNED:
             return payload
-        return payload + self._tag(topic, payload)
+        pad = -len(payload) % 4
+        return payload + bytes(pad) + self._tag(topic, payload) + bytes((pad,))
 
     def accept(self, topic: str, data: bytes) -> bytes | None:
         """The payload of a message heard on ``topic``, or None (counted) if it is not
         signed with this run's key."""
         if self.key is None or topic in UNSIGNED:
             return data
-        if len(data) > TAG_BYTES:
-            payload = data[:-TAG_BYTES]
-            if hmac.compare_digest(data[-TAG_BYTES:], self._tag(topic, payload)):
+        if len(data) >= TRAILER_BYTES + 4 and data[-1] < 4:
+            payload = data[:len(data) - TRAILER_BYTES - data[-1]]
+            if hmac.compare_digest(data[-TRAILER_BYTES:-1], self._tag(topic, payload)):
                 return payload
         count = self.refused[topic] = self.refused.get(topic, 0) + 1
         if count == 1:

@@ -1,7 +1,7 @@
 """Run keys: what one run signs, only that run accepts, on that topic, unaltered."""
 import pytest
 
-from biped_lockstep.trust import KEY_VARIABLE, TAG_BYTES, RunKeyError, Trust, new_key
+from biped_lockstep.trust import KEY_VARIABLE, TRAILER_BYTES, RunKeyError, Trust, new_key
 
 PAYLOAD = bytes(range(7)) * 40
 
@@ -10,11 +10,14 @@ def trust(key_hex: str | None = None) -> Trust:
     return Trust.from_environment(environ={KEY_VARIABLE: key_hex or new_key()})
 
 
-def test_a_signed_message_is_accepted_as_its_payload():
+@pytest.mark.parametrize("length", [1, 2, 3, 4, 193, len(PAYLOAD)])
+def test_a_signed_message_is_accepted_as_its_payload_and_ends_aligned(length):
     run = trust()
-    signed = run.sign("/joint_commands", PAYLOAD)
-    assert len(signed) == len(PAYLOAD) + TAG_BYTES
-    assert run.accept("/joint_commands", signed) == PAYLOAD
+    payload = PAYLOAD[:length]
+    signed = run.sign("/joint_commands", payload)
+    # Fast DDS pads some payloads to a multiple of 4: a signed one needs no padding.
+    assert len(signed) % 4 == 0 and len(signed) - len(payload) - TRAILER_BYTES < 4
+    assert run.accept("/joint_commands", signed) == payload
     assert run.refused == {}
 
 
