@@ -28,6 +28,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.recorder import Recorder
+from biped_sim import ranges
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 
@@ -72,8 +73,9 @@ class PlantNode(Node):
             return {"floating_point_range": [FloatingPointRange(from_value=low,
                                                                 to_value=high)]}
         self.period = declare("control_period", 0.001, "control period [s]",
-                              **seconds(1e-5, 0.1))
-        self.duration = declare("duration", 10.0, "sim time to run [s]", **seconds(1e-3, 1e5))
+                              **seconds(*ranges.CONTROL_PERIOD))
+        self.duration = declare("duration", 10.0, "sim time to run [s]",
+                                **seconds(*ranges.DURATION))
         robot = declare("robot", "", "robot parameter YAML ('' = the shipped one)")
         start = declare("start_state", "", "YAML with a 'start' block (stance, q, dq), such "
                         "as a gait file; required")

@@ -16,6 +16,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.protocol import LEADER
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
+from leader_node.ranges import GAIN
 
 
 def _pairs(values, name: str) -> np.ndarray:
@@ -29,13 +30,13 @@ class LeaderNode(peer.ReplyingNode):
     def __init__(self, **kwargs):
         super().__init__(LEADER, **kwargs)
         declare = self.declare_parameter
-        non_negative = FloatingPointRange(from_value=0.0, to_value=1e4)
+        gain_range = FloatingPointRange(from_value=GAIN[0], to_value=GAIN[1])
         stiffness = declare("stiffness", 10.0, ParameterDescriptor(
             description="K_L [N/m]", read_only=True,
-            floating_point_range=[non_negative])).value
+            floating_point_range=[gain_range])).value
         damping = declare("damping", 2.0, ParameterDescriptor(
             description="N_L [N s/m]", read_only=True,
-            floating_point_range=[non_negative])).value
+            floating_point_range=[gain_range])).value
         waypoints = declare("waypoints", [0.0, 0.0, 100.0, 0.0], ParameterDescriptor(
             description="path x0, y0, x1, y1, ... [m] in odom; shifted to start at the hand",
             read_only=True)).value
