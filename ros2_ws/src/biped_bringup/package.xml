@@ -11,6 +11,7 @@
   <exec_depend>biped_controller</exec_depend>
   <exec_depend>biped_gait</exec_depend>
   <exec_depend>biped_sim</exec_depend>
+  <exec_depend>leader_node</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
