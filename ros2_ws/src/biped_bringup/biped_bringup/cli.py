@@ -30,6 +30,14 @@ def run(args) -> int:
     from biped_bringup.summary import summarize
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
+    if args.duration is not None:
+        from biped_bringup.scenario import DURATION_RANGE
+        shortest, longest = max(DURATION_RANGE[0], 1.0 / scenario.control_rate), \
+            DURATION_RANGE[1]
+        if not shortest <= args.duration <= longest:
+            print(f"biped run: --duration must be within [{shortest:g}, {longest:g}] s (the "
+                  f"plant's range, at least one tick), got {args.duration:g}", file=sys.stderr)
+            return 2
     # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
     # plant finalize its recording.
     signal.signal(signal.SIGINT, signal.default_int_handler)

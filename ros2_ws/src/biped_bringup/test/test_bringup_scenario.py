@@ -325,3 +325,12 @@ def test_the_scenario_ranges_are_the_ones_the_nodes_declare(ros_domain):
     assert loads(1 / period[0], duration[0]) and loads(1 / period[1], duration[1])
     assert not loads(1 / period[0] * 1.01, 1.0) and not loads(1 / period[1] / 1.01, 1.0)
     assert not loads(1000.0, duration[0] * 0.99) and not loads(1000.0, duration[1] * 1.01)
+
+
+@pytest.mark.parametrize("duration", ["1e-9", "0.0005", "200000"])
+def test_biped_run_refuses_a_duration_outside_the_plants_range_before_starting(
+        tmp_path, capsys, duration):
+    from biped_bringup.cli import main
+    assert main(["run", "--duration", duration, "--out", str(tmp_path / "run")]) == 2
+    assert "--duration must be within [0.001, 100000] s" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
