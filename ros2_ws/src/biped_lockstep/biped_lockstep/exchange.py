@@ -20,6 +20,11 @@ from biped_lockstep.protocol import PEERS, silent_peers
 from biped_lockstep.trust import Trust
 
 
+#: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
+#: ``max_retries``: 30 s at the default reply timeout.
+FLOOD_RETRIES = 120
+
+
 class PeerSilent(Exception):
     """Replies did not come; ``nodes`` names the peers to blame."""
 
@@ -143,17 +148,27 @@ class TickExchange:
         self._unrecorded.extend((topic, data, ns) for topic, data in sensors.items())
         self.record_queued()
         missing = self._wait(ns, self.awaited, self.reply_timeout)
-        retries = 0
+        retries = flooded = 0
         while missing and retries < self.max_retries:
-            retries += 1
+            refused = sum(self.trust.refused.values())
             for topic, data in signed.items():         # replies are idempotent
                 self._publishers[topic].publish(data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
+            # Under a flood of unsigned messages a reply can be pushed out of a reader's
+            # history: while the plant refuses messages, a re-request is not a sign of
+            # silence, up to FLOOD_RETRIES of them.
+            if sum(self.trust.refused.values()) > refused and flooded < FLOOD_RETRIES:
+                flooded += 1
+            else:
+                retries += 1
         if missing:
             nodes = silent_peers(missing, self.peers)
+            attempts = retries + flooded
             raise PeerSilent(nodes, (
                 f"no reply from {', '.join(nodes)} for t = {ns * 1e-9:.3f} s after "
-                f"{retries} re-requests, {self.reply_timeout * (retries + 1):.2f} s"))
+                f"{attempts} re-requests, {self.reply_timeout * (attempts + 1):.2f} s"
+                + (f", {flooded} of them while refusing unsigned messages "
+                   f"({self.trust.refused_text()})" if flooded else "")))
         replies = {topic: self._replies[topic].pop(ns) for topic in self.awaited}
         self._unrecorded.extend((topic, data, ns) for topic, data in replies.items())
         self.completed_ns = ns
