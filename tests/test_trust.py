@@ -144,7 +144,7 @@ def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("modes", [["zero-torque"], ["huge-wrench"], ["fake-status"],
-                                   ["fake-sensors"], ["flood"]])
+                                   ["fake-sensors"], ["flood"]], ids=lambda modes: modes[0])
 def test_each_injection_alone_changes_nothing(scenario, undisturbed, tmp_path, modes):
     result = run_among(scenario, tmp_path, lambda domain_id: intruders(modes, domain_id))
     refused = {"zero-torque": ["/joint_commands"], "huge-wrench": ["/leader/wrench"],
