@@ -115,6 +115,31 @@ def test_every_node_is_built_in_a_test_process_with_parameter_overrides(rclpy_co
         PlantNode()
 
 
+@pytest.mark.parametrize("force, torque, blamed", [
+    (float("nan"), float("nan"), "leader"), (5000.0, 2e4, "leader"),
+    (1.0, float("nan"), "biped_controller"), (1.0, 2e4, "biped_controller")])
+def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, blamed):
+    """The controller's torques follow from the leader's force: when both are bad, the
+    force is to blame."""
+    import numpy as np
+    from rclpy.parameter import Parameter
+
+    from biped_controller.gait_file import default_gait_file
+    from biped_lockstep import messages
+    from biped_sim.node import PlantNode, RunEnded
+
+    plant = PlantNode(parameter_overrides=[
+        Parameter("start_state", value=str(default_gait_file()))])
+    try:
+        replies = {t.JOINT_COMMANDS: messages.command_message(0, np.full(11, torque)),
+                   t.LEADER_WRENCH: messages.wrench_message(0, np.array([force, 0.0, 0.0]))}
+        with pytest.raises(RunEnded, match=f"from {blamed}:") as end:
+            plant._inputs(0, 0, replies)
+        assert end.value.failure == "bad_input"
+    finally:
+        plant.destroy_node()
+
+
 def test_a_paced_run_keeps_to_the_wall_clock_and_reports_its_overruns(tmp_path):
     from biped_bringup.runner import run_scenario
     from biped_bringup.scenario import load_scenario
