@@ -16,6 +16,8 @@ STATUS = "/biped/status"
 JOINT_COMMANDS = "/joint_commands"
 LEADER_WRENCH = "/leader/wrench"
 INTENDED_POSE = "/leader/intended_pose"
+#: A live leader's velocity commands, as the plant records them.
+CMD_VEL = "/cmd_vel"
 
 #: topic -> ROS type name (package/msg/Type), in recording order.
 TYPES = {
@@ -30,6 +32,7 @@ TYPES = {
     JOINT_COMMANDS: "sensor_msgs/msg/JointState",
     LEADER_WRENCH: "geometry_msgs/msg/WrenchStamped",
     INTENDED_POSE: "geometry_msgs/msg/PoseStamped",
+    CMD_VEL: "geometry_msgs/msg/Twist",
 }
 
 #: What the plant publishes every tick: the sensors and /clock.

@@ -93,6 +93,12 @@ class PlantNode(Node):
         output = declare("output", "", "rosbag2 directory to record to ('' = no recording)")
         scenario = declare("scenario_file", "", "scenario YAML to embed in the recording "
                            "('' = none)")
+        self.command_topic = declare("command_topic", "", "a live leader's geometry_msgs/"
+                                     "Twist commands, recorded as /cmd_vel as they come, "
+                                     "stamped with the current tick ('' = none)")
+        self.command_hold = declare("command_hold", 1.0, "the leader input is stale when no "
+                                    "command came for this long [s] (the leader's "
+                                    "command_hold)", **seconds(1e-3, 3600.0))
         if not start:
             raise ValueError("parameter start_state is required: a gait file (its 'start' "
                              "block is the initial state), e.g. biped_controller/gaits/"
@@ -113,6 +119,11 @@ class PlantNode(Node):
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
                                  self.max_retries, stop=self.check_stop, trust=self.trust)
         self.pacer = Pacer(self.period, self.realtime)
+        self.last_command_ns = None
+        if self.command_topic:
+            from geometry_msgs.msg import Twist
+            self.create_subscription(Twist, self.command_topic, self._on_command, 10,
+                                     raw=True)
         self.current_ns = 0
         self.compute_time = 0.0
 
@@ -121,10 +132,27 @@ class PlantNode(Node):
         self.get_logger().warning(f"refusing messages on {topic} not signed with this run's "
                                   "key (another process on the domain)")
 
+    def _on_command(self, data: bytes) -> None:
+        self.last_command_ns = self.current_ns
+        if self.recorder is not None:
+            self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
+
+    def input_stale(self) -> bool | None:
+        """A live leader's commands have stopped (None: no live leader)."""
+        if not self.command_topic:
+            return None
+        return (self.last_command_ns is None
+                or self.current_ns - self.last_command_ns > self.command_hold * 1e9)
+
     def status(self, ns: int, state: str, failure: str = "", text: str = "") -> None:
         values = {"state": state, "phase": f"{self.state.stance}_stance",
                   "steps": self.state.steps, "sim_time": f"{self.state.t:.6f}",
                   "failure": failure}
+        stale = self.input_stale()
+        if stale is not None:
+            values["leader_input"] = "stale" if stale else "live"
+            if stale and state == "running" and not text:
+                text = "leader input stale"
         if self.trust.refused:
             values["refused"] = self.trust.refused_text()
         if self.realtime:
@@ -179,7 +207,7 @@ class PlantNode(Node):
             return 3
         self.get_logger().info("handshake done: controller and leader answer")
         ticks = round(self.duration / self.period)
-        last_status_steps = -1
+        last_status_steps, was_stale = -1, None
         step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
         wall_start = time.perf_counter()
         self.pacer.start()
@@ -191,9 +219,10 @@ class PlantNode(Node):
                 started = time.perf_counter()
                 sensors = measure(self.biped, self.data, self.state, ground)
                 self.compute_time += time.perf_counter() - started
-                if self.state.steps != last_status_steps or k % 100 == 0:
+                stale = self.input_stale()
+                if self.state.steps != last_status_steps or k % 100 == 0 or stale != was_stale:
                     self.status(ns, "running")
-                    last_status_steps = self.state.steps
+                    last_status_steps, was_stale = self.state.steps, stale
                 try:
                     replies = self.link.exchange(ns, messages.sensor_messages(sensors, ns))
                 except PeerSilent as silence:

@@ -1,22 +1,38 @@
 """The leader node: answers the hand's odometry with the force of its impedance (2).
 
-Replies are stamped like the odometry they answer and are pure functions of it
-(``biped_lockstep.protocol.LEADER``): F_e = K_L (p_L - p_E) + N_L (dp_L - dp_E) on
-``/leader/wrench`` and the intended pose p_L(t_k) on ``/leader/intended_pose``, in odom.
+Replies are stamped like the odometry they answer (``biped_lockstep.protocol.LEADER``):
+F_e = K_L (p_L - p_E) + N_L (dp_L - dp_E) on ``/leader/wrench`` and the intended pose
+p_L(t_k) on ``/leader/intended_pose``, in odom. With ``source: path`` p_L follows the
+scripted path and speed profile, and each reply is a pure function of the odometry it
+answers; with ``source: cmd_vel`` p_L is steered live by ``geometry_msgs/Twist`` commands
+(``leader_node.core.commanded``), for a person at a keyboard or a joystick.
 """
 from __future__ import annotations
 
 import sys
 
 import numpy as np
+from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from biped_lockstep import messages, peer
 from biped_lockstep import topics as t
 from biped_lockstep.protocol import LEADER
+from leader_node.core.commanded import CommandedLeader, CommandLimits
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
 from leader_node.ranges import GAIN
+
+SOURCES = ("path", "cmd_vel")
+#: The commanded leader's limits as parameters: name -> (unit, meaning).
+LIMIT_PARAMETERS = {
+    "max_speed": ("m/s", "the fastest the leader walks (never backwards)"),
+    "max_turn_rate": ("rad/s", "the fastest it turns"),
+    "max_acceleration": ("m/s^2", "how fast its speed follows the commands"),
+    "max_angular_acceleration": ("rad/s^2", "how fast its turn rate follows them"),
+    "command_hold": ("s", "how long the last command lasts when the commands stop"),
+    "fallback_speed": ("m/s", "the speed it then ramps to, straight ahead (the gait's)"),
+}
 
 
 def _pairs(values, name: str) -> np.ndarray:
@@ -43,14 +59,55 @@ class LeaderNode(peer.ReplyingNode):
         speed = declare("speed_profile", [0.0, 0.577], ParameterDescriptor(
             description="speed along the path t0, v0, t1, v1, ... [s, m/s]",
             read_only=True)).value
-        self.leader = Leader(_pairs(waypoints, "waypoints"), _pairs(speed, "speed_profile"),
-                             LeaderImpedance(stiffness, damping))
+        source = declare("source", "path", ParameterDescriptor(
+            description="where p_L comes from: 'path' (waypoints and speed_profile) or "
+                        "'cmd_vel' (geometry_msgs/Twist on command_topic)",
+            read_only=True)).value
+        if source not in SOURCES:
+            raise ValueError(f"parameter source: expected one of {SOURCES}, got {source!r}")
+        impedance = LeaderImpedance(stiffness, damping)
+        if source == "path":
+            self.leader = Leader(_pairs(waypoints, "waypoints"),
+                                 _pairs(speed, "speed_profile"), impedance)
+            return
+        defaults = CommandLimits()
+        limits = {name: declare(name, getattr(defaults, name.replace("command_", "")),
+                                ParameterDescriptor(description=f"{meaning} [{unit}]",
+                                                    read_only=True)).value
+                  for name, (unit, meaning) in LIMIT_PARAMETERS.items()}
+        self.leader = CommandedLeader(CommandLimits(
+            **{name.replace("command_", ""): value for name, value in limits.items()}),
+            impedance)
+        topic = declare("command_topic", "/cmd_vel", ParameterDescriptor(
+            description="geometry_msgs/Twist commands: linear.x [m/s], angular.z [rad/s]",
+            read_only=True)).value
+        self.create_subscription(Twist, topic, self._on_command, 10)
+        self._time, self._stale = 0.0, None
+
+    def _on_command(self, message: Twist) -> None:
+        if not self.leader.command(self._time, message.linear.x, message.angular.z):
+            if self.leader.refused == 1:
+                self.get_logger().warning(
+                    f"refusing a command (linear.x {message.linear.x}, angular.z "
+                    f"{message.angular.z}): not finite or absurd; keeping the last good one")
+
+    def _report_staleness(self, t: float) -> None:
+        stale = self.leader.stale(t)
+        if stale != self._stale:
+            self._stale = stale
+            limits = self.leader.limits
+            self.get_logger().info(
+                f"leader input stale at t = {t:.2f} s: ramping to {limits.fallback_speed} m/s "
+                "straight ahead" if stale else f"leader input live at t = {t:.2f} s")
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
         if ns == t.PROBE_NS:      # the probe's pose too: the handshake covers both paths
             return {t.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
                     t.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
         _, hand, velocity = messages.hand_motion(inputs[t.HAND_ODOM])
+        if isinstance(self.leader, CommandedLeader):
+            self._time = ns * 1e-9
+            self._report_staleness(self._time)
         force, intended = self.compute(self.leader.respond, ns * 1e-9, hand, velocity)
         return {t.LEADER_WRENCH: messages.wrench_message(ns, force),
                 t.INTENDED_POSE: messages.pose_message(ns, intended.position,
