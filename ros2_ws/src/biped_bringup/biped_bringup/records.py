@@ -1,0 +1,244 @@
+"""Open a run's record through one checked reader, and recover a record cut short.
+
+``open_record`` reads the whole file once as a stream (the ``mcap`` package's
+``StreamReader``) and checks what the file claims about itself: the magic at both ends, the
+CRC of every chunk, of the data section and of the summary, that a summary is there. An
+intact record is then read through the summary's index; a damaged one is either refused
+(:class:`RecordError`, one line naming the file and what is wrong) or, where the chunks
+before the damage are intact, read up to the damage, with a one-line note saying so.
+``recover`` rewrites such a record as a finalized one (summary, index, CRCs,
+``metadata.yaml``), keeping the original next to it.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import struct
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
+from mcap.data_stream import ReadDataStream
+from mcap.stream_reader import (CRCValidationError, StreamReader, breakup_chunk,
+                                 get_chunk_data_stream)
+
+MAGIC = b"\x89MCAP0\r\n"
+CLOCK = "/clock"
+#: Suffix of the original file that ``recover`` keeps next to the rewritten one.
+KEPT_SUFFIX = ".before-recover"
+
+
+class RecordError(Exception):
+    """A record that cannot be read at all: the text is one line naming the file."""
+
+
+def bag_file(run) -> Path:
+    """The .mcap file of a run directory, its ``run/`` directory or the file itself."""
+    run = Path(run)
+    if run.is_file():
+        return run
+    for candidate in (run, run / "run"):
+        files = sorted(candidate.glob("*.mcap")) if candidate.is_dir() else []
+        if files:
+            return files[0]
+    if not run.exists():
+        raise RecordError(f"{run}: no such file or directory")
+    raise RecordError(f"{run}: no .mcap file (give a run directory or a .mcap file)")
+
+
+@dataclass
+class RecordFile:
+    """What the check found: ``problem`` is None for an intact record; otherwise the
+    chunks at ``chunk_offsets`` (those before the damage) are what can be read."""
+
+    path: Path
+    problem: str | None = None
+    #: Texts embedded by the recorder (name -> text): the scenario and the gait.
+    embedded: dict = field(default_factory=dict)
+    chunk_offsets: list = field(default_factory=list)
+    #: Messages outside any chunk (none in the plant's records, legal in MCAP).
+    loose_records: list = field(default_factory=list)
+    #: Log time [ns] of the last message in the readable part (None: no message).
+    end_ns: int | None = None
+
+    @property
+    def intact(self) -> bool:
+        return self.problem is None
+
+    def messages(self, topics=None, log_time_order: bool = True):
+        """(schema, channel, message) of the readable part, in log-time order (ties in
+        file order) or in file order; chunk CRCs are checked again as chunks are read."""
+        wanted = None if topics is None else set(topics)
+        if self.intact:
+            with open(self.path, "rb") as stream:
+                reader = make_reader(stream, validate_crcs=True)
+                yield from reader.iter_messages(
+                    topics=sorted(wanted) if wanted is not None else None,
+                    log_time_order=log_time_order)
+            return
+        schemas, channels, found = {}, {}, []
+        with open(self.path, "rb") as stream:
+            for offset in self.chunk_offsets:
+                stream.seek(offset + 1 + 8)
+                chunk = Chunk.read(ReadDataStream(stream))
+                for record in breakup_chunk(chunk, validate_crc=True):
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        channels[record.id] = record
+                    elif isinstance(record, Message):
+                        found.append(record)
+        for record in self.loose_records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            else:
+                found.append(record)
+        if log_time_order:
+            found.sort(key=lambda message: message.log_time)
+        for message in found:
+            channel = channels.get(message.channel_id)
+            if channel is not None and (wanted is None or channel.topic in wanted):
+                yield schemas.get(channel.schema_id), channel, message
+
+    def note(self) -> str:
+        """One line: what is wrong and what is read instead ('' for an intact record)."""
+        if self.intact:
+            return ""
+        until = (f", up to t = {self.end_ns * 1e-9:.3f} s" if self.end_ns is not None
+                 else "")
+        return (f"{self.path}: {self.problem}; reading what is intact: "
+                f"{len(self.chunk_offsets)} chunks{until}")
+
+
+def _embedded(metadata: dict) -> dict:
+    """The embedded texts (scenario, gait): the rosbag2 custom data of a finalized record,
+    else the metadata record the recorder writes first."""
+    from biped_lockstep.recorder import EMBEDDED_METADATA
+
+    info = metadata.get("rosbag2", {}).get("serialized_metadata")
+    if info:
+        custom = (yaml.safe_load(info) or {}).get("custom_data")
+        if custom:
+            return dict(custom)
+    return dict(metadata.get(EMBEDDED_METADATA, {}))
+
+
+def _check_summary_crc(stream, footer: Footer, footer_end: int) -> str | None:
+    if footer.summary_start == 0:
+        return "no summary (the record was not finalized)"
+    if footer.summary_crc == 0:
+        return None
+    # The CRC covers the summary section and the footer up to its own CRC field.
+    stream.seek(footer.summary_start)
+    covered = stream.read(footer_end - 4 - footer.summary_start)
+    stream.seek(footer_end)
+    if zlib.crc32(covered) != footer.summary_crc:
+        return "summary CRC mismatch (its index is damaged)"
+    return None
+
+
+def open_record(run, salvage: bool = True) -> RecordFile:
+    """Check a record and say how it can be read. RecordError (one line) for a missing,
+    empty, non-MCAP or unreadable file, and for a damaged one unless ``salvage``."""
+    path = bag_file(run)
+    size = path.stat().st_size
+    if size == 0:
+        raise RecordError(f"{path}: empty file (0 bytes), not an MCAP record")
+    record = RecordFile(path)
+    metadata, chunks, offset, problem = {}, 0, len(MAGIC), None
+    with open(path, "rb") as stream:
+        start = stream.read(len(MAGIC))
+        if start != MAGIC:
+            raise RecordError(f"{path}: not an MCAP file (it starts with {start[:8]!r}, "
+                              f"not the MCAP magic)")
+        stream.seek(0)
+        reader = StreamReader(stream, emit_chunks=True, validate_crcs=True,
+                              record_size_limit=size)
+        try:
+            for item in reader.records:
+                end = stream.tell()
+                if isinstance(item, Chunk):
+                    chunks += 1
+                    try:
+                        get_chunk_data_stream(item, validate_crc=True)
+                    except (McapError, ValueError) as err:   # CRC, compression
+                        problem = f"chunk {chunks} (byte {offset}) is damaged: {err}"
+                        break
+                    record.chunk_offsets.append(offset)
+                    record.end_ns = max(record.end_ns or 0, item.message_end_time)
+                elif isinstance(item, (Schema, Channel, Message)):
+                    record.loose_records.append(item)
+                    if isinstance(item, Message):
+                        record.end_ns = max(record.end_ns or 0, item.log_time)
+                elif isinstance(item, Metadata):
+                    metadata[item.name] = item.metadata
+                elif isinstance(item, Footer):
+                    problem = _check_summary_crc(stream, item, end)
+                offset = end
+        except (EndOfFile, RecordLengthLimitExceeded):
+            problem = (f"truncated after {chunks} chunks: the file ends inside the record "
+                       f"at byte {offset} (no summary: the record was not finalized)")
+        except CRCValidationError as err:
+            problem = f"data section CRC mismatch: a byte before {offset} is damaged ({err})"
+        except (McapError, ValueError, struct.error, UnicodeDecodeError, MemoryError) as err:
+            problem = f"unreadable record at byte {offset} ({type(err).__name__}: {err})"
+    record.problem = problem
+    try:
+        record.embedded = _embedded(metadata)
+    except yaml.YAMLError:
+        record.problem = problem or "its rosbag2 metadata record is unreadable"
+    if record.intact:
+        return record
+    if not salvage:
+        raise RecordError(f"{path}: {record.problem}")
+    if not record.chunk_offsets and not any(isinstance(r, Message)
+                                            for r in record.loose_records):
+        raise RecordError(f"{path}: {record.problem}; nothing before it can be read")
+    return record
+
+
+def recover(run) -> str:
+    """Rewrite a record that was not finalized (or is damaged) from what is intact, as a
+    finalized record with summary, index, CRCs and ``metadata.yaml``; the original is kept
+    as ``<file>.before-recover``. Returns one line saying what was done."""
+    from biped_lockstep.recorder import Recorder
+    from biped_lockstep.topics import TYPES
+
+    source = open_record(run)
+    bag = source.path.parent
+    if source.intact and (bag / "metadata.yaml").exists():
+        return f"{source.path}: intact and finalized; nothing to recover"
+    work = bag.parent / f".{bag.name}.recovering"
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir()
+    try:
+        # The recorder names its file after its directory: the original file's name.
+        recorder = Recorder(work / source.path.stem, texts=source.embedded)
+        written, ticks = 0, 0
+        for _, channel, message in source.messages(log_time_order=False):
+            if channel.topic not in TYPES:
+                raise RecordError(f"{source.path}: topic {channel.topic} is not one of a "
+                                  f"run's; not a record of the plant")
+            recorder.write_serialized(channel.topic, message.data, message.log_time)
+            written += 1
+            ticks += channel.topic == CLOCK
+        if not recorder.close():
+            raise RecordError(f"{source.path}: cannot write the recovered record: "
+                              f"{recorder.failure}")
+        kept = source.path.with_name(source.path.name + KEPT_SUFFIX)
+        kept.unlink(missing_ok=True)
+        os.link(source.path, kept)
+        os.replace(work / source.path.stem / source.path.name, source.path)
+        os.replace(work / source.path.stem / "metadata.yaml", bag / "metadata.yaml")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    until = f" up to t = {source.end_ns * 1e-9:.3f} s" if source.end_ns is not None else ""
+    why = source.problem or "metadata.yaml missing"
+    return (f"{source.path}: {why}; recovered {written} messages ({ticks} ticks{until}) "
+            f"into a finalized record, the original kept as {kept.name}")
