@@ -23,7 +23,7 @@ from biped_description.model import load_biped
 def run(args) -> int:
     from biped_bringup.runner import run_scenario
     from biped_bringup.scenario import load_scenario
-    from biped_bringup.summary import summarize
+    from biped_bringup.summary import summarize, summary_json
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
     # Ctrl-C or SIGTERM stops the nodes once and lets the plant finalize its recording.
@@ -46,14 +46,27 @@ def run(args) -> int:
           f"recording to {out / 'run'}", file=sys.stderr)
     result = run_scenario(scenario, out, duration=args.duration, progress=True,
                           realtime=args.realtime, compose=args.compose)
-    summary = summarize(result, scenario)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    from biped_bringup.plots import make_figures
-    figures = make_figures(result.bag, out)
-    print(f"biped run: figures {', '.join(f.name for f in figures)}", file=sys.stderr)
+    if result.recovered:
+        print(f"biped run: {result.recovered}", file=sys.stderr)
+    from biped_bringup.plots import make_figures, read_recording
+    from biped_bringup.records import RecordError
+    try:
+        summary = summarize(result, scenario)
+    except RecordError as err:
+        summary = unreadable_record_summary(result, scenario, err)
+    (out / "summary.json").write_text(summary_json(summary))
+    if summary["record"]["intact"] is None:
+        print(f"biped run: {summary['record']['problem']}; no figures", file=sys.stderr)
+    else:
+        recording = read_recording(result.bag)
+        if recording.note:
+            print(f"biped run: {recording.note}", file=sys.stderr)
+        figures = make_figures(result.bag, out, recording)
+        print(f"biped run: figures {', '.join(f.name for f in figures)}", file=sys.stderr)
+    rtf = summary["real_time_factor"]
     print(f"biped run: {summary['outcome']}; {summary['steps']} steps, "
           f"{summary['sim_time']:.2f} s sim in {summary['wall_time']:.1f} s wall "
-          f"(real-time factor {summary['real_time_factor']:.2f}); wrote {out}",
+          f"(real-time factor {rtf if rtf is None else format(rtf, '.2f')}); wrote {out}",
           file=sys.stderr)
     if summary["realtime"] is not None:
         late = summary["realtime"]
@@ -63,18 +76,43 @@ def run(args) -> int:
     return 0 if summary["completed"] else 1
 
 
-def plot(args) -> int:
-    from biped_bringup.plots import make_figures
+def unreadable_record_summary(result, scenario, error) -> dict:
+    """The summary of a run whose record cannot be read at all: what the exit codes say."""
+    from biped_bringup.summary import outcome
 
-    figures = make_figures(args.run, args.out)
+    return {"scenario": scenario.name, "outcome": outcome(result.plant_code),
+            "completed": False, "failure": {"state": "aborted", "reason": "record_unreadable",
+                                            "time": None, "message": str(error)},
+            "steps": 0, "sim_time": 0.0, "wall_time": result.wall_time,
+            "real_time_factor": None, "realtime": None, "domain_id": result.domain_id,
+            "exit_codes": result.codes,
+            "record": {"intact": None, "problem": str(error), "recovered": result.recovered}}
+
+
+def plot(args) -> int:
+    from biped_bringup.plots import make_figures, read_recording
+
+    recording = read_recording(args.run)
+    if recording.note:
+        print(f"biped plot: {recording.note}", file=sys.stderr)
+    figures = make_figures(args.run, args.out, recording)
     print(f"biped plot: wrote {', '.join(str(f) for f in figures)}", file=sys.stderr)
     return 0
 
 
+def recover_run(args) -> int:
+    from biped_bringup.records import recover
+
+    print(f"biped recover: {recover(args.run)}", file=sys.stderr)
+    return 0
+
+
 def play_run(args) -> int:
-    from biped_bringup.play import play
+    from biped_bringup.play import DELIVERY_TIMEOUT, play
+    from biped_bringup.records import open_record
     from biped_bringup.runner import DomainReservation, localhost_environment
 
+    record = open_record(args.run)   # refused here, before any node starts
     domain_id = args.domain_id
     if domain_id is None and os.environ.get("ROS_DOMAIN_ID", "").isdigit():
         domain_id = int(os.environ["ROS_DOMAIN_ID"])
@@ -85,12 +123,20 @@ def play_run(args) -> int:
     os.environ.update(localhost_environment(domain_id))
     print(f"biped play: on ROS_DOMAIN_ID={domain_id}, localhost only", file=sys.stderr)
     try:
-        count = play(args.run, rate=args.rate, topics=args.topics,
-                     wait_subscribers=args.wait_subscribers)
+        played = play(record, rate=args.rate, topics=args.topics,
+                      wait_subscribers=args.wait_subscribers)
     finally:
         if reservation is not None:
             reservation.release()
-    print(f"biped play: published {count} messages", file=sys.stderr)
+    if played.unconfirmed:
+        print(f"biped play: published {played.published} messages; the subscribers did not "
+              f"confirm delivery within {DELIVERY_TIMEOUT:.0f} s on "
+              + ", ".join(f"{topic} (up to {count} messages)"
+                          for topic, count in sorted(played.unconfirmed.items())),
+              file=sys.stderr)
+        return 1
+    print(f"biped play: published {played.published} messages, every one delivered to the "
+          f"subscribers that matched", file=sys.stderr)
     return 0
 
 
@@ -269,6 +315,12 @@ def build_parser() -> argparse.ArgumentParser:
                                   "one); discovery stays on localhost")
     play_parser.set_defaults(handler=play_run)
 
+    recover_parser = commands.add_parser(
+        "recover", help="rewrite a record the plant could not finalize (killed, disk full) "
+        "from what is intact, as a finalized one; the original is kept next to it")
+    recover_parser.add_argument("run", help="run directory or .mcap file")
+    recover_parser.set_defaults(handler=recover_run)
+
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
@@ -326,13 +378,14 @@ def positive(text: str) -> float:
 
 
 def main(argv=None) -> int:
+    from biped_bringup.records import RecordError
     from biped_controller.core.gait import GaitError
     from biped_description.params import ParameterError
 
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (GaitError, ParameterError, OSError, ValueError) as err:
+    except (GaitError, ParameterError, RecordError, OSError, ValueError) as err:
         print(f"biped {args.command}: {err}", file=sys.stderr)
         return 2
 

@@ -1,19 +1,24 @@
 """Replay a recorded run with its original timing, as ``ros2 bag play`` does.
 
 Messages are republished as recorded (serialized CDR, no re-encoding) on their topics with
-their recorded types, spaced by their log times divided by ``rate``.
+their recorded types, spaced by their log times divided by ``rate``; the replay ends once
+every matched subscriber has acknowledged every message, or says which topics it could not
+confirm.
 """
 from __future__ import annotations
 
 import importlib
 import sys
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
-from mcap.reader import make_reader
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from biped_bringup.records import RecordFile, open_record
+
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+#: How long the end of a replay waits for the subscribers' acknowledgements [s].
+DELIVERY_TIMEOUT = 30.0
 
 
 def message_class(type_name: str):
@@ -22,66 +27,70 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def bag_file(run: Path) -> Path:
-    run = Path(run)
-    if run.is_file():
-        return run
-    for candidate in (run, run / "run"):
-        files = sorted(candidate.glob("*.mcap")) if candidate.is_dir() else []
-        if files:
-            return files[0]
-    raise FileNotFoundError(f"{run}: no .mcap file (give a run directory or a .mcap file)")
+@dataclass
+class PlayResult:
+    """How many messages were published, and per topic how many the subscribers did not
+    confirm (topic -> count published, for the topics whose delivery was not confirmed)."""
+
+    published: int
+    unconfirmed: dict
+    note: str = ""
 
 
 def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
-         progress: bool = True) -> int:
-    """Publish every message of ``run`` (optionally only ``topics``); returns the count."""
+         progress: bool = True, delivery_timeout: float = DELIVERY_TIMEOUT) -> PlayResult:
+    """Publish every message of ``run`` (a path, or a record already opened with
+    ``open_record``; optionally only ``topics``), then wait until every matched subscriber
+    has acknowledged them all (reliable QoS), up to ``delivery_timeout`` [s]."""
     import rclpy
+    from rclpy.duration import Duration
 
     if not rate > 0:
         raise ValueError(f"rate must be positive, got {rate}")
-    path = bag_file(run)
+    record = run if isinstance(run, RecordFile) else open_record(run)
+    if record.note() and progress:
+        print(f"biped play: {record.note()}", file=sys.stderr)
+    types = record.topic_types()
+    wanted = set(types)
+    if topics:
+        missing = sorted(set(topics) - wanted)
+        if missing:
+            raise ValueError(f"{record.path}: no topic(s) {', '.join(missing)}")
+        wanted = set(topics)
     rclpy.init()
     node = rclpy.create_node("biped_play")
-    publishers = {}
-    count = 0
+    count, per_topic = 0, {topic: 0 for topic in wanted}
     try:
-        with open(path, "rb") as stream:
-            reader = make_reader(stream)
-            summary = reader.get_summary()
-            if summary is None:
-                raise ValueError(f"{path}: no summary; the recording was not finalized")
-            wanted = {c.topic for c in summary.channels.values()}
-            if topics:
-                missing = sorted(set(topics) - wanted)
-                if missing:
-                    raise ValueError(f"{path}: no topic(s) {', '.join(missing)}")
-                wanted = set(topics)
-            for channel in summary.channels.values():
-                if channel.topic in wanted:
-                    schema = summary.schemas[channel.schema_id]
-                    publishers[channel.topic] = node.create_publisher(
-                        message_class(schema.name), channel.topic, QOS)
-            deadline = time.monotonic() + wait_subscribers
-            while wait_subscribers and time.monotonic() < deadline and not all(
-                    p.get_subscription_count() > 0 for p in publishers.values()):
-                time.sleep(0.05)
-            start_wall, start_log = time.monotonic(), None
-            for _, channel, message in reader.iter_messages(topics=sorted(wanted),
-                                                            log_time_order=True):
-                if start_log is None:
-                    start_log = message.log_time
-                due = start_wall + (message.log_time - start_log) * 1e-9 / rate
-                delay = due - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-                publishers[channel.topic].publish(message.data)
-                count += 1
-                if progress and count % 5000 == 0:
-                    print(f"  played {count} messages, t = "
-                          f"{(message.log_time - start_log) * 1e-9:.2f} s", file=sys.stderr)
-        time.sleep(0.2)  # let reliable writers deliver the tail
+        publishers = {topic: node.create_publisher(message_class(types[topic]), topic, QOS)
+                      for topic in sorted(wanted)}
+        deadline = time.monotonic() + wait_subscribers
+        while wait_subscribers and time.monotonic() < deadline and not all(
+                p.get_subscription_count() > 0 for p in publishers.values()):
+            time.sleep(0.05)
+        start_wall, start_log = time.monotonic(), None
+        for _, channel, message in record.messages(topics=sorted(wanted)):
+            if start_log is None:
+                start_log = message.log_time
+            due = start_wall + (message.log_time - start_log) * 1e-9 / rate
+            delay = due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            publishers[channel.topic].publish(message.data)
+            count += 1
+            per_topic[channel.topic] += 1
+            if progress and count % 5000 == 0:
+                print(f"  played {count} messages, t = "
+                      f"{(message.log_time - start_log) * 1e-9:.2f} s", file=sys.stderr)
+        # Destroying a reliable writer drops what its readers have not acknowledged yet
+        # (at --rate 20 the last few percent): wait for the acknowledgements instead.
+        deadline = time.monotonic() + delivery_timeout
+        unconfirmed = {}
+        for topic, publisher in publishers.items():
+            left = max(deadline - time.monotonic(), 0.0)
+            if per_topic[topic] and not publisher.wait_for_all_acked(
+                    Duration(nanoseconds=int(left * 1e9))):
+                unconfirmed[topic] = per_topic[topic]
     finally:
         node.destroy_node()
         rclpy.shutdown()
-    return count
+    return PlayResult(count, unconfirmed, record.note())

@@ -21,9 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
-from mcap.reader import make_reader  # noqa: E402
 
-from biped_bringup.play import bag_file  # noqa: E402
+from biped_bringup.records import open_record  # noqa: E402
 from biped_controller.core.gait import gait_from_dict  # noqa: E402
 from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
 from biped_description.kinematics import theta, theta_rate  # noqa: E402
@@ -49,26 +48,23 @@ class Recording:
     footsteps: np.ndarray
     scenario: dict
     gait: dict
+    #: One line if the record was damaged and only its intact part was read, else ''.
+    note: str = ""
 
 
 def read_recording(run) -> Recording:
-    path = bag_file(run)
-    ticks, feet, embedded = {}, [], {}
-    with open(path, "rb") as stream:
-        reader = make_reader(stream)
-        for record in reader.iter_metadata():
-            if record.name == "rosbag2":
-                info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
-                embedded = info.get("custom_data") or {}
-        for _, channel, message in reader.iter_messages(topics=[
-                topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
-                topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
-                topics.FOOTSTEP]):
-            if channel.topic == topics.FOOTSTEP:
-                p = messages.read_pose(message.data)[1]
-                feet.append((message.log_time * 1e-9, p[0], p[1]))
-            else:
-                ticks.setdefault(message.log_time, {})[channel.topic] = message.data
+    record = open_record(run)
+    path, embedded = record.path, record.embedded
+    ticks, feet = {}, []
+    for _, channel, message in record.messages(topics=[
+            topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
+            topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
+            topics.FOOTSTEP]):
+        if channel.topic == topics.FOOTSTEP:
+            p = messages.read_pose(message.data)[1]
+            feet.append((message.log_time * 1e-9, p[0], p[1]))
+        else:
+            ticks.setdefault(message.log_time, {})[channel.topic] = message.data
     biped = load_biped()
     data = {side: biped[side].model.createData() for side in ("left", "right")}
     rows = []
@@ -88,7 +84,7 @@ def read_recording(run) -> Recording:
     return Recording(t, q, dq, stance, base, force, intended,
                      np.array(feet) if feet else np.zeros((0, 3)),
                      yaml.safe_load(embedded.get("scenario", "")) or {},
-                     yaml.safe_load(embedded.get("gait", "")) or {})
+                     yaml.safe_load(embedded.get("gait", "")) or {}, record.note())
 
 
 def _steps(recording: Recording) -> list:
@@ -117,9 +113,10 @@ def _phase_plot(ax, x, y, stance, **style):
     ax.plot(np.insert(x, jumps, np.nan), np.insert(y, jumps, np.nan), **style)
 
 
-def make_figures(run, out: Path | None = None) -> list:
-    """Write the five figures next to the recording (or into ``out``); return their paths."""
-    recording = read_recording(run)
+def make_figures(run, out: Path | None = None, recording: Recording | None = None) -> list:
+    """Write the five figures next to the recording (or into ``out``); return their paths.
+    ``recording``: already read from ``run``."""
+    recording = recording or read_recording(run)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -69,6 +69,41 @@ class RecordFile:
     def intact(self) -> bool:
         return self.problem is None
 
+    def topic_types(self) -> dict:
+        """topic -> ROS type name of every channel of the readable part."""
+        if self.intact:
+            with open(self.path, "rb") as stream:
+                summary = make_reader(stream).get_summary()
+            return {channel.topic: summary.schemas[channel.schema_id].name
+                    for channel in summary.channels.values()}
+        schemas, channels = self._definitions()
+        return {channel.topic: schemas[channel.schema_id].name
+                for channel in channels.values() if channel.schema_id in schemas}
+
+    def _definitions(self, found=None):
+        """(schemas, channels) by id, from the readable chunks (and their messages into
+        ``found``, a list, if given)."""
+        schemas, channels = {}, {}
+        with open(self.path, "rb") as stream:
+            for offset in self.chunk_offsets:
+                stream.seek(offset + 1 + 8)
+                chunk = Chunk.read(ReadDataStream(stream))
+                for record in breakup_chunk(chunk, validate_crc=True):
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        channels[record.id] = record
+                    elif found is not None and isinstance(record, Message):
+                        found.append(record)
+        for record in self.loose_records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif found is not None:
+                found.append(record)
+        return schemas, channels
+
     def messages(self, topics=None, log_time_order: bool = True):
         """(schema, channel, message) of the readable part, in log-time order (ties in
         file order) or in file order; chunk CRCs are checked again as chunks are read."""
@@ -80,25 +115,8 @@ class RecordFile:
                     topics=sorted(wanted) if wanted is not None else None,
                     log_time_order=log_time_order)
             return
-        schemas, channels, found = {}, {}, []
-        with open(self.path, "rb") as stream:
-            for offset in self.chunk_offsets:
-                stream.seek(offset + 1 + 8)
-                chunk = Chunk.read(ReadDataStream(stream))
-                for record in breakup_chunk(chunk, validate_crc=True):
-                    if isinstance(record, Schema):
-                        schemas[record.id] = record
-                    elif isinstance(record, Channel):
-                        channels[record.id] = record
-                    elif isinstance(record, Message):
-                        found.append(record)
-        for record in self.loose_records:
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-            else:
-                found.append(record)
+        found = []
+        schemas, channels = self._definitions(found)
         if log_time_order:
             found.sort(key=lambda message: message.log_time)
         for message in found:

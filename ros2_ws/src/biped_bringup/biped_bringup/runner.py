@@ -68,6 +68,8 @@ class RunResult:
     logs: Path
     domain_id: int
     wall_time: float
+    #: One line if the plant left its record unfinalized and the runner recovered it.
+    recovered: str | None = None
 
     @property
     def plant_code(self) -> int:
@@ -129,6 +131,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     """Start the three nodes, wait for the plant to end, stop the others.
 
     on_start(processes) is called once all three are started (tests use it to kill one);
+    a record the plant could not finalize (it was killed, its disk was full) is recovered
+    (``biped_bringup.records.recover``) and ``RunResult.recovered`` says so;
     realtime: the plant paces its ticks to the wall clock; compose: the three nodes run in
     one process (``biped_bringup.compose``), logging to ``biped_sim.log``.
     """
@@ -193,4 +197,17 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
             log.close()
         reservation.release()
     return RunResult({node: p.returncode for node, p in processes.items()}, bag, logs,
-                     domain_id, time.monotonic() - start)
+                     domain_id, time.monotonic() - start, recover_if_unfinalized(bag))
+
+
+def recover_if_unfinalized(bag: Path) -> str | None:
+    """Recover the record of a plant that died without finalizing it (killed, or its disk
+    full): one line saying what was done, or None if the record was finalized."""
+    from biped_bringup.records import RecordError, recover
+
+    if not bag.is_dir() or (bag / "metadata.yaml").exists() or not any(bag.glob("*.mcap")):
+        return None
+    try:
+        return recover(bag)
+    except (RecordError, OSError) as err:
+        return f"could not recover the record: {err}"

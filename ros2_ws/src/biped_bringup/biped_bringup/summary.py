@@ -1,15 +1,64 @@
-"""summary.json of a run, computed from its recording alone."""
+"""summary.json of a run, computed from its recording alone (and the plant's exit code
+where the record cannot say how the run ended: a killed plant, a record that could not be
+written)."""
 from __future__ import annotations
 
-import numpy as np
-from mcap_ros2.reader import read_ros2_messages
+import json
+import math
+import signal
 
-from biped_bringup.play import bag_file
+import numpy as np
+from mcap_ros2.decoder import DecoderFactory
+
+from biped_bringup.records import open_record
 from biped_bringup.workspace import clearance
 from biped_description.params import load_params
 
+#: The plant's exit code when its record could not be written (``biped_sim.node``).
+RECORD_WRITE_FAILED = 6
 EXIT_MEANING = {0: "completed", 2: "failed", 3: "aborted: a peer went silent",
-                4: "aborted: bad input from a peer", 130: "interrupted"}
+                4: "aborted: bad input from a peer", 5: "aborted: internal error in the plant",
+                RECORD_WRITE_FAILED: "aborted: the record could not be written",
+                130: "interrupted"}
+
+
+def outcome(code: int) -> str:
+    if code < 0:
+        return f"aborted: the plant was killed ({signal.Signals(-code).name})"
+    return EXIT_MEANING.get(code, f"exit code {code}")
+
+
+def _ended_unrecorded(code: int, sim_time: float) -> dict | None:
+    """The failure of a run whose end the record cannot hold (the plant was killed, or
+    its record could not be written), from the plant's exit code."""
+    if code < 0:
+        return {"state": "aborted", "reason": "killed", "time": sim_time,
+                "message": f"the plant was killed by {signal.Signals(-code).name} and did "
+                           f"not finalize its record; the last recorded tick is at "
+                           f"{sim_time:.3f} s"}
+    if code == RECORD_WRITE_FAILED:
+        return {"state": "aborted", "reason": "record_write_failed", "time": sim_time,
+                "message": "the plant could not write its record (disk full or file size "
+                           f"limit; its log says which); the record ends at {sim_time:.3f} s"}
+    return None
+
+
+def strict(value):
+    """``value`` with every NaN or infinity replaced by None (strict JSON has neither)."""
+    if isinstance(value, dict):
+        return {key: strict(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(item) for item in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def summary_json(summary: dict) -> str:
+    """The text of summary.json: strict JSON (no NaN, no Infinity)."""
+    return json.dumps(strict(summary), indent=2, allow_nan=False) + "\n"
 
 
 TOPICS = ("/leader/wrench", "/footstep", "/odom", "/hand/odom", "/leader/intended_pose",
@@ -55,11 +104,13 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     """
     if body_radius is None:
         body_radius = load_params().body_radius
-    path = bag_file(result.bag)
+    record = open_record(result.bag)
+    decoders = DecoderFactory()
     series = {topic: [] for topic in TOPICS}
     status = None
-    for message in read_ros2_messages(str(path), topics=list(TOPICS)):
-        topic, msg, t = message.channel.topic, message.ros_msg, message.log_time_ns * 1e-9
+    for schema, channel, message in record.messages(topics=TOPICS):
+        topic, t = channel.topic, message.log_time * 1e-9
+        msg = decoders.decoder_for(channel.message_encoding, schema)(message.data)
         if topic == "/biped/status":
             status = {kv.key: kv.value for kv in msg.status[0].values}
             status["message"] = msg.status[0].message
@@ -77,6 +128,10 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     hands, intended = array("/hand/odom"), array("/leader/intended_pose")
     sim_time = float((status or {}).get("sim_time", hips[-1, 0] if len(hips) else 0.0))
     state = (status or {}).get("state", "unknown")
+    unrecorded_end = _ended_unrecorded(result.plant_code, max(
+        sim_time, float(hips[-1, 0]) if len(hips) else 0.0))
+    if unrecorded_end is not None:
+        state, sim_time = unrecorded_end["state"], unrecorded_end["time"]
     step_speeds = _per_step_speeds(feet, hips) if len(feet) >= 2 else []
     leader_speeds = _per_step_speeds(feet, intended) if len(feet) >= 2 else []
     _, at_hand, at_leader = np.intersect1d(hands[:, 0], intended[:, 0], return_indices=True)
@@ -84,9 +139,9 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     base_clearance = clearance(hips[:, 1:3], scenario.obstacles) if len(hips) else None
     return {
         "scenario": scenario.name,
-        "outcome": EXIT_MEANING.get(result.plant_code, f"exit code {result.plant_code}"),
+        "outcome": outcome(result.plant_code),
         "completed": result.plant_code == 0 and state == "finished",
-        "failure": None if state == "finished" else {
+        "failure": None if state == "finished" else unrecorded_end or {
             "state": state, "reason": (status or {}).get("failure"),
             "time": float((status or {}).get("sim_time", "nan")),
             "message": (status or {}).get("message")},
@@ -106,4 +161,6 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         "realtime": _pacing(status, sim_time, scenario),
         "domain_id": result.domain_id,
         "exit_codes": result.codes,
+        "record": {"intact": record.intact, "problem": record.problem,
+                   "recovered": result.recovered},
     }

@@ -27,7 +27,7 @@ from biped_lockstep import messages
 from biped_lockstep import topics as t
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
-from biped_lockstep.recorder import Recorder
+from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 
@@ -35,6 +35,8 @@ from biped_sim.core.sensors import measure
 ABSURD_TORQUE = 1e4
 #: How long the end of a run waits for the last intended poses [s].
 DRAIN_TIMEOUT = 2.0
+#: Exit code of a run aborted because its record could not be written (disk full).
+RECORD_WRITE_FAILED = 6
 
 
 def load_start(path: str) -> PlantState:
@@ -267,6 +269,8 @@ def main(args=None, peers=()) -> int:
     stop = StopRequest()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+    # Past the file size limit, a write fails (the record says so) instead of killing us.
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     node = None
     code = 1
     composed = []
@@ -276,6 +280,14 @@ def main(args=None, peers=()) -> int:
             composed.append(peer())
             node.events.add_node(composed[-1])
         code = node.run()
+    except RecordWriteError as err:
+        # The recorder drops every message from now on: the final status still reaches
+        # the peers, so that they exit; what was flushed before stays recoverable.
+        code = RECORD_WRITE_FAILED
+        if node is None:
+            raise
+        node.get_logger().error(f"aborted: {err}")
+        node.final_status("aborted", "record_write_failed", str(err))
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130
         if node is not None:
@@ -292,8 +304,10 @@ def main(args=None, peers=()) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
-            if node.recorder is not None:
-                node.recorder.close()
+            if node.recorder is not None and not node.recorder.close() and code == 0:
+                node.get_logger().error(f"the record was not finalized: "
+                                        f"{node.recorder.failure}")
+                code = RECORD_WRITE_FAILED
             for peer in composed:
                 if peer.ticks:
                     peer.get_logger().info(peer.timing())

@@ -1,0 +1,339 @@
+"""The record as a file: CRCs, one checked reader with one-line refusals, recovery after a
+killed plant or a full disk, strict JSON, and a replay that delivers everything.
+
+Every process that starts ROS nodes runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
+domain id of its test's own.
+"""
+import json
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+
+from biped_bringup import cli, runner
+from biped_bringup.records import KEPT_SUFFIX, open_record
+from biped_bringup.runner import DomainReservation, RunResult, run_scenario
+from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize, summary_json
+from biped_lockstep import messages as codec
+from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder, RecordWriteError
+
+#: Ticks a SIGKILL may lose: those of the flush interval in progress (1 kHz).
+LOSS_BOUND_TICKS = FLUSH_INTERVAL_NS // 1_000_000
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario()
+
+
+@pytest.fixture(scope="module")
+def small_run(scenario, tmp_path_factory):
+    """A real record of 0.3 s (the three nodes in one process)."""
+    out = tmp_path_factory.mktemp("small")
+    result = run_scenario(scenario, out, duration=0.3, compose=True)
+    assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
+    return result
+
+
+def clock_ticks(path) -> list:
+    """The ticks [ms] of the /clock messages of an intact record, read with CRC checks."""
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True)
+        return [message.log_time // 1_000_000 for _, _, message
+                in reader.iter_messages(topics=["/clock"])]
+
+
+def test_every_crc_is_written_and_checks_out(small_run):
+    path = next(small_run.bag.glob("*.mcap"))
+    records = list(StreamReader(open(path, "rb"), validate_crcs=True, emit_chunks=True)
+                   .records)
+    chunks = [r for r in records if type(r).__name__ == "Chunk"]
+    data_end = next(r for r in records if type(r).__name__ == "DataEnd")
+    footer = next(r for r in records if type(r).__name__ == "Footer")
+    assert chunks and all(chunk.uncompressed_crc != 0 for chunk in chunks)
+    assert data_end.data_section_crc != 0 and footer.summary_crc != 0
+    assert len(chunks) >= 300 // LOSS_BOUND_TICKS   # one chunk per flush interval
+    assert clock_ticks(path) == list(range(300))
+    record = open_record(small_run.bag)
+    assert record.intact and set(record.embedded) == {"gait", "scenario"}
+
+
+def damaged_copies(source: Path, where: Path) -> dict:
+    """name -> path of a damaged copy of ``source`` (or of a file that is no record)."""
+    data = source.read_bytes()
+    middle = len(data) // 2
+
+    def write(name, content):
+        path = where / name / "run"
+        path.mkdir(parents=True)
+        (path / "run.mcap").write_bytes(content)
+        return path.parent
+
+    def flipped(at):
+        return data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1:]
+    return {"truncated": write("truncated", data[:middle]),
+            "flipped": write("flipped", flipped(middle)),
+            "flipped_summary": write("flipped_summary", flipped(len(data) - 200)),
+            "not_mcap": write("not_mcap", b"name,value\n" * 100),
+            "empty": write("empty", b""),
+            "missing": where / "missing"}
+
+
+#: name -> (exit code of `biped plot`, what its one line about the record says)
+DAMAGE = {
+    "truncated": (0, "truncated after"),
+    "flipped": (0, "is damaged: crc validation failed"),
+    "flipped_summary": (0, "summary CRC mismatch"),
+    "not_mcap": (2, "not an MCAP file"),
+    "empty": (2, "empty file (0 bytes)"),
+    "missing": (2, "no such file or directory"),
+}
+
+
+@pytest.fixture(scope="module")
+def damaged(small_run, tmp_path_factory):
+    return damaged_copies(next(small_run.bag.glob("*.mcap")),
+                          tmp_path_factory.mktemp("damaged"))
+
+
+@pytest.mark.parametrize("name", DAMAGE)
+def test_a_damaged_record_is_refused_or_salvaged_in_one_line(name, damaged, tmp_path, capsys):
+    code, text = DAMAGE[name]
+    assert cli.main(["plot", str(damaged[name]), "--out", str(tmp_path)]) == code
+    lines = capsys.readouterr().err.splitlines()
+    about = [line for line in lines if text in line]
+    assert len(about) == 1, lines
+    assert about[0].startswith("biped plot: ") and str(damaged[name]) in about[0]
+    assert not any("Traceback" in line for line in lines)
+    if code == 0:    # salvaged: the figures of what is intact
+        assert "reading what is intact" in about[0]
+        assert (tmp_path / "theta.png").exists()
+
+
+@pytest.mark.parametrize("name", [n for n, (code, _) in DAMAGE.items() if code])
+def test_play_and_recover_refuse_a_file_that_is_no_record_in_one_line(name, damaged,
+                                                                      capsys, monkeypatch):
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                "RMW_FASTRTPS_PUBLICATION_MODE"):
+        monkeypatch.delenv(key, raising=False)    # `biped play` sets them for its node
+    for command in ("play", "recover"):
+        assert cli.main([command, str(damaged[name])]) == 2
+        err = capsys.readouterr().err
+        assert len(err.splitlines()) == 1 and DAMAGE[name][1] in err, err
+
+
+def test_recover_rewrites_a_truncated_record_readable_by_an_independent_reader(
+        damaged, small_run, tmp_path, capsys):
+    run = tmp_path / "truncated"
+    shutil.copytree(damaged["truncated"], run)
+    assert cli.main(["recover", str(run)]) == 0
+    assert "recovered" in capsys.readouterr().err
+    path = run / "run" / "run.mcap"
+    ticks = clock_ticks(path)
+    assert ticks == list(range(len(ticks))) and len(ticks) >= 100
+    assert (run / "run" / f"run.mcap{KEPT_SUFFIX}").exists()
+    assert (run / "run" / "metadata.yaml").exists()
+    from rosbags.rosbag2 import Reader
+    with Reader(run / "run") as bag:
+        assert bag.message_count == sum(1 for _ in bag.messages())
+    record = open_record(run)
+    assert record.intact and set(record.embedded) == {"gait", "scenario"}
+    # The payloads are the original bytes.
+    with open(next(small_run.bag.glob("*.mcap")), "rb") as original:
+        first = {(c.topic, m.log_time): m.data
+                 for _, c, m in make_reader(original).iter_messages()}
+    for _, channel, message in record.messages():
+        assert first[(channel.topic, message.log_time)] == message.data
+
+
+def test_the_summary_is_strict_json_where_values_would_be_nan(tmp_path, scenario):
+    bag = tmp_path / "run"
+    recorder = Recorder(bag)
+    # A wrench with NaN, no status: the failure time and the forces would be NaN.
+    for k in range(3):
+        recorder.write_serialized("/leader/wrench", codec.wrench_message(
+            k * 1_000_000, np.array([np.nan, 0.0, 0.0])), k * 1_000_000)
+    assert recorder.close()
+    result = RunResult({"biped_sim": 2}, bag, tmp_path, 0, 0.0)
+    text = summary_json(summarize(result, scenario))
+
+    def refuse(constant):
+        raise ValueError(f"not strict JSON: {constant}")
+    summary = json.loads(text, parse_constant=refuse)
+    assert summary["max_hand_force"] is None and summary["real_time_factor"] is None
+
+
+def test_a_write_error_is_raised_once_and_what_was_flushed_stays_recoverable(tmp_path):
+    limit = 200_000
+    script = f"""
+import resource, signal, sys
+import numpy as np
+from biped_lockstep import messages as codec
+from biped_lockstep.recorder import Recorder, RecordWriteError
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))
+recorder = Recorder(sys.argv[1])
+try:
+    for k in range(100000):
+        recorder.write_serialized("/leader/wrench", codec.wrench_message(
+            k * 1_000_000, np.zeros(3)), k * 1_000_000)
+except RecordWriteError as err:
+    print(type(err).__name__, err)
+recorder.write_serialized("/leader/wrench", b"", 0)   # dropped, not raised again
+print("finalized" if recorder.close() else "not finalized")
+"""
+    done = subprocess.run([sys.executable, "-c", script, str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("RecordWriteError ") and "cannot write the record" in \
+        done.stdout and "not finalized" in done.stdout, done.stdout
+    assert not open_record(tmp_path).intact
+    assert "recovered" in runner.recover_if_unfinalized(tmp_path / "run")
+    assert open_record(tmp_path).intact
+
+
+@pytest.mark.slow
+def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_path,
+                                                                monkeypatch):
+    """The controller is stopped first, so the plant waits at a known tick (its last
+    /clock, seen by a listener here) when it is killed."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    reservation = DomainReservation()
+    domain = reservation.domain_id
+    reservation.release()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("clock_listener", context=context)
+    seen = []
+    node.create_subscription(Clock, "/clock", lambda m: seen.append(
+        m.clock.sec * 1000 + m.clock.nanosec // 1_000_000),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    reached = []
+
+    def kill(processes):
+        def act():
+            log = tmp_path / "logs" / "biped_sim.log"
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+                time.sleep(0.05)
+            processes["biped_controller"].send_signal(signal.SIGSTOP)
+            time.sleep(1.0)    # below the 2 s after which the plant gives up on it
+            reached.append(max(seen))
+            processes["biped_sim"].send_signal(signal.SIGKILL)
+            time.sleep(0.2)
+            processes["biped_controller"].send_signal(signal.SIGCONT)
+        threading.Thread(target=act, daemon=True).start()
+    try:
+        result = run_scenario(scenario, tmp_path, duration=30.0, domain_id=domain,
+                              on_start=kill)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert result.plant_code == -signal.SIGKILL
+    assert result.recovered and "recovered" in result.recovered, result.recovered
+    ticks = clock_ticks(next(result.bag.glob("*.mcap")))
+    assert ticks == list(range(len(ticks)))
+    lost = reached[0] - ticks[-1]
+    assert 0 <= lost <= LOSS_BOUND_TICKS, (reached, ticks[-1])
+    summary = summarize(result, scenario)
+    assert summary["failure"]["state"] == "aborted"
+    assert summary["failure"]["reason"] == "killed"
+    assert "killed" in summary["outcome"] and not summary["completed"]
+
+
+@pytest.mark.slow
+def test_a_full_disk_aborts_the_run_as_record_write_failed(tmp_path, monkeypatch, capsys):
+    """`biped run` with the plant under a 1 MB file size limit (RLIMIT_FSIZE)."""
+    limit = 1_000_000
+
+    def limited(*args, **kwargs):
+        def on_start(processes):
+            plant = processes["biped_sim"].pid
+            resource.prlimit(plant, resource.RLIMIT_FSIZE, (limit, limit))
+        return run_scenario(*args, **kwargs, on_start=on_start)
+    monkeypatch.setattr(runner, "run_scenario", limited)
+    saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    try:
+        code = cli.main(["run", "--out", str(tmp_path), "--duration", "5"])
+    finally:
+        signal.signal(signal.SIGINT, saved[0])
+        signal.signal(signal.SIGTERM, saved[1])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert sum("aborted: the record could not be written" in line
+               for line in err.splitlines()) == 1, err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["failure"]["reason"] == "record_write_failed"
+    assert summary["exit_codes"]["biped_sim"] == 6
+    assert all(summary["exit_codes"][peer] == 0 for peer in ("leader", "biped_controller"))
+    assert summary["record"]["recovered"]
+    ticks = clock_ticks(next((tmp_path / "run").glob("*.mcap")))
+    assert ticks == list(range(len(ticks))) and len(ticks) > 100
+    log = (tmp_path / "logs" / "biped_sim.log").read_text()
+    assert "cannot write the record" in log
+
+
+@pytest.mark.slow
+def test_play_at_rate_20_delivers_every_message(small_run, tmp_path):
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    reservation = DomainReservation()
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(reservation.domain_id))
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=reservation.domain_id)
+    node = rclpy.create_node("play_listener", context=context)
+    received = {"/joint_states": 0, "/odom": 0, "/clock": 0}
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    for topic, kind in (("/joint_states", JointState), ("/odom", Odometry),
+                        ("/clock", Clock)):
+        node.create_subscription(kind, topic, lambda _m, topic=topic: received.__setitem__(
+            topic, received[topic] + 1), qos)
+    player = subprocess.Popen(
+        [sys.executable, "-m", "biped_bringup.cli", "play", str(small_run.bag), "--rate", "20",
+         "--topics", *received, "--wait-subscribers", "20"], env=env,
+        stderr=subprocess.PIPE, text=True)
+    try:
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and player.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.05)
+        player.wait(timeout=30)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        reservation.release()
+    stderr = player.stderr.read()
+    assert player.returncode == 0, stderr
+    assert received == {topic: 300 for topic in received}, (received, stderr)
+    assert "every one delivered" in stderr
