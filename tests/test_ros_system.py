@@ -234,6 +234,46 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
     np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
 
 
+def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
+    """Replayed 20 times faster than recorded, the last messages used to be dropped when the
+    player's writers were destroyed before the subscriber had them all."""
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from biped_lockstep.topics import message_class
+    recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()}
+    received = {topic: 0 for topic in recorded}
+
+    def count(topic, _message):
+        received[topic] += 1
+    with local_ros_domain() as env:
+        rclpy.init()
+        node = rclpy.create_node("play_listener")
+        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        for topic in recorded:
+            node.create_subscription(message_class(topic), topic,
+                                     lambda message, topic=topic: count(topic, message), qos,
+                                     raw=True)
+        player = subprocess.Popen(
+            [sys.executable, "-m", "biped_bringup.cli", "play", str(dds_run.bag), "--rate",
+             "20", "--wait-subscribers", "20"], env=env, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and player.poll() is None:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            settled = time.monotonic() + 10    # what was delivered but not yet taken
+            while time.monotonic() < settled and received != recorded:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            player.wait(timeout=30)
+        finally:
+            node.destroy_node()
+            rclpy.shutdown()
+    stderr = player.stderr.read()
+    assert player.returncode == 0, stderr
+    assert received == recorded, stderr
+    assert "every one delivered" in stderr
+
+
 def test_sigterm_to_the_plant_finalizes_the_record(scenario, tmp_path):
     result = run_scenario(scenario, tmp_path, duration=30.0, on_start=once_running(
         tmp_path, lambda processes: processes["biped_sim"].send_signal(signal.SIGTERM)))
