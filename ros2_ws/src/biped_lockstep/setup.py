@@ -15,6 +15,7 @@ setup(
         "setuptools",
         "numpy",
         "rosbags",
+        "mcap",
         "biped_description",
     ],
     zip_safe=True,
