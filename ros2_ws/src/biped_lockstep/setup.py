@@ -16,6 +16,7 @@ setup(
         "setuptools",
         "numpy",
         "rosbags",
+        "mcap",
         "biped_description",
     ],
     zip_safe=True,
