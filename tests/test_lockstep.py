@@ -44,7 +44,10 @@ def test_the_protocol_covers_every_reply_topic_once():
         # Every input is the plant's sensors or an earlier peer's output.
         earlier = {x for p in protocol.PEERS[:protocol.PEERS.index(peer)] for x in p.outputs}
         assert set(peer.inputs) <= set(t.SENSOR_TOPICS) | earlier
-    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs) | {t.FOOTSTEP, t.STATUS})
+    # Besides the protocol's topics the plant publishes footsteps and its status, and
+    # records a live leader's commands.
+    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs)
+                            | {t.FOOTSTEP, t.STATUS, t.CMD_VEL})
 
 
 def test_the_first_silent_peer_in_the_flow_is_named():
