@@ -30,6 +30,10 @@ def run(args) -> int:
     from biped_bringup.summary import summarize, summary_json
 
     scenario = load_scenario(args.scenario)   # refused here, before any node starts
+    if scenario.leader_source == "cmd_vel" and not args.realtime:
+        print(f"biped run: scenario {scenario.name!r} has a live leader (leader.source: "
+              "cmd_vel), steered as time goes by: run it with --realtime", file=sys.stderr)
+        return 2
     if args.duration is not None:
         from biped_bringup.scenario import DURATION_RANGE
         shortest, longest = max(DURATION_RANGE[0], 1.0 / scenario.control_rate), \
@@ -58,6 +62,9 @@ def run(args) -> int:
           f"{'nodes of one process' if args.compose else 'processes'} (localhost only)"
           f"{', paced to the wall clock' if args.realtime else ''}, "
           f"recording to {out / 'run'}", file=sys.stderr)
+    if scenario.leader_source == "cmd_vel":
+        print(f"biped run: steer it from another terminal: biped teleop {out}",
+              file=sys.stderr)
     result = run_scenario(scenario, out, duration=args.duration, progress=True,
                           realtime=args.realtime, compose=args.compose)
     if result.recovered:
@@ -151,6 +158,24 @@ def play_run(args) -> int:
         return 1
     print(f"biped play: published {played.published} messages, every one delivered to the "
           f"subscribers that matched", file=sys.stderr)
+    return 0
+
+
+def teleop_run(args) -> int:
+    from biped_bringup.teleop import run_settings, teleop
+    from biped_lockstep.network import localhost_environment
+
+    settings = {"topic": "/cmd_vel", "speed": 0.577, "max_speed": 1.0, "max_turn_rate": 0.6}
+    if args.domain_id is not None:
+        settings["domain_id"] = args.domain_id
+    else:
+        settings.update(run_settings(Path(args.run)))
+    for name in ("topic", "speed", "max_speed", "max_turn_rate"):
+        if getattr(args, name) is not None:
+            settings[name] = getattr(args, name)
+    os.environ.update(localhost_environment(settings.pop("domain_id")))
+    sent = teleop(rate=args.rate, **settings)
+    print(f"biped teleop: sent {sent} commands on {settings['topic']}", file=sys.stderr)
     return 0
 
 
@@ -334,6 +359,24 @@ def build_parser() -> argparse.ArgumentParser:
         "from what is intact, as a finalized one; the original is kept next to it")
     recover_parser.add_argument("run", help="run directory or .mcap file")
     recover_parser.set_defaults(handler=recover_run)
+
+    teleop_parser = commands.add_parser(
+        "teleop", help="steer a run's live leader from the keyboard (Twist on /cmd_vel)")
+    teleop_parser.add_argument("run", nargs="?", default="runs/latest",
+                               help="the run's directory (its --out; default runs/latest): "
+                                    "its domain id and the leader's limits")
+    teleop_parser.add_argument("--domain-id", type=int,
+                               help="ROS_DOMAIN_ID instead of a run's (discovery stays on "
+                                    "localhost)")
+    teleop_parser.add_argument("--topic", help="Twist topic (default: the run's, /cmd_vel)")
+    teleop_parser.add_argument("--rate", type=positive, default=20.0,
+                               help="commands per second [Hz] (default 20)")
+    teleop_parser.add_argument("--speed", type=float, help="starting speed [m/s] (default: "
+                               "the run's fallback speed, the gait's)")
+    teleop_parser.add_argument("--max-speed", type=positive, help="[m/s] (default: the run's)")
+    teleop_parser.add_argument("--max-turn-rate", type=positive,
+                               help="[rad/s] (default: the run's)")
+    teleop_parser.set_defaults(handler=teleop_run)
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")

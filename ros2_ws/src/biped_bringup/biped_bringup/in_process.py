@@ -12,6 +12,9 @@ from leader_node.core.leader import Leader
 
 
 def scenario_leader(scenario: Scenario) -> Leader:
+    if scenario.leader_source != "path":
+        raise ValueError(f"scenario {scenario.name!r}: its leader is steered live "
+                         f"({scenario.leader_source}); run it with biped run --realtime")
     return Leader(scenario.waypoints, scenario.speed,
                   LeaderImpedance(scenario.stiffness, scenario.damping))
 

@@ -106,14 +106,28 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
     starts from its gait's fixed point)."""
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
-    return {
+    parameters = {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
                       "start_state": scenario.gait, "output": str(bag),
                       "scenario_file": scenario.source, "realtime": realtime},
         "biped_controller": {"gait": scenario.gait},
-        "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping,
-                   "waypoints": flat(scenario.waypoints), "speed_profile": flat(scenario.speed)},
+        "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping},
     }
+    if scenario.leader_source == "cmd_vel":
+        commands = scenario.commands
+        parameters["biped_sim"].update(command_topic=commands["topic"],
+                                       command_hold=commands["hold"])
+        parameters["leader"].update(
+            source="cmd_vel", command_topic=commands["topic"],
+            command_hold=commands["hold"],
+            **{name: commands[name] for name in ("max_speed", "max_turn_rate",
+                                                 "max_acceleration",
+                                                 "max_angular_acceleration",
+                                                 "fallback_speed")})
+    else:
+        parameters["leader"].update(waypoints=flat(scenario.waypoints),
+                                    speed_profile=flat(scenario.speed))
+    return parameters
 
 
 def _wait(process, timeout: float) -> None:
@@ -195,6 +209,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     params_dir.mkdir(exist_ok=True)
     reservation = DomainReservation(domain_id)
     domain_id = reservation.domain_id
+    (out / "domain_id").write_text(f"{domain_id}\n")     # for biped teleop
     env = localhost_environment(domain_id)
     env[KEY_VARIABLE] = new_key()
     parameters = node_parameters(scenario, bag, duration, realtime)

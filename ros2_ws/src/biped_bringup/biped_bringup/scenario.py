@@ -79,6 +79,11 @@ class Scenario:
     speed: list
     obstacles: list
     source: str = ""
+    #: Where the leader's intended motion comes from: "path" (waypoints and speed) or
+    #: "cmd_vel" (a person, through geometry_msgs/Twist; see ``commands``).
+    leader_source: str = "path"
+    #: For "cmd_vel": topic, and the limits of ``leader_node.core.commanded.CommandLimits``.
+    commands: dict | None = None
 
 
 # -- reading ---------------------------------------------------------------------------------
@@ -445,20 +450,64 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
     leader = data.get("leader")
     if not isinstance(leader, dict):
         raise ScenarioError("leader: missing or not a mapping")
-    _unknown(leader, {"stiffness", "damping", "path", "speed"}, "leader")
+    leader_source = leader.get("source", "path")
+    if leader_source not in LEADER_SOURCES:
+        raise ScenarioError(f"leader.source: expected one of {', '.join(LEADER_SOURCES)}, "
+                            f"got {_shown(leader_source)}")
+    live = leader_source == "cmd_vel"
+    _unknown(leader, {"source", "stiffness", "damping"}
+             | ({"commands"} if live else {"path", "speed"}), "leader")
     stiffness = _field(leader, "stiffness", "leader.", *GAIN_RANGE, "N/m")
     damping = _field(leader, "damping", "leader.", *GAIN_RANGE, "N s/m")
-    waypoints = _waypoints(leader.get("path"))
-    if "speed" not in leader:
-        raise ScenarioError("leader.speed: missing")
-    speed = _speed_profile(leader["speed"], 1.0 / rate)
-    obstacles = _obstacles(data)
     start_gait = _start_gait(gait)
+    commands = None
+    if live:
+        commands = _commands(leader.get("commands", {}), start_gait)
+        waypoints, speed = [], [[0.0, commands["fallback_speed"]]]
+    else:
+        waypoints = _waypoints(leader.get("path"))
+        if "speed" not in leader:
+            raise ScenarioError("leader.speed: missing")
+        speed = _speed_profile(leader["speed"], 1.0 / rate)
+    obstacles = _obstacles(data)
     if obstacles:
         _check_start_is_clear(obstacles, start_gait)
     return Scenario(name=name, gait=gait, duration=duration, control_rate=rate,
                     stiffness=stiffness, damping=damping, waypoints=waypoints, speed=speed,
-                    obstacles=obstacles)
+                    obstacles=obstacles, leader_source=leader_source, commands=commands)
+
+
+LEADER_SOURCES = ("path", "cmd_vel")
+#: A live leader's fields: name -> (low, high, unit); the defaults are CommandLimits'.
+COMMAND_FIELDS = {"max_speed": (0.0, SPEED_LIMIT, "m/s"),
+                  "max_turn_rate": (0.0, 10.0, "rad/s"),
+                  "max_acceleration": (1e-3, 100.0, "m/s^2"),
+                  "max_angular_acceleration": (1e-3, 100.0, "rad/s^2"),
+                  "hold": (1e-3, 3600.0, "s"),
+                  "fallback_speed": (0.0, SPEED_LIMIT, "m/s")}
+
+
+def _commands(section, gait) -> dict:
+    """A live leader's topic and limits; the fallback speed defaults to the gait's."""
+    from leader_node.core.commanded import CommandLimits
+    if not isinstance(section, dict):
+        raise ScenarioError(f"leader.commands: expected a mapping, got {_shown(section)}")
+    _unknown(section, {"topic", *COMMAND_FIELDS}, "leader.commands")
+    topic = section.get("topic", "/cmd_vel")
+    if not isinstance(topic, str) or not re.fullmatch(r"(/[A-Za-z][A-Za-z0-9_]*)+", topic):
+        raise ScenarioError(f"leader.commands.topic: expected a ROS topic name such as "
+                            f"/cmd_vel, got {_shown(topic)}")
+    defaults = CommandLimits().__dict__
+    measured = (gait.measured or {}).get("speed")
+    if measured is not None:
+        defaults["fallback_speed"] = round(float(measured), 3)
+    values = {name: (_field(section, name, "leader.commands.", *limits) if name in section
+                     else defaults[name]) for name, limits in COMMAND_FIELDS.items()}
+    try:
+        CommandLimits(**values)
+    except ValueError as err:
+        raise ScenarioError(f"leader.commands: {err}") from None
+    return {"topic": topic, **values}
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:

@@ -1,0 +1,168 @@
+"""``biped teleop``: lead the biped from the keyboard.
+
+Publishes ``geometry_msgs/Twist`` on ``/cmd_vel`` at a steady rate (the convention of
+teleop_twist_keyboard and joystick teleop nodes: ``linear.x`` [m/s], ``angular.z`` [rad/s])
+and shows, live, the commanded speed and turn rate beside the biped's last step speed
+(from ``/footstep``) and the hand force (``/leader/wrench``). Keys: up/w and down/s change
+the speed, left/a and right/d the turn rate, space stops turning, q (or Ctrl-C) quits.
+"""
+from __future__ import annotations
+
+import curses
+import math
+import time
+from pathlib import Path
+
+SPEED_STEP = 0.05        # m/s per key press
+TURN_STEP = 0.05         # rad/s per key press
+KEYS = {
+    curses.KEY_UP: (SPEED_STEP, 0.0), ord("w"): (SPEED_STEP, 0.0),
+    curses.KEY_DOWN: (-SPEED_STEP, 0.0), ord("s"): (-SPEED_STEP, 0.0),
+    curses.KEY_LEFT: (0.0, TURN_STEP), ord("a"): (0.0, TURN_STEP),
+    curses.KEY_RIGHT: (0.0, -TURN_STEP), ord("d"): (0.0, -TURN_STEP),
+}
+
+
+class Command:
+    """The commanded speed [m/s] and turn rate [rad/s], changed by key presses within
+    ``max_speed`` and ``max_turn_rate``."""
+
+    def __init__(self, speed: float, max_speed: float, max_turn_rate: float):
+        self.speed, self.turn_rate = speed, 0.0
+        self.max_speed, self.max_turn_rate = max_speed, max_turn_rate
+
+    def press(self, key: int) -> bool:
+        """Apply a key; False for q (quit)."""
+        if key in (ord("q"), ord("Q")):
+            return False
+        if key == ord(" "):
+            self.turn_rate = 0.0
+        elif key in KEYS:
+            speed, turn = KEYS[key]
+            self.speed = round(min(max(self.speed + speed, 0.0), self.max_speed), 6)
+            self.turn_rate = round(min(max(self.turn_rate + turn, -self.max_turn_rate),
+                                       self.max_turn_rate), 6)
+        return True
+
+
+class Observer:
+    """What the run shows of itself: the last step speed [m/s] and the hand force [N]."""
+
+    def __init__(self):
+        self.step_speed = math.nan
+        self.hand_force = (math.nan, math.nan, math.nan)
+        self._last_step = None
+
+    def on_footstep(self, message) -> None:
+        t = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        x, y = message.pose.position.x, message.pose.position.y
+        if self._last_step is not None and t > self._last_step[0]:
+            t0, x0, y0 = self._last_step
+            self.step_speed = math.hypot(x - x0, y - y0) / (t - t0)
+        self._last_step = (t, x, y)
+
+    def on_wrench(self, message) -> None:
+        force = message.wrench.force
+        self.hand_force = (force.x, force.y, force.z)
+
+
+def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
+          sent: int) -> None:
+    fx, fy, fz = observer.hand_force
+    lines = [
+        f"biped teleop: Twist on {topic} at {rate:g} Hz ({sent} sent)",
+        "  up/w, down/s: speed    left/a, right/d: turn    space: straight    q: quit",
+        "",
+        f"  commanded speed      {command.speed:5.2f} m/s   (max {command.max_speed:g})",
+        f"  commanded turn rate  {command.turn_rate:+5.2f} rad/s (max "
+        f"{command.max_turn_rate:g})",
+        f"  last step speed      {observer.step_speed:5.2f} m/s",
+        f"  hand force           ({fx:+6.2f}, {fy:+6.2f}, {fz:+6.2f}) N",
+    ]
+    screen.erase()
+    for row, line in enumerate(lines):
+        try:
+            screen.addstr(row, 0, line)
+        except curses.error:          # a terminal too small: show what fits
+            pass
+    screen.refresh()
+
+
+def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
+           max_speed: float = 1.0, max_turn_rate: float = 0.6) -> int:
+    """Run the keyboard teleop until q or Ctrl-C; the number of Twists sent."""
+    import rclpy
+    from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+
+    from biped_lockstep import topics
+
+    from rclpy.signals import SignalHandlerOptions
+
+    # Ctrl-C is the terminal's KeyboardInterrupt, so that curses restores the terminal.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("biped_teleop")
+    publisher = node.create_publisher(Twist, topic, 10)
+    observer = Observer()
+    # The run's messages carry a tag after their CDR payload, which a typed reader skips.
+    node.create_subscription(PoseStamped, topics.FOOTSTEP, observer.on_footstep, 10)
+    node.create_subscription(WrenchStamped, topics.LEADER_WRENCH, observer.on_wrench, 10)
+    command = Command(speed, max_speed, max_turn_rate)
+    sent = 0
+
+    def loop(screen) -> None:
+        nonlocal sent
+        curses.curs_set(0)
+        screen.nodelay(True)
+        screen.keypad(True)
+        period, next_send = 1.0 / rate, time.monotonic()
+        while True:
+            key = screen.getch()
+            while key != -1:
+                if not command.press(key):
+                    return
+                key = screen.getch()
+            now = time.monotonic()
+            if now >= next_send:
+                twist = Twist()
+                twist.linear.x, twist.angular.z = command.speed, command.turn_rate
+                publisher.publish(twist)
+                sent += 1
+                next_send += period
+                if next_send < now:            # fell behind (a suspended terminal)
+                    next_send = now + period
+                _draw(screen, topic, rate, command, observer, sent)
+            rclpy.spin_once(node, timeout_sec=max(0.0, min(next_send - time.monotonic(),
+                                                            0.01)))
+
+    try:
+        curses.wrapper(loop)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return sent
+
+
+def run_settings(run: Path, wait: float = 30.0) -> dict:
+    """The domain id and the live leader's limits of a run directory written by
+    ``biped run`` (waiting up to ``wait`` [s] for it to start)."""
+    import yaml
+
+    domain_file = run / "domain_id"
+    deadline = time.monotonic() + wait
+    while not domain_file.exists():
+        if time.monotonic() > deadline:
+            raise FileNotFoundError(f"{run}: no domain_id after {wait:g} s; is `biped run` "
+                                    "running with this --out?")
+        time.sleep(0.1)
+    settings = {"domain_id": int(domain_file.read_text())}
+    params = run / "params" / "leader.yaml"
+    if params.exists():
+        leader = yaml.safe_load(params.read_text())["/**"]["ros__parameters"]
+        if leader.get("source") != "cmd_vel":
+            raise ValueError(f"{run}: its leader follows a path; only a run of a scenario "
+                             "with leader.source cmd_vel can be steered")
+        settings.update(topic=leader["command_topic"], speed=leader["fallback_speed"],
+                        max_speed=leader["max_speed"], max_turn_rate=leader["max_turn_rate"])
+    return settings

@@ -1,0 +1,169 @@
+"""A person as the leader: velocity commands steer the biped in a paced run; the keyboard
+teleop sends what its keys say; when the commands stop the leader holds, then walks on
+straight at the gait's speed, and the status says the input is stale.
+
+Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its test's
+own (the run's, reserved by the runner).
+"""
+import math
+import os
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap_ros2.reader import read_ros2_messages
+
+from biped_bringup.runner import run_scenario
+from biped_bringup.scenario import load_scenario
+from biped_lockstep.network import localhost_environment
+
+TWIST_SCRIPT = Path(__file__).with_name("twist_script.py")
+
+
+def live_scenario(tmp_path: Path, duration: float) -> Path:
+    path = tmp_path / "live.yaml"
+    path.write_text(yaml.safe_dump({
+        "scenario": "live-test", "gait": "default", "duration": duration,
+        "control_rate": 1000.0,
+        "leader": {"source": "cmd_vel", "stiffness": 10.0, "damping": 2.0,
+                   "commands": {"max_speed": 0.75, "max_turn_rate": 0.4,
+                                "max_acceleration": 0.2, "max_angular_acceleration": 0.4,
+                                "hold": 1.0}}}))
+    return path
+
+
+def recorded(bag: Path, topics) -> dict:
+    files = sorted(bag.glob("*.mcap"))
+    by_topic = {topic: [] for topic in topics}
+    for message in read_ros2_messages(str(files[0]), topics=list(topics)):
+        by_topic[message.channel.topic].append(message)
+    return by_topic
+
+
+def wait_for(path: Path, text: str, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text(errors="replace"):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{path}: no {text!r} after {timeout} s")
+
+
+def domain_of(out: Path) -> int:
+    return int((out / "domain_id").read_text())
+
+
+def stride_headings_and_speeds(footsteps) -> tuple:
+    """Per stride (footstep k to k+2): heading [rad] and speed [m/s], with its end time."""
+    steps = np.array([(m.log_time_ns * 1e-9, m.ros_msg.pose.position.x,
+                       m.ros_msg.pose.position.y) for m in footsteps])
+    ends, headings, speeds = [], [], []
+    for (t0, x0, y0), (t1, x1, y1) in zip(steps[:-2], steps[2:]):
+        ends.append(t1)
+        headings.append(math.atan2(y1 - y0, x1 - x0))
+        speeds.append(math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
+    return np.array(ends), np.array(headings), np.array(speeds)
+
+
+@pytest.mark.slow
+def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_path):
+    scenario = load_scenario(live_scenario(tmp_path, 24.0))
+    turn_rate, turn_time, slow = 0.1, 5.0, 0.52            # a 0.5 rad left turn
+    phases = [f"0:{scenario.commands['fallback_speed']}:0", f"4:0.577:{turn_rate}",
+              f"{4 + turn_time}:{slow}:0"]
+    script = []
+
+    def start(_):
+        env = localhost_environment(domain_of(tmp_path / "run_out"))
+        script.append(subprocess.Popen([sys.executable, str(TWIST_SCRIPT), *phases], env=env))
+    try:
+        result = run_scenario(scenario, tmp_path / "run_out", realtime=True, compose=True,
+                              on_start=start)
+    finally:
+        for process in script:
+            process.terminate()
+            process.wait(10)
+    assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
+    record = recorded(result.bag, ["/cmd_vel", "/footstep", "/biped/status"])
+    commands = {(round(m.ros_msg.linear.x, 3), round(m.ros_msg.angular.z, 3))
+                for m in record["/cmd_vel"]}
+    assert {(0.577, 0.0), (0.577, turn_rate), (slow, 0.0)} <= commands
+    ends, headings, speeds = stride_headings_and_speeds(record["/footstep"])
+    settled = ends > 4 + turn_time + 8.0                    # the last strides, 8 s on
+    assert settled.sum() >= 4
+    commanded_heading = turn_rate * turn_time
+    # Bounds: the heading within 0.05 rad of the leader's (0.02 seen), the speed within 5 %
+    # (2.5 % seen).
+    assert np.abs(headings[settled] - commanded_heading).max() < 0.05, headings[settled]
+    assert np.abs(speeds[settled] / slow - 1.0).max() < 0.05, speeds[settled]
+    states = [{kv.key: kv.value for kv in m.ros_msg.status[0].values}
+              for m in record["/biped/status"]]
+    assert {s.get("leader_input") for s in states if s["state"] == "running"} >= {"live"}
+
+
+def tmux(*args) -> str:
+    return subprocess.run(["tmux", *args], capture_output=True, text=True, check=True).stdout
+
+
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
+def test_the_keyboard_teleop_steers_and_when_it_dies_the_leader_walks_on(tmp_path):
+    scenario = load_scenario(live_scenario(tmp_path, 9.0))
+    out = tmp_path / "run_out"
+    session = f"biped-teleop-{os.getpid()}"
+    events = {}
+
+    def drive(_):
+        def keys():
+            log = out / "logs" / "biped_sim.log"
+            wait_for(log, "handshake done")
+            tmux("new-session", "-d", "-s", session, "-x", "100", "-y", "12",
+                 f"{sys.executable} -m biped_bringup.cli teleop {out}")
+            wait_for(log, "leader input live")    # the teleop is up and discovered
+            for key in ("Up", "Up", "Left", "Left", "w", "s", "a", "d", "a"):
+                tmux("send-keys", "-t", session, key)
+                time.sleep(0.05)
+            events["screen"] = (time.sleep(1.0), tmux("capture-pane", "-p", "-t",
+                                                      session))[1]
+            time.sleep(1.0)
+            tmux("kill-session", "-t", session)          # the teleop dies
+            events["killed"] = True
+        threading.Thread(target=keys, daemon=True).start()
+    try:
+        result = run_scenario(scenario, out, realtime=True, compose=True, on_start=drive)
+    finally:
+        subprocess.run(["tmux", "kill-session", "-t", session], capture_output=True)
+    assert result.plant_code == 0 and events.get("killed")
+    assert "commanded speed       0.68 m/s" in events["screen"], events["screen"]
+    assert "commanded turn rate  +0.15 rad/s" in events["screen"], events["screen"]
+    record = recorded(result.bag, ["/cmd_vel", "/biped/status", "/leader/intended_pose"])
+    sent = [(round(m.ros_msg.linear.x, 3), round(m.ros_msg.angular.z, 3))
+            for m in record["/cmd_vel"]]
+    assert sent[0] == (0.577, 0.0) and sent[-1] == (0.677, 0.15), sent
+    last_command = record["/cmd_vel"][-1].log_time_ns * 1e-9
+    # Stale from 1 s (the hold) after the last command, and the status says so.
+    inputs = [(m.log_time_ns * 1e-9, {kv.key: kv.value for kv in m.ros_msg.status[0].values},
+               m.ros_msg.status[0].message) for m in record["/biped/status"]]
+    stale = [(t, message) for t, values, message in inputs
+             if t > last_command and values.get("leader_input") == "stale"]
+    assert stale and stale[0][0] - last_command == pytest.approx(1.0, abs=0.01)
+    assert all(message == "leader input stale" for _, message in stale[:-1])
+    # Then the leader ramps to the gait's speed straight ahead: 1 s after the hold, its
+    # heading no longer changes and its speed is the fallback speed.
+    poses = np.array([(m.log_time_ns * 1e-9, m.ros_msg.pose.position.x,
+                       m.ros_msg.pose.position.y) for m in record["/leader/intended_pose"]])
+    late = poses[poses[:, 0] > last_command + 1.0 + 1.5]
+    assert len(late) > 500
+    velocity = np.diff(late[:, 1:], axis=0) / np.diff(late[:, 0])[:, None]
+    np.testing.assert_allclose(np.linalg.norm(velocity, axis=1),
+                               scenario.commands["fallback_speed"], rtol=1e-6)
+    headings = np.arctan2(velocity[:, 1], velocity[:, 0])
+    assert np.ptp(headings) < 1e-6
+    leader_log = (result.logs / "biped_sim.log").read_text()     # composed: one log
+    assert leader_log.count("leader input stale at t =") == 2     # before and after
+    assert "leader input live at t =" in leader_log
