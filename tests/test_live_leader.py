@@ -167,3 +167,45 @@ def test_the_keyboard_teleop_steers_and_when_it_dies_the_leader_walks_on(tmp_pat
     leader_log = (result.logs / "biped_sim.log").read_text()     # composed: one log
     assert leader_log.count("leader input stale at t =") == 2     # before and after
     assert "leader input live at t =" in leader_log
+
+
+def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
+    """The stand-in (tests/external_leader.py) knows only the documented contract."""
+    path = tmp_path / "external.yaml"
+    path.write_text(yaml.safe_dump({"scenario": "external-test", "gait": "default",
+                                    "duration": 3.0, "control_rate": 1000.0,
+                                    "leader": {"source": "external"}}))
+    scenario = load_scenario(path)
+    device = []
+
+    def start(_):
+        env = localhost_environment(domain_of(tmp_path / "run_out"))
+        device.append(subprocess.Popen(
+            [sys.executable, str(Path(__file__).with_name("external_leader.py")), "0.577"],
+            env=env))
+    try:
+        result = run_scenario(scenario, tmp_path / "run_out", on_start=start)
+    finally:
+        for process in device:
+            process.terminate()
+            process.wait(10)
+    assert set(result.codes) == {"biped_sim", "biped_controller"}
+    assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
+    record = recorded(result.bag, ["/hand/odom", "/leader/wrench", "/footstep"])
+    assert len(record["/leader/wrench"]) == 3000 and len(record["/footstep"]) >= 4
+    # The forces applied are the device's: its impedance on the recorded hand motion.
+    from biped_lockstep.messages import hand_motion, read_wrench
+    from mcap.reader import make_reader
+    raw = {}
+    with open(sorted(result.bag.glob("*.mcap"))[0], "rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages(
+                topics=["/hand/odom", "/leader/wrench"]):
+            raw.setdefault(channel.topic, []).append(message.data)
+    hands = [hand_motion(data) for data in raw["/hand/odom"]]
+    start_position = hands[0][1]
+    for (ns, position, velocity), data in zip(hands, raw["/leader/wrench"]):
+        stamp, force = read_wrench(data)
+        assert stamp == ns
+        intended = start_position + np.array([0.577 * ns * 1e-9, 0.0, 0.0])
+        expected = 10.0 * (intended - position) + 2.0 * (np.array([0.577, 0, 0]) - velocity)
+        np.testing.assert_allclose(force, expected, atol=1e-9)

@@ -26,7 +26,8 @@ import yaml
 
 from biped_bringup.scenario import Scenario
 from biped_lockstep.network import localhost_environment
-from biped_lockstep.trust import KEY_VARIABLE, new_key
+from biped_lockstep.topics import LEADER_WRENCH
+from biped_lockstep.trust import KEY_VARIABLE, OPEN_TOPICS_VARIABLE, new_key
 
 NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
          ("biped_sim", "biped_sim.node"))
@@ -113,7 +114,10 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
         "biped_controller": {"gait": scenario.gait},
         "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping},
     }
-    if scenario.leader_source == "cmd_vel":
+    if scenario.leader_source == "external":
+        parameters["biped_sim"]["leader"] = "external"
+        del parameters["leader"]
+    elif scenario.leader_source == "cmd_vel":
         commands = scenario.commands
         parameters["biped_sim"].update(command_topic=commands["topic"],
                                        command_hold=commands["hold"])
@@ -212,6 +216,12 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     (out / "domain_id").write_text(f"{domain_id}\n")     # for biped teleop
     env = localhost_environment(domain_id)
     env[KEY_VARIABLE] = new_key()
+    external = scenario.leader_source == "external"
+    if external:
+        if compose:
+            raise ValueError(f"scenario {scenario.name!r}: an external leader is a process "
+                             "of its own; run it without --compose")
+        env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH     # a device cannot sign
     parameters = node_parameters(scenario, bag, duration, realtime)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
@@ -222,7 +232,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         (params_dir / "biped_sim.yaml").write_text(yaml.safe_dump(
             {node: {"ros__parameters": parameters[node]} for node in parameters}))
     else:
-        nodes = NODES
+        nodes = tuple((node, module) for node, module in NODES
+                      if not (external and node == "leader"))
         for node, _ in nodes:
             (params_dir / f"{node}.yaml").write_text(yaml.safe_dump(
                 {"/**": {"ros__parameters": parameters[node]}}))

@@ -79,8 +79,9 @@ class Scenario:
     speed: list
     obstacles: list
     source: str = ""
-    #: Where the leader's intended motion comes from: "path" (waypoints and speed) or
-    #: "cmd_vel" (a person, through geometry_msgs/Twist; see ``commands``).
+    #: Where the leader's intended motion comes from: "path" (waypoints and speed),
+    #: "cmd_vel" (a person, through geometry_msgs/Twist; see ``commands``) or "external" (a
+    #: device outside the project publishes /leader/wrench itself).
     leader_source: str = "path"
     #: For "cmd_vel": topic, and the limits of ``leader_node.core.commanded.CommandLimits``.
     commands: dict | None = None
@@ -455,16 +456,21 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
         raise ScenarioError(f"leader.source: expected one of {', '.join(LEADER_SOURCES)}, "
                             f"got {_shown(leader_source)}")
     live = leader_source == "cmd_vel"
-    _unknown(leader, {"source", "stiffness", "damping"}
-             | ({"commands"} if live else {"path", "speed"}), "leader")
-    stiffness = _field(leader, "stiffness", "leader.", *GAIN_RANGE, "N/m")
-    damping = _field(leader, "damping", "leader.", *GAIN_RANGE, "N s/m")
     start_gait = _start_gait(gait)
     commands = None
+    if leader_source == "external":      # a device of its own: nothing to set here
+        _unknown(leader, {"source"}, "leader")
+        stiffness = damping = 0.0
+        waypoints, speed = [], [[0.0, 0.0]]
+    else:
+        _unknown(leader, {"source", "stiffness", "damping"}
+                 | ({"commands"} if live else {"path", "speed"}), "leader")
+        stiffness = _field(leader, "stiffness", "leader.", *GAIN_RANGE, "N/m")
+        damping = _field(leader, "damping", "leader.", *GAIN_RANGE, "N s/m")
     if live:
         commands = _commands(leader.get("commands", {}), start_gait)
         waypoints, speed = [], [[0.0, commands["fallback_speed"]]]
-    else:
+    elif leader_source == "path":
         waypoints = _waypoints(leader.get("path"))
         if "speed" not in leader:
             raise ScenarioError("leader.speed: missing")
@@ -477,7 +483,7 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
                     obstacles=obstacles, leader_source=leader_source, commands=commands)
 
 
-LEADER_SOURCES = ("path", "cmd_vel")
+LEADER_SOURCES = ("path", "cmd_vel", "external")
 #: A live leader's fields: name -> (low, high, unit); the defaults are CommandLimits'.
 COMMAND_FIELDS = {"max_speed": (0.0, SPEED_LIMIT, "m/s"),
                   "max_turn_rate": (0.0, 10.0, "rad/s"),

@@ -41,6 +41,11 @@ CONTROLLER = Reply("biped_controller",
                    prepared_from=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH,
                                   t.RIGHT_SOLE_WRENCH))
 PEERS = (LEADER, CONTROLLER)
+#: A leader outside the project (a haptic device, a force-torque sensor): it owes the
+#: wrench only (docs/interfaces.md, "An external leader").
+EXTERNAL_LEADER = Reply("external leader", inputs=(t.HAND_ODOM,), outputs=(t.LEADER_WRENCH,),
+                        awaited=(t.LEADER_WRENCH,))
+EXTERNAL_PEERS = (EXTERNAL_LEADER, CONTROLLER)
 
 
 def silent_peers(missing_topics, peers=PEERS) -> list:

@@ -16,7 +16,10 @@ replay on the same topic is a repeat, which the stamps already make harmless.
 and no node of the run acts on it.
 
 A node without a key (started by hand without ``BIPED_RUN_KEY``) hears every process on
-its domain and signs nothing, as a plain ROS node does.
+its domain and signs nothing, as a plain ROS node does. The topics listed in
+``BIPED_OPEN_TOPICS`` (comma-separated) are heard unsigned: ``biped run`` opens
+``/leader/wrench`` when the leader is a device outside the project (docs/interfaces.md,
+"An external leader").
 """
 from __future__ import annotations
 
@@ -27,6 +30,8 @@ import secrets
 
 #: The environment variable that holds a run's key (hex).
 KEY_VARIABLE = "BIPED_RUN_KEY"
+#: The environment variable that lists the topics heard unsigned.
+OPEN_TOPICS_VARIABLE = "BIPED_OPEN_TOPICS"
 KEY_BYTES = 32
 TAG_BYTES = 15
 TRAILER_BYTES = TAG_BYTES + 1
@@ -47,9 +52,11 @@ class Trust:
     """Signs what a node publishes and checks what it hears under one run key (or, with
     no key, neither)."""
 
-    def __init__(self, key: bytes | None, on_first_refusal=None):
-        """on_first_refusal(topic): called when a topic's first message is refused."""
+    def __init__(self, key: bytes | None, on_first_refusal=None, open_topics=()):
+        """on_first_refusal(topic): called when a topic's first message is refused;
+        open_topics: heard unsigned."""
         self.key = key
+        self.open_topics = frozenset(open_topics)
         self.on_first_refusal = on_first_refusal or (lambda topic: None)
         #: topic -> messages refused (a missing or wrong tag).
         self.refused: dict = {}
@@ -58,8 +65,10 @@ class Trust:
     @classmethod
     def from_environment(cls, on_first_refusal=None, environ=os.environ) -> "Trust":
         text = environ.get(KEY_VARIABLE, "")
+        open_topics = [topic for topic in environ.get(OPEN_TOPICS_VARIABLE, "").split(",")
+                       if topic]
         if not text:
-            return cls(None, on_first_refusal)
+            return cls(None, on_first_refusal, open_topics)
         try:
             key = bytes.fromhex(text)
         except ValueError:
@@ -67,7 +76,7 @@ class Trust:
         if len(key) != KEY_BYTES:
             raise RunKeyError(f"{KEY_VARIABLE} must be {KEY_BYTES} bytes in hex "
                               f"({2 * KEY_BYTES} hex digits), got {len(text)} characters")
-        return cls(key, on_first_refusal)
+        return cls(key, on_first_refusal, open_topics)
 
     @property
     def enabled(self) -> bool:
@@ -92,7 +101,7 @@ class Trust:
     def accept(self, topic: str, data: bytes) -> bytes | None:
         """The payload of a message heard on ``topic``, or None (counted) if it is not
         signed with this run's key."""
-        if self.key is None or topic in UNSIGNED:
+        if self.key is None or topic in UNSIGNED or topic in self.open_topics:
             return data
         if len(data) >= TRAILER_BYTES + 4 and data[-1] < 4:
             payload = data[:len(data) - TRAILER_BYTES - data[-1]]

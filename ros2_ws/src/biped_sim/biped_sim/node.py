@@ -27,6 +27,7 @@ from biped_lockstep import messages
 from biped_lockstep import topics as t
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
+from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.trust import Trust
 from biped_sim import ranges
@@ -95,6 +96,11 @@ class PlantNode(Node):
         output = declare("output", "", "rosbag2 directory to record to ('' = no recording)")
         scenario = declare("scenario_file", "", "scenario YAML to embed in the recording "
                            "('' = none)")
+        leader = declare("leader", "node", "who answers /hand/odom with /leader/wrench: "
+                         "'node' (the project's leader node) or 'external' (a device that "
+                         "owes the wrench only)")
+        if leader not in ("node", "external"):
+            raise ValueError(f"parameter leader: expected 'node' or 'external', got {leader!r}")
         self.command_topic = declare("command_topic", "", "a live leader's geometry_msgs/"
                                      "Twist commands, recorded as /cmd_vel as they come, "
                                      "stamped with the current tick ('' = none)")
@@ -119,7 +125,8 @@ class PlantNode(Node):
         self.events = EventsExecutor()
         self.events.add_node(self)
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
-                                 self.max_retries, stop=self.check_stop, trust=self.trust)
+                                 self.max_retries, stop=self.check_stop, trust=self.trust,
+                                 peers=EXTERNAL_PEERS if leader == "external" else PEERS)
         self.pacer = Pacer(self.period, self.realtime)
         self.last_command_ns = None
         if self.command_topic:
