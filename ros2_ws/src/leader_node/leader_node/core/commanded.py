@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from leader_node.core.impedance import LeaderImpedance
+from leader_node.core.leader import ImpedanceLeader
 from leader_node.core.trajectory import Sample
 
 #: Commands beyond these are refused as bad input, not clipped: |v| [m/s], |w| [rad/s].
@@ -55,7 +56,7 @@ def _toward(value: float, target: float, step: float) -> float:
     return value + float(np.clip(target - value, -step, step))
 
 
-class CommandedLeader:
+class CommandedLeader(ImpedanceLeader):
     """Replies to the hand's position and velocity at time t with the force on the hand,
     like :class:`~leader_node.core.leader.Leader`, but with p_L from velocity commands.
 
@@ -130,10 +131,3 @@ class CommandedLeader:
             acceleration = self._advance(t)
         return Sample(self.position.copy(), self.speed * self._direction(), acceleration,
                       self.heading)
-
-    def respond(self, t: float, hand_position, hand_velocity):
-        """(F_e [N] in odom, the intended sample) at time t [s] for the hand's position [m]
-        and velocity [m/s]."""
-        sample = self.intended(t, hand_position)
-        return self.impedance.force(sample.position, sample.velocity, hand_position,
-                                    hand_velocity), sample

@@ -7,7 +7,28 @@ from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.trajectory import IntendedTrajectory, Sample
 
 
-class Leader:
+class ImpedanceLeader:
+    """A leader that pulls the hand toward its intended sample through its impedance (2);
+    a subclass says where the intended sample comes from (``intended``)."""
+
+    impedance: LeaderImpedance
+
+    def intended(self, t: float, hand_position) -> Sample:
+        raise NotImplementedError
+
+    def respond(self, t: float, hand_position, hand_velocity):
+        """(F_e [N] in odom, the intended sample) at time t [s] for the hand's position [m]
+        and velocity [m/s]."""
+        sample = self.intended(t, hand_position)
+        return self.impedance.force(sample.position, sample.velocity, hand_position,
+                                    hand_velocity), sample
+
+    def force(self, t: float, hand_position, hand_velocity) -> np.ndarray:
+        """F_e [N] in odom at time t [s] for the hand's position [m] and velocity [m/s]."""
+        return self.respond(t, hand_position, hand_velocity)[0]
+
+
+class Leader(ImpedanceLeader):
     """Replies to the hand's position and velocity at time t with the force on the hand.
 
     The path is translated so that it starts where the hand is at the first reply, and its
@@ -31,14 +52,3 @@ class Leader:
         sample = self.trajectory(t)
         return Sample(sample.position + self.offset, sample.velocity, sample.acceleration,
                       sample.heading)
-
-    def respond(self, t: float, hand_position, hand_velocity):
-        """(F_e [N] in odom, the intended sample) at time t [s] for the hand's position [m]
-        and velocity [m/s]."""
-        sample = self.intended(t, hand_position)
-        return self.impedance.force(sample.position, sample.velocity, hand_position,
-                                    hand_velocity), sample
-
-    def force(self, t: float, hand_position, hand_velocity) -> np.ndarray:
-        """F_e [N] in odom at time t [s] for the hand's position [m] and velocity [m/s]."""
-        return self.respond(t, hand_position, hand_velocity)[0]
