@@ -7,6 +7,7 @@ own (the run's, reserved by the runner).
 """
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -75,8 +76,9 @@ def stride_headings_and_speeds(footsteps) -> tuple:
 def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_path):
     scenario = load_scenario(live_scenario(tmp_path, 24.0))
     turn_rate, turn_time, slow = 0.1, 5.0, 0.52            # a 0.5 rad left turn
-    phases = [f"0:{scenario.commands['fallback_speed']}:0", f"4:0.577:{turn_rate}",
-              f"{4 + turn_time}:{slow}:0"]
+    # Half a second of bad commands (not finite, then absurd) on the way: refused.
+    phases = [f"0:{scenario.commands['fallback_speed']}:0", "2:nan:0", "2.25:0.577:50",
+              "2.5:0.577:0", f"4:0.577:{turn_rate}", f"{4 + turn_time}:{slow}:0"]
     script = []
 
     def start(_):
@@ -105,6 +107,9 @@ def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_
     states = [{kv.key: kv.value for kv in m.ros_msg.status[0].values}
               for m in record["/biped/status"]]
     assert {s.get("leader_input") for s in states if s["state"] == "running"} >= {"live"}
+    refused = re.search(r"refused commands \(not finite or absurd\): (\d+)",
+                        (result.logs / "biped_sim.log").read_text())
+    assert refused and int(refused.group(1)) >= 5           # 20 Hz for half a second
 
 
 def tmux(*args) -> str:

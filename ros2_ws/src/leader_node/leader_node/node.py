@@ -100,6 +100,11 @@ class LeaderNode(peer.ReplyingNode):
                 f"leader input stale at t = {t:.2f} s: ramping to {limits.fallback_speed} m/s "
                 "straight ahead" if stale else f"leader input live at t = {t:.2f} s")
 
+    def timing(self) -> str:
+        refused = getattr(self.leader, "refused", 0)
+        return super().timing() + (f"; refused commands (not finite or absurd): {refused}"
+                                   if refused else "")
+
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
         if ns == t.PROBE_NS:      # the probe's pose too: the handshake covers both paths
             return {t.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
