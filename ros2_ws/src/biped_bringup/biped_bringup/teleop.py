@@ -69,6 +69,9 @@ class Observer:
 def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
           sent: int) -> None:
     fx, fy, fz = observer.hand_force
+    step = ("   - " if math.isnan(observer.step_speed) else f"{observer.step_speed:5.2f}")
+    force = ("(not heard yet)" if math.isnan(fx)
+             else f"({fx:+6.2f}, {fy:+6.2f}, {fz:+6.2f}) N")
     lines = [
         f"biped teleop: Twist on {topic} at {rate:g} Hz ({sent} sent)",
         "  up/w, down/s: speed    left/a, right/d: turn    space: straight    q: quit",
@@ -76,8 +79,8 @@ def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
         f"  commanded speed      {command.speed:5.2f} m/s   (max {command.max_speed:g})",
         f"  commanded turn rate  {command.turn_rate:+5.2f} rad/s (max "
         f"{command.max_turn_rate:g})",
-        f"  last step speed      {observer.step_speed:5.2f} m/s",
-        f"  hand force           ({fx:+6.2f}, {fy:+6.2f}, {fz:+6.2f}) N",
+        f"  last step speed      {step} m/s",
+        f"  hand force           {force}",
     ]
     screen.erase()
     for row, line in enumerate(lines):

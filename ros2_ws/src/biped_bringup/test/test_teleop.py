@@ -1,0 +1,37 @@
+"""The keyboard teleop's keys and readout, without a terminal."""
+import curses
+from types import SimpleNamespace
+
+import pytest
+
+from biped_bringup.teleop import Command, Observer
+
+
+def test_keys_step_the_command_within_its_limits_and_q_quits():
+    command = Command(0.577, max_speed=0.7, max_turn_rate=0.1)
+    for key in (curses.KEY_UP, ord("w"), ord("w"), curses.KEY_LEFT, ord("a"), ord("a")):
+        assert command.press(key)
+    assert (command.speed, command.turn_rate) == (0.7, 0.1)          # clipped
+    for key in (curses.KEY_DOWN, ord("s"), curses.KEY_RIGHT, ord("d"), ord("d")):
+        command.press(key)
+    assert (command.speed, command.turn_rate) == (pytest.approx(0.6), pytest.approx(-0.05))
+    command.press(ord(" "))
+    assert command.turn_rate == 0.0
+    for _ in range(30):
+        command.press(ord("s"))
+    assert command.speed == 0.0                                      # never backwards
+    assert not command.press(ord("q"))
+
+
+def footstep(t, x, y):
+    sec, nanosec = divmod(round(t * 1e9), 1_000_000_000)
+    return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec,
+                                                                        nanosec=nanosec)),
+                           pose=SimpleNamespace(position=SimpleNamespace(x=x, y=y)))
+
+
+def test_the_last_step_speed_is_the_distance_between_footsteps_over_their_time():
+    observer = Observer()
+    observer.on_footstep(footstep(1.0, 0.0, 0.0))
+    observer.on_footstep(footstep(1.5, 0.3, 0.4))
+    assert observer.step_speed == pytest.approx(1.0)
