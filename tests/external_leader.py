@@ -35,7 +35,7 @@ def main(speed: float) -> None:
         stamp = odometry.header.stamp
         t = stamp.sec + 1e-9 * stamp.nanosec
         wrench = WrenchStamped()
-        wrench.header.stamp, wrench.header.frame_id = stamp, "odom"
+        wrench.header.stamp, wrench.header.frame_id = stamp, "hand_contact"
         if t >= 0:                                   # the probe (-1 s) gets a zero force
             pose, twist = odometry.pose.pose, odometry.twist.twist
             position = np.array([pose.position.x, pose.position.y, pose.position.z])

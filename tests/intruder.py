@@ -63,7 +63,7 @@ def main(modes) -> None:
                     name=list(PHYSICAL_JOINTS), effort=[0.0] * len(PHYSICAL_JOINTS)), at))
             if "huge-wrench" in modes or "flood" in modes:
                 wrench = stamp(WrenchStamped(), at)
-                wrench.header.frame_id = "odom"
+                wrench.header.frame_id = "hand_contact"
                 wrench.wrench.force.x = 900.0
                 publishers["/leader/wrench"].publish(wrench)
         if "fake-status" in modes or "flood" in modes:

@@ -44,9 +44,9 @@ def test_the_protocol_covers_every_reply_topic_once():
         # Every input is the plant's sensors or an earlier peer's output.
         earlier = {x for p in protocol.PEERS[:protocol.PEERS.index(peer)] for x in p.outputs}
         assert set(peer.inputs) <= set(t.SENSOR_TOPICS) | earlier
-    # Besides the protocol's topics the plant publishes footsteps and its status, and
-    # records a live leader's commands.
-    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs)
+    # Besides the protocol's topics the plant publishes footsteps, its status and the
+    # scene, and records a live leader's commands.
+    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs) | set(t.SCENE_TOPICS)
                             | {t.FOOTSTEP, t.STATUS, t.CMD_VEL})
 
 

@@ -21,6 +21,7 @@ from biped_bringup.in_process import scenario_leader
 from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
+from biped_lockstep.topics import TYPES
 from biped_controller.gait_file import load_gait
 from biped_description.resources import share_path
 from biped_description.model import load_biped
@@ -169,7 +170,8 @@ def test_the_run_is_the_same_while_another_process_loads_the_cpu(scenario, tmp_p
         np.testing.assert_array_equal(x.ros_msg.position, y.ros_msg.position)
     # Equal byte for byte, every message of every topic: no padding left uninitialized.
     first, second = raw_messages(dds_run.bag), raw_messages(loaded.bag)
-    assert set(first) == set(second) and len(first) == 11
+    # Every topic the plant records but a live leader's commands.
+    assert set(first) == set(second) == set(TYPES) - {"/cmd_vel"}
     for topic in first:
         assert first[topic] == second[topic], topic
 

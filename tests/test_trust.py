@@ -19,7 +19,8 @@ import yaml
 from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message
 
-from biped_bringup.runner import NODES, DomainReservation, node_parameters, run_scenario
+from biped_bringup.runner import (LOCK_DIRECTORY, NODES, DomainReservation, node_parameters,
+                                  run_scenario)
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
@@ -225,6 +226,20 @@ def node_processes(out: Path) -> dict:
     return found
 
 
+def lock_holders(domain_id: int) -> list:
+    """The processes that hold a domain's lock file open."""
+    lock = str(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock")
+    holders = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if any(os.readlink(f"/proc/{pid}/fd/{fd}") == lock
+                   for fd in os.listdir(f"/proc/{pid}/fd")):
+                holders.append(int(pid))
+        except OSError:
+            continue
+    return holders
+
+
 def alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
@@ -260,15 +275,19 @@ def test_the_nodes_hold_the_domain_and_stop_with_biped_run(tmp_path, how):
     runner.send_signal(how)
     runner.wait(60)
     if how == signal.SIGKILL:
+        assert set(nodes.values()) <= set(lock_holders(domain_id))   # held by the nodes
         with pytest.raises(RuntimeError):
-            DomainReservation(domain_id)    # still held by the nodes
+            DomainReservation(domain_id)
         for pid in nodes.values():
             os.kill(pid, signal.SIGCONT)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and any(alive(pid) for pid in nodes.values()):
         time.sleep(0.1)
     assert not any(alive(pid) for pid in nodes.values())
-    DomainReservation(domain_id).release()  # free again
+    # Free again: no process of this run holds the lock (another test may have taken the
+    # domain since).
+    assert not [pid for pid in lock_holders(domain_id)
+                if str(out).encode() in Path(f"/proc/{pid}/cmdline").read_bytes()]
     status = last_status(out / "run")
     assert status["state"] == "aborted" and status["failure"] == "interrupted"
     if how == signal.SIGHUP:                # the runner itself finished its work

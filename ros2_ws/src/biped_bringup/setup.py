@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
         (f"share/{package_name}/config/scenarios", glob("config/scenarios/*.yaml")),
+        (f"share/{package_name}/config/foxglove", glob("config/foxglove/*.json")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
     install_requires=[

@@ -31,11 +31,15 @@ def test_the_default_scenario_is_the_steering_experiment():
 
 def test_the_shipped_scenarios_load_to_the_same_values_as_before():
     expected = json.loads(SHIPPED_VALUES.read_text())
-    assert sorted(expected) == sorted(path.name for path in SCENARIOS.glob("*.yaml"))
+    # live.yaml came later, with a leader the old loader did not know.
+    assert sorted([*expected, "live.yaml"]) == sorted(
+        path.name for path in SCENARIOS.glob("*.yaml"))
+    assert load_scenario(SCENARIOS / "live.yaml").leader_source == "cmd_vel"
     for name, values in expected.items():
         scenario = dataclasses.asdict(load_scenario(SCENARIOS / name))
         assert scenario.pop("gait") == str(default_gait_file())
         assert scenario.pop("source") == str((SCENARIOS / name).resolve())
+        assert (scenario.pop("leader_source"), scenario.pop("commands")) == ("path", None)
         # Through JSON, so that an int where a float was (or the reverse) shows too.
         assert json.dumps(scenario) == json.dumps(values), name
 

@@ -174,3 +174,51 @@ def pose_layout(frame_id: str) -> FixedLayout:
     layout.doubles(3)
     layout.doubles(4)
     return FixedLayout(layout)
+
+
+class SampledLayout:
+    """A fixed-layout codec for a message too long to lay out by hand (a TFMessage, a
+    MarkerArray), found from one sample: ``build(ns, values)`` serializes the message with
+    ``values`` (float64, in a fixed order) and the stamp ``ns`` in every header; building it
+    once with distinct sentinel values shows where each value and stamp lies. Encoding then
+    copies the sample and writes the values (one vectorized store) and the stamps."""
+
+    _SENTINEL_NS = 0x5EEDBEEF * _NS_PER_S + 0x1234567
+
+    def __init__(self, build, count: int):
+        sentinels = np.ldexp(1.0 + np.arange(count) / (count + 1.0), -900)
+        sample = bytes(build(self._SENTINEL_NS, sentinels))
+        stamp = _STAMP.pack(*divmod(self._SENTINEL_NS, _NS_PER_S))
+        self.stamp_offsets = _all_offsets(sample, stamp)
+        if not self.stamp_offsets:
+            raise ValueError("the sample holds no stamp")
+        slots = []
+        for value in sentinels:
+            offsets = _all_offsets(sample, struct.pack("<d", value))
+            if len(offsets) != 1 or (offsets[0] - len(_ENCAPSULATION)) % 8:
+                raise ValueError(f"value {value!r} found {len(offsets)} times in the sample")
+            slots.append((offsets[0] - len(_ENCAPSULATION)) // 8)
+        self.slots = np.array(slots)
+        self.template = sample
+        self.count = count
+
+    def encode(self, ns: int, values) -> bytes:
+        values = np.asarray(values, dtype="<f8").ravel()
+        if values.shape != (self.count,):
+            raise ValueError(f"expected {self.count} values, got {values.size}")
+        buffer = bytearray(self.template)
+        doubles = np.frombuffer(buffer, "<f8", (len(buffer) - len(_ENCAPSULATION)) // 8,
+                                len(_ENCAPSULATION))
+        doubles[self.slots] = values
+        stamp = divmod(ns, _NS_PER_S)
+        for offset in self.stamp_offsets:
+            _STAMP.pack_into(buffer, offset, *stamp)
+        return bytes(buffer)
+
+
+def _all_offsets(data: bytes, pattern: bytes) -> list:
+    offsets, start = [], data.find(pattern)
+    while start >= 0:
+        offsets.append(start)
+        start = data.find(pattern, start + 1)
+    return offsets

@@ -48,12 +48,21 @@ class TickExchange:
         self.stop = stop or (lambda: None)
         self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
                             for topic in (*t.SENSOR_TOPICS, t.FOOTSTEP, t.STATUS)}
+        for topic in t.SCENE_TOPICS:
+            try:
+                kind = t.message_class(topic)
+            except ImportError:                 # no tf2_msgs in the wheels: record only
+                continue
+            self._publishers[topic] = node.create_publisher(
+                kind, topic, t.LATCHED_QOS if topic in t.LATCHED else t.QOS)
         self.awaited = tuple(topic for peer in peers for topic in peer.awaited)
         self.arriving = tuple(topic for peer in peers for topic in peer.outputs
                               if topic not in peer.awaited)
         self._replies = {topic: {} for topic in self.awaited}
         self._last_arrived = {topic: t.PROBE_NS - 1 for topic in self.arriving}
         self.arrived = {topic: 0 for topic in self.arriving}
+        #: topic -> the latest reply of a tick (ns >= 0) the plant does not wait for.
+        self.latest = {}
         for topic in (*self.awaited, *self.arriving):
             node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
                                      t.QOS, raw=True)
@@ -75,6 +84,7 @@ class TickExchange:
                 self._last_arrived[topic] = ns
                 if ns >= 0:
                     self.arrived[topic] += 1
+                    self.latest[topic] = data
                     if self.recorder is not None:
                         self.recorder.write_serialized(topic, data, ns)
             return
@@ -106,8 +116,11 @@ class TickExchange:
 
     # -- publishing ------------------------------------------------------------------------
     def publish(self, topic: str, data: bytes, ns: int) -> None:
-        """Publish and, for a tick of the run (ns >= 0), record."""
-        self._publishers[topic].publish(self.trust.sign(topic, data))
+        """Publish (where the topic's type imports) and, for a tick of the run (ns >= 0),
+        record."""
+        publisher = self._publishers.get(topic)
+        if publisher is not None:
+            publisher.publish(self.trust.sign(topic, data))
         if self.recorder is not None and ns >= 0:
             self.recorder.write_serialized(topic, data, ns)
 

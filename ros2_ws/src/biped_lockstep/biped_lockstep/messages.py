@@ -6,7 +6,9 @@ read at fixed offsets (:mod:`biped_lockstep.cdr`); any other valid message of th
 read through rclpy.
 
 Frames: the odometry is ``odom`` -> ``base_link`` and ``odom`` -> ``hand``, twists in the
-child frame (nav_msgs/Odometry); wrenches and poses are in ``odom`` axes.
+child frame (nav_msgs/Odometry); poses are in ``odom``; wrenches are in ``odom`` axes,
+stamped in the frame where they act (``l_sole_contact``, ``r_sole_contact``,
+``hand_contact``: odom's axes at the soles and the hand).
 """
 from __future__ import annotations
 
@@ -27,7 +29,11 @@ JOINT_COMMANDS = cdr.joint_state_layout(PHYSICAL_JOINTS, position=False, velocit
                                         effort=True)
 BASE_ODOM = cdr.odometry_layout("odom", "base_link")
 HAND_ODOM = cdr.odometry_layout("odom", "hand")
-WRENCH = cdr.wrench_layout("odom")
+#: Each wrench is stamped in the frame at its point of action, with odom's axes
+#: (``biped_description.tf_tree.CONTACT_FRAMES``), so that 3D views draw it where it acts.
+WRENCH_FRAMES = {t.LEFT_SOLE_WRENCH: "l_sole_contact", t.RIGHT_SOLE_WRENCH: "r_sole_contact",
+                 t.LEADER_WRENCH: "hand_contact"}
+WRENCHES = {topic: cdr.wrench_layout(frame) for topic, frame in WRENCH_FRAMES.items()}
 POSE = cdr.pose_layout("odom")
 
 _STAMP = struct.Struct("<iI")
@@ -67,8 +73,10 @@ def sensor_messages(sensors: Sensors, ns: int) -> dict:
                                             sensors.joint_velocities),
         t.ODOM: BASE_ODOM.encode(ns, sensors.base_position, sensors.base_orientation,
                                  sensors.base_linear_velocity, sensors.base_angular_velocity),
-        t.LEFT_SOLE_WRENCH: WRENCH.encode(ns, sensors.left_sole_force, _ZERO3),
-        t.RIGHT_SOLE_WRENCH: WRENCH.encode(ns, sensors.right_sole_force, _ZERO3),
+        t.LEFT_SOLE_WRENCH: WRENCHES[t.LEFT_SOLE_WRENCH].encode(ns, sensors.left_sole_force,
+                                                                _ZERO3),
+        t.RIGHT_SOLE_WRENCH: WRENCHES[t.RIGHT_SOLE_WRENCH].encode(
+            ns, sensors.right_sole_force, _ZERO3),
         t.CLOCK: CLOCK.encode(ns),
     }
 
@@ -97,9 +105,10 @@ def read_odometry(data: bytes, layout: cdr.FixedLayout = BASE_ODOM):
 
 def read_wrench(data: bytes):
     """(ns, force [N]) of a geometry_msgs/WrenchStamped."""
-    decoded = WRENCH.decode(data)
-    if decoded is not None:
-        return decoded[0], decoded[1][0]
+    for layout in WRENCHES.values():
+        decoded = layout.decode(data)
+        if decoded is not None:
+            return decoded[0], decoded[1][0]
     message = _deserialize(t.LEADER_WRENCH, data)
     return t.stamp_ns(message.header.stamp), _vector(message.wrench.force)
 
@@ -146,9 +155,9 @@ def read_command(data: bytes):
             np.array(message.effort, float))
 
 
-def wrench_message(ns: int, force) -> bytes:
-    """A force [N] in odom axes, no moment."""
-    return WRENCH.encode(ns, force, _ZERO3)
+def wrench_message(ns: int, force, topic: str = t.LEADER_WRENCH) -> bytes:
+    """A force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
+    return WRENCHES[topic].encode(ns, force, _ZERO3)
 
 
 def read_pose(data: bytes):

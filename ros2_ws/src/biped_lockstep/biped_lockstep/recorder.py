@@ -34,7 +34,17 @@ from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from biped_lockstep.topics import TYPES
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                QosReliability, QosTime)
+
+from biped_lockstep.topics import LATCHED, TYPES
+
+#: The QoS of a transient-local topic (/tf_static, /robot_description) in the record, so
+#: that a replay latches them as robot_state_publisher does.
+_FOREVER = QosTime(sec=2147483647, nsec=4294967295)
+LATCHED_QOS = (Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
+                   QosDurability.TRANSIENT_LOCAL, _FOREVER, _FOREVER, QosLiveliness.AUTOMATIC,
+                   _FOREVER, False),)
 
 #: Sim time between two hand-overs of the record to the operating system [ns].
 FLUSH_INTERVAL_NS = 10_000_000
@@ -121,9 +131,10 @@ class Recorder:
             self._storage = self._writer.storage
             if custom:
                 self._storage.writer.add_metadata(EMBEDDED_METADATA, custom)
-            self._connections = {topic: self._writer.add_connection(topic, kind,
-                                                                    typestore=typestore)
-                                 for topic, kind in TYPES.items()}
+            self._connections = {topic: self._writer.add_connection(
+                topic, kind, typestore=typestore,
+                offered_qos_profiles=LATCHED_QOS if topic in LATCHED else ())
+                for topic, kind in TYPES.items()}
             self._storage.writer.flush()
         self.counts = {topic: 0 for topic in TYPES}
         self._flush_at = 0

@@ -18,6 +18,13 @@ LEADER_WRENCH = "/leader/wrench"
 INTENDED_POSE = "/leader/intended_pose"
 #: A live leader's velocity commands, as the plant records them.
 CMD_VEL = "/cmd_vel"
+#: What a 3D view draws (``biped_lockstep.scene``).
+TF = "/tf"
+TF_STATIC = "/tf_static"
+ROBOT_DESCRIPTION = "/robot_description"
+MARKERS = "/markers"
+#: The impulse [N s] of each impact, stamped with its exact time.
+IMPACT_IMPULSE = "/impact_impulse"
 
 #: topic -> ROS type name (package/msg/Type), in recording order.
 TYPES = {
@@ -33,7 +40,17 @@ TYPES = {
     LEADER_WRENCH: "geometry_msgs/msg/WrenchStamped",
     INTENDED_POSE: "geometry_msgs/msg/PoseStamped",
     CMD_VEL: "geometry_msgs/msg/Twist",
+    TF: "tf2_msgs/msg/TFMessage",
+    TF_STATIC: "tf2_msgs/msg/TFMessage",
+    ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    IMPACT_IMPULSE: "geometry_msgs/msg/Vector3Stamped",
 }
+#: The plant's topics for 3D views, published live where their Python types import
+#: (``tf2_msgs`` is not in the rclpy wheels) and always recorded.
+SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE)
+#: Topics a late subscriber must still get (transient local, like robot_state_publisher's).
+LATCHED = (TF_STATIC, ROBOT_DESCRIPTION)
 
 #: What the plant publishes every tick: the sensors and /clock.
 SENSOR_TOPICS = (HAND_ODOM, JOINT_STATES, ODOM, LEFT_SOLE_WRENCH, RIGHT_SOLE_WRENCH, CLOCK)
@@ -50,6 +67,10 @@ def __getattr__(name: str):
         #: Reliable, keep last 50, volatile: the protocol never has more than one tick in
         #: flight.
         return QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    if name == "LATCHED_QOS":
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     raise AttributeError(name)
 
 

@@ -39,9 +39,9 @@ def _odometry(ns, child, p, o, v, w):
     return m
 
 
-def _wrench(ns, force):
+def _wrench(ns, force, frame="hand_contact"):
     m = WrenchStamped()
-    m.header.stamp, m.header.frame_id = _time(ns), "odom"
+    m.header.stamp, m.header.frame_id = _time(ns), frame
     m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force
     return m
 
@@ -72,7 +72,9 @@ def cases():
                _odometry(ns, "base_link", p, o, v, w))
         yield ("hand_odom", messages.HAND_ODOM, ns, (p, o, v, w),
                _odometry(ns, "hand", p, o, v, w))
-        yield "wrench", messages.WRENCH, ns, (f, np.zeros(3)), _wrench(ns, f)
+        for topic, frame in messages.WRENCH_FRAMES.items():
+            yield (f"wrench {topic}", messages.WRENCHES[topic], ns, (f, np.zeros(3)),
+                   _wrench(ns, f, frame))
         yield "pose", messages.POSE, ns, (p, o), _pose(ns, p, o)
 
 
@@ -118,9 +120,9 @@ def test_our_padding_is_zero_so_equal_runs_give_equal_bytes():
 def test_messages_of_another_layout_are_read_through_rclpy():
     # Another frame id, names in another order, a sequence left empty: all valid messages.
     force = np.array([1.0, -2.0, 3.5])
-    foreign = _wrench(5_000_000, force)
-    foreign.header.frame_id = "hand"
-    assert messages.WRENCH.decode(serialize_message(foreign)) is None
+    foreign = _wrench(5_000_000, force, "hand")
+    assert all(layout.decode(serialize_message(foreign)) is None
+               for layout in messages.WRENCHES.values())
     ns, got = messages.read_wrench(serialize_message(foreign))
     assert ns == 5_000_000 and np.array_equal(got, force)
     names = tuple(reversed(PHYSICAL_JOINTS))
@@ -144,6 +146,6 @@ def test_every_per_tick_message_carries_its_stamp_where_stamp_of_reads_it():
 
 def test_a_field_of_the_wrong_size_is_refused():
     with pytest.raises(ValueError, match="expected 3 values"):
-        messages.WRENCH.encode(0, np.zeros(2), np.zeros(3))
+        messages.WRENCHES["/leader/wrench"].encode(0, np.zeros(2), np.zeros(3))
     with pytest.raises(ValueError, match="expected 2 fields"):
-        messages.WRENCH.encode(0, np.zeros(3))
+        messages.WRENCHES["/leader/wrench"].encode(0, np.zeros(3))

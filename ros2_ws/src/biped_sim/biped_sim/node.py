@@ -23,7 +23,10 @@ from rclpy.node import Node
 
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.model import load_biped
-from biped_lockstep import messages
+from biped_description.params import load_params
+from biped_description.tf_tree import TransformTree
+from biped_description.urdf import generate_urdf
+from biped_lockstep import messages, scene
 from biped_lockstep import topics as t
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
@@ -111,8 +114,17 @@ class PlantNode(Node):
             raise ValueError("parameter start_state is required: a gait file (its 'start' "
                              "block is the initial state), e.g. biped_controller/gaits/"
                              "nominal.yaml")
+        tf_period = declare("tf_period", 0.01, "record (and, where tf2_msgs imports, "
+                            "publish) /tf and the markers every this much sim time [s]; at "
+                            "least every tick", **seconds(1e-5, 0.01))
         self.period_ns = round(self.period * 1e9)
+        self.tf_every = max(1, round(tf_period / self.period))
         self.biped = load_biped(robot or None)
+        self.urdf = generate_urdf(load_params(robot or None))
+        self.tree = TransformTree(self.urdf)
+        self.scene = scene.SceneCodec(self.tree)
+        self.obstacles = (yaml.safe_load(Path(scenario).read_text()) or {}).get(
+            "obstacles", []) if scenario else []
         self.state = load_start(start)
         self.plant = HybridPlant(self.biped, dt=self.period)
         self.data = self.biped[self.state.stance].model.createData()
@@ -135,6 +147,7 @@ class PlantNode(Node):
                                      raw=True)
         self.current_ns = 0
         self.compute_time = 0.0
+        self.footsteps = 0
 
     # -- status ----------------------------------------------------------------------------
     def _refusing(self, topic: str) -> None:
@@ -201,6 +214,30 @@ class PlantNode(Node):
         # Stamped with the next tick: the impact happened inside this one.
         self.link.publish(t.FOOTSTEP, messages.pose_message(
             ns, event.result.p_stance, float(event.result.q[0])), ns)
+        # The impulse at the exact instant, where it acts: the new stance sole.
+        sole = "r_sole_contact" if event.stance_before == "left" else "l_sole_contact"
+        self.link.publish(t.IMPACT_IMPULSE, scene.impulse_message(
+            round(event.time * 1e9), event.result.impulse, sole), ns)
+        self.footsteps += 1
+        self.link.publish(t.MARKERS, scene.footstep_marker(ns, self.footsteps,
+                                                            event.result.p_stance), ns)
+
+    def _static_scene(self) -> None:
+        """What never changes: the fixed joints, the URDF, the obstacles (at t = 0)."""
+        self.link.publish(t.TF_STATIC, scene.tf_message(0, self.tree.static), 0)
+        self.link.publish(t.ROBOT_DESCRIPTION, scene.string_message(self.urdf), 0)
+        if self.obstacles:
+            self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
+
+    def _scene(self, ns: int, sensors, hand_force) -> None:
+        """The transforms of every link, the leader's intended position, the hand force."""
+        transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
+                                          dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
+        self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
+        pose = self.link.latest.get(t.INTENDED_POSE)
+        intended = messages.read_pose(pose)[1] if pose is not None else sensors.hand_position
+        self.link.publish(t.MARKERS, self.scene.leader(ns, intended, sensors.hand_position,
+                                                       hand_force), ns)
 
     def run(self) -> int:
         """Handshake, then the ticks; the exit code (0 finished, 2 failed, 3 a peer silent,
@@ -215,6 +252,7 @@ class PlantNode(Node):
             self.status(0, "aborted", "peer_silent", text)
             return 3
         self.get_logger().info("handshake done: controller and leader answer")
+        self._static_scene()
         ticks = round(self.duration / self.period)
         last_status_steps, was_stale = -1, None
         step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
@@ -237,6 +275,8 @@ class PlantNode(Node):
                 except PeerSilent as silence:
                     raise RunEnded(3, "aborted", "peer_silent", str(silence)) from None
                 torques, hand_force = self._inputs(k, ns, replies)
+                if k % self.tf_every == 0:
+                    self._scene(ns, sensors, hand_force)
                 started = time.perf_counter()
                 result = self.plant.advance(self.state, torques, hand_force)
                 self.compute_time += time.perf_counter() - started
