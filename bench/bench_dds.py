@@ -1,7 +1,7 @@
 """Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
 
 Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime]
-                                         [--compose]
+                                         [--compose] [--viz]
 Runs the default scenario as three ROS 2 processes (or, with --compose, as three nodes of
 one process), localhost only on a private domain id, with recording, then prints the
 real-time factor (ticks only, and the whole run with start-up) and, per node, the compute
@@ -34,10 +34,11 @@ def timing(log: Path, node: str) -> dict:
                                    lines[-1]))}
 
 
-def one_run(duration: float, realtime: bool, compose: bool) -> dict:
+def one_run(duration: float, realtime: bool, compose: bool, viz: bool = False) -> dict:
     with tempfile.TemporaryDirectory() as out:
         result = run_scenario(load_scenario(), Path(out), duration=duration,
-                              realtime=realtime, compose=compose)
+                              realtime=realtime, compose=compose,
+                              viz_port=0 if viz else -1)
         if result.plant_code != 0:
             raise SystemExit(f"the run ended with code {result.plant_code}:\n"
                              + (result.logs / "biped_sim.log").read_text()[-2000:])
@@ -68,7 +69,13 @@ def main() -> None:
     parser.add_argument("--realtime", action="store_true", help="pace to the wall clock")
     parser.add_argument("--compose", action="store_true", help="the three nodes in one "
                         "process")
+    parser.add_argument("--viz", action="store_true", help="the plant streams to Foxglove "
+                        "(no viewer connected); with --repeat, alternates runs without "
+                        "and with, and prints both medians")
     args = parser.parse_args()
+    if args.viz:
+        compare_viz(args)
+        return
     runs = []
     kind = "three nodes in one process" if args.compose else "three-process run"
     for i in range(args.repeat):
@@ -83,6 +90,21 @@ def main() -> None:
         median["whole"] = statistics.median(r["whole"] for r in runs)
         print(f"median of {args.repeat} runs")
         report(median, args.duration)
+
+
+def compare_viz(args) -> None:
+    """Runs without and with the live view, alternating, and their medians."""
+    runs = {False: [], True: []}
+    for i in range(max(args.repeat, 1)):
+        for viz in (False, True):
+            runs[viz].append(one_run(args.duration, args.realtime, args.compose, viz))
+            wall = runs[viz][-1]["biped_sim"]["wall"]
+            print(f"round {i + 1}: {'with' if viz else 'without'} the live view: "
+                  f"{wall:.0f} us wall per tick")
+    medians = {viz: statistics.median(r["biped_sim"]["wall"] for r in runs[viz])
+               for viz in runs}
+    print(f"median us wall per tick: without {medians[False]:.0f}, with {medians[True]:.0f} "
+          f"(ratio {medians[True] / medians[False]:.3f})")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ setup(
         "numpy",
         "rosbags",
         "mcap",
+        "foxglove-sdk",
         "biped_description",
     ],
     zip_safe=True,

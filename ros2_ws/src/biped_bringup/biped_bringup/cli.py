@@ -65,8 +65,13 @@ def run(args) -> int:
     if scenario.leader_source == "cmd_vel":
         print(f"biped run: steer it from another terminal: biped teleop {out}",
               file=sys.stderr)
+    if args.viz:
+        print(f"biped run: live 3D view for Foxglove on ws://127.0.0.1:{args.viz_port} "
+              "(open it in Foxglove: Open connection, Foxglove WebSocket; the layout is "
+              "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)", file=sys.stderr)
     result = run_scenario(scenario, out, duration=args.duration, progress=True,
-                          realtime=args.realtime, compose=args.compose)
+                          realtime=args.realtime, compose=args.compose,
+                          viz_port=args.viz_port if args.viz else -1)
     if result.recovered:
         print(f"biped run: {result.recovered}", file=sys.stderr)
     from biped_bringup.plots import make_figures, read_recording
@@ -336,6 +341,10 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--compose", action="store_true", help="run the three nodes in "
                             "one process (as a component container): the same topics and "
                             "record, faster on few cores")
+    run_parser.add_argument("--viz", action="store_true", help="stream the run to Foxglove "
+                            "(WebSocket on 127.0.0.1) as it goes: the robot, markers, forces")
+    run_parser.add_argument("--viz-port", type=int, default=8765,
+                            help="port of the live view (default 8765, Foxglove's)")
     run_parser.set_defaults(handler=run)
 
     plot_parser = commands.add_parser("plot", help="make a run's figures from its recording")

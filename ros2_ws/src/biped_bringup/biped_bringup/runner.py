@@ -102,7 +102,7 @@ def _die_with(parent: int):
 
 
 def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
-                    realtime: bool = False) -> dict:
+                    realtime: bool = False, viz_port: int = -1) -> dict:
     """Each node's parameters for a scenario (the plant embeds the scenario's file and
     starts from its gait's fixed point)."""
     period = 1.0 / scenario.control_rate
@@ -110,7 +110,8 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
     parameters = {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
                       "start_state": scenario.gait, "output": str(bag),
-                      "scenario_file": scenario.source, "realtime": realtime},
+                      "scenario_file": scenario.source, "realtime": realtime,
+                      "viz_port": viz_port},
         "biped_controller": {"gait": scenario.gait},
         "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping},
     }
@@ -195,14 +196,15 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
                  domain_id: int | None = None, extra_parameters: dict | None = None,
                  timeout: float | None = None, on_start=None,
                  progress: bool = False, realtime: bool = False,
-                 compose: bool = False) -> RunResult:
+                 compose: bool = False, viz_port: int = -1) -> RunResult:
     """Start the three nodes, wait for the plant to end, stop the others.
 
     on_start(processes) is called once all three are started (tests use it to kill one);
     a record the plant could not finalize (it was killed, its disk was full) is recovered
     (``biped_bringup.records.recover``) and ``RunResult.recovered`` says so;
     realtime: the plant paces its ticks to the wall clock; compose: the three nodes run in
-    one process (``biped_bringup.compose``), logging to ``biped_sim.log``.
+    one process (``biped_bringup.compose``), logging to ``biped_sim.log``; viz_port >= 0:
+    the plant streams what it records to Foxglove on that port of 127.0.0.1 (0: any).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -222,7 +224,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
             raise ValueError(f"scenario {scenario.name!r}: an external leader is a process "
                              "of its own; run it without --compose")
         env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH     # a device cannot sign
-    parameters = node_parameters(scenario, bag, duration, realtime)
+    parameters = node_parameters(scenario, bag, duration, realtime, viz_port)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
     processes, files = {}, []

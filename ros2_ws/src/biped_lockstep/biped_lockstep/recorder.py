@@ -138,6 +138,8 @@ class Recorder:
             self._storage.writer.flush()
         self.counts = {topic: 0 for topic in TYPES}
         self._flush_at = 0
+        #: mirror(topic, data, ns): also given every message written (a live view).
+        self.mirror = None
         self._open = True
 
     @contextmanager
@@ -169,6 +171,8 @@ class Recorder:
                 self._flush_at = (time_ns // FLUSH_INTERVAL_NS + 1) * FLUSH_INTERVAL_NS
             self._writer.write(self._connections[topic], int(time_ns), data)
         self.counts[topic] += 1
+        if self.mirror is not None:
+            self.mirror(topic, data, int(time_ns))
 
     def close(self) -> bool:
         """Finalize the file (summary, index, CRCs) and write ``metadata.yaml``; False if

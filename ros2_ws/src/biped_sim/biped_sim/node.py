@@ -114,6 +114,9 @@ class PlantNode(Node):
             raise ValueError("parameter start_state is required: a gait file (its 'start' "
                              "block is the initial state), e.g. biped_controller/gaits/"
                              "nominal.yaml")
+        viz_port = declare("viz_port", -1, "stream what is recorded to Foxglove over "
+                           "WebSocket on 127.0.0.1 at this port (0: any free port; -1: off)",
+                           integer_range=[IntegerRange(from_value=-1, to_value=65535)])
         tf_period = declare("tf_period", 0.01, "record (and, where tf2_msgs imports, "
                             "publish) /tf and the markers every this much sim time [s]; at "
                             "least every tick", **seconds(1e-5, 0.01))
@@ -130,6 +133,12 @@ class PlantNode(Node):
         self.data = self.biped[self.state.stance].model.createData()
         embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
         self.recorder = Recorder(output, embed) if output else None
+        self.view = None
+        if viz_port >= 0 and self.recorder is not None:
+            from biped_lockstep.live_view import LiveView
+            self.view = LiveView(viz_port, self.tf_every * self.period_ns)
+            self.recorder.mirror = self.view.log
+            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}")
         self.trust = Trust.from_environment(self._refusing)
         if not self.trust.enabled:
             self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process on "
@@ -402,6 +411,8 @@ def main(args=None, peers=()) -> int:
                 node.get_logger().error(f"the record was not finalized: "
                                         f"{node.recorder.failure}")
                 code = RECORD_WRITE_FAILED
+            if node.view is not None:
+                node.view.close()
             for peer in composed:
                 if peer.ticks:
                     peer.get_logger().info(peer.timing())
