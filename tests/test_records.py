@@ -150,12 +150,16 @@ def test_recover_rewrites_a_truncated_record_readable_by_an_independent_reader(
         assert bag.message_count == sum(1 for _ in bag.messages())
     record = open_record(run)
     assert record.intact and set(record.embedded) == {"gait", "scenario"}
-    # The payloads are the original bytes.
+    # The payloads are the original bytes, in the original order per topic (some topics
+    # hold two messages at one log time: the obstacles and the leader's markers at 0).
+    first, recovered = {}, {}
     with open(next(small_run.bag.glob("*.mcap")), "rb") as original:
-        first = {(c.topic, m.log_time): m.data
-                 for _, c, m in make_reader(original).iter_messages()}
+        for _, channel, message in make_reader(original).iter_messages():
+            first.setdefault(channel.topic, []).append((message.log_time, message.data))
     for _, channel, message in record.messages():
-        assert first[(channel.topic, message.log_time)] == message.data
+        recovered.setdefault(channel.topic, []).append((message.log_time, message.data))
+    for topic, messages in recovered.items():
+        assert messages == first[topic][:len(messages)], topic
 
 
 def test_the_summary_is_strict_json_where_values_would_be_nan(tmp_path, scenario):
