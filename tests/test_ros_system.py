@@ -243,7 +243,15 @@ def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from biped_lockstep.topics import message_class
-    recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()}
+
+    def importable(topic):
+        try:
+            return message_class(topic) is not None
+        except ImportError:              # tf2_msgs: not in the wheels, so not replayed
+            return False
+    recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()
+                if importable(topic)}
+    assert "/joint_states" in recorded and "/markers" in recorded
     received = {topic: 0 for topic in recorded}
 
     def count(topic, _message):

@@ -154,6 +154,10 @@ def play_run(args) -> int:
     finally:
         if reservation is not None:
             reservation.release()
+    if played.skipped:
+        print(f"biped play: not published, no Python type here: "
+              + ", ".join(f"{topic} ({kind})" for topic, kind in played.skipped.items())
+              + " (a ROS install has them)", file=sys.stderr)
     if played.unconfirmed:
         print(f"biped play: published {played.published} messages; the subscribers did not "
               f"confirm delivery within {DELIVERY_TIMEOUT:.0f} s on "

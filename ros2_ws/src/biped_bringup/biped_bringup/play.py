@@ -35,6 +35,8 @@ class PlayResult:
     published: int
     unconfirmed: dict
     note: str = ""
+    #: topic -> the type this install has no Python class for (tf2_msgs with the wheels).
+    skipped: dict = None
 
 
 def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
@@ -57,12 +59,22 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
         if missing:
             raise ValueError(f"{record.path}: no topic(s) {', '.join(missing)}")
         wanted = set(topics)
+    classes, skipped = {}, {}
+    for topic in sorted(wanted):
+        try:
+            classes[topic] = message_class(types[topic])
+        except ImportError:
+            skipped[topic] = types[topic]
+    if topics and skipped:
+        raise ValueError(f"no Python type here for {', '.join(sorted(set(skipped.values())))}"
+                         f" (topics {', '.join(skipped)}): a ROS install has them")
+    wanted = set(classes)
     rclpy.init()
     node = rclpy.create_node("biped_play")
     count, per_topic = 0, {topic: 0 for topic in wanted}
     try:
-        publishers = {topic: node.create_publisher(message_class(types[topic]), topic, QOS)
-                      for topic in sorted(wanted)}
+        publishers = {topic: node.create_publisher(kind, topic, QOS)
+                      for topic, kind in classes.items()}
         deadline = time.monotonic() + wait_subscribers
         while wait_subscribers and time.monotonic() < deadline and not all(
                 p.get_subscription_count() > 0 for p in publishers.values()):
@@ -93,4 +105,4 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
     finally:
         node.destroy_node()
         rclpy.shutdown()
-    return PlayResult(count, unconfirmed, record.note())
+    return PlayResult(count, unconfirmed, record.note(), skipped)

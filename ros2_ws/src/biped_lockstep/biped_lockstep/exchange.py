@@ -63,6 +63,8 @@ class TickExchange:
         self.arrived = {topic: 0 for topic in self.arriving}
         #: topic -> the latest reply of a tick (ns >= 0) the plant does not wait for.
         self.latest = {}
+        #: on_arrival(topic, data, ns): called with each of those replies as it comes.
+        self.on_arrival = None
         for topic in (*self.awaited, *self.arriving):
             node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
                                      t.QOS, raw=True)
@@ -87,6 +89,8 @@ class TickExchange:
                     self.latest[topic] = data
                     if self.recorder is not None:
                         self.recorder.write_serialized(topic, data, ns)
+                    if self.on_arrival is not None:
+                        self.on_arrival(topic, data, ns)
             return
         box = self._replies[topic]
         if ns >= self.current_ns and ns not in box:     # stale and duplicate ignored

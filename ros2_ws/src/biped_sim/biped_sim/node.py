@@ -148,6 +148,8 @@ class PlantNode(Node):
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
                                  self.max_retries, stop=self.check_stop, trust=self.trust,
                                  peers=EXTERNAL_PEERS if leader == "external" else PEERS)
+        self.link.on_arrival = self._on_arrival
+        self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
         self.pacer = Pacer(self.period, self.realtime)
         self.last_command_ns = None
         if self.command_topic:
@@ -239,14 +241,21 @@ class PlantNode(Node):
             self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
 
     def _scene(self, ns: int, sensors, hand_force) -> None:
-        """The transforms of every link, the leader's intended position, the hand force."""
+        """The transforms of every link; the leader's markers once its intended pose of
+        the same tick is in (it comes when it comes), so that they are the same every run."""
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
+        self._leader_scene[ns] = (sensors.hand_position, hand_force)
         pose = self.link.latest.get(t.INTENDED_POSE)
-        intended = messages.read_pose(pose)[1] if pose is not None else sensors.hand_position
-        self.link.publish(t.MARKERS, self.scene.leader(ns, intended, sensors.hand_position,
-                                                       hand_force), ns)
+        if pose is not None:
+            self._on_arrival(t.INTENDED_POSE, pose, messages.stamp_of(pose))
+
+    def _on_arrival(self, topic: str, data: bytes, ns: int) -> None:
+        if topic == t.INTENDED_POSE and ns in self._leader_scene:
+            hand, force = self._leader_scene.pop(ns)
+            self.link.publish(t.MARKERS, self.scene.leader(
+                ns, messages.read_pose(data)[1], hand, force), ns)
 
     def run(self) -> int:
         """Handshake, then the ticks; the exit code (0 finished, 2 failed, 3 a peer silent,
