@@ -291,6 +291,7 @@ def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
     assert done.returncode == 0, done.stderr
     for name in ("workspace", "force", "speed", "theta", "heading"):
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert (tmp_path / "walk.gif").read_bytes()[:6] == b"GIF89a"
 
 
 @pytest.mark.parametrize("signals", [[signal.SIGINT], [signal.SIGINT, signal.SIGINT],

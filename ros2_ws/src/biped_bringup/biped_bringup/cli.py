@@ -20,6 +20,19 @@ from biped_controller.core.law import Gains
 from biped_description.model import load_biped
 
 
+#: ``biped plot -h``. The numbers are biped_bringup.animation's (a test holds them equal);
+#: importing it here would load matplotlib for every command.
+PLOT_DESCRIPTION = (
+    "Write the five figures of paper Fig. 2 (workspace.png, force.png, speed.png, "
+    "theta.png, heading.png) and walk.gif, from the recording alone. walk.gif: 640 x 480 "
+    "px, 20 frames per second of sim time, played in real time; a camera following the "
+    "robot with equal axis scales; the links as thick segments with the joints as dots, "
+    "the stance foot (filled square) and the swing foot (hollow circle), the leader's "
+    "intended hand position (red star), the hand force as an arrow from the hand at a scale "
+    "in N per m given in the legend, the obstacles, the intended path, the hip's path and "
+    "the footsteps on the ground; the title gives the sim time and the step count.")
+
+
 def _interrupt(*_):
     raise KeyboardInterrupt
 
@@ -338,7 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "record, faster on few cores")
     run_parser.set_defaults(handler=run)
 
-    plot_parser = commands.add_parser("plot", help="make a run's figures from its recording")
+    plot_parser = commands.add_parser(
+        "plot", help="make a run's figures and animation from its recording",
+        description=PLOT_DESCRIPTION)
     plot_parser.add_argument("run", help="run directory or .mcap file")
     plot_parser.add_argument("--out", help="where to write them (default: the run directory)")
     plot_parser.set_defaults(handler=plot)

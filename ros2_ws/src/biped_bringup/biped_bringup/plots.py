@@ -8,6 +8,7 @@
 In (d) and (e) the unforced cycle of the run's gait is black, the run's last two steps red
 and the steps before grey. The scenario and the gait are read from the recording's custom
 data; the chart state from the sensors, as the controller rebuilds it.
+With them, ``walk.gif``: the robot walking in 3D (:mod:`biped_bringup.animation`).
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
+from biped_bringup.animation import write_animation  # noqa: E402
 from biped_bringup.records import open_record  # noqa: E402
 from biped_controller.core.gait import gait_from_dict  # noqa: E402
 from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
@@ -36,7 +38,9 @@ FINAL_STEPS = 2
 @dataclass
 class Recording:
     """Per-tick arrays (t [s]; q, dq in the stance chart; stance +1 left / -1 right; base
-    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded."""
+    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded.
+    ``base_position``, ``hand_position`` (from ``/hand/odom``) and ``intended_position``
+    are the same ticks in 3D [m, odom]; the animation draws the robot from them."""
 
     t: np.ndarray
     q: np.ndarray
@@ -48,6 +52,9 @@ class Recording:
     footsteps: np.ndarray
     scenario: dict
     gait: dict
+    base_position: np.ndarray
+    hand_position: np.ndarray
+    intended_position: np.ndarray
     #: One line if the record was damaged and only its intact part was read, else ''.
     note: str = ""
 
@@ -56,10 +63,10 @@ def read_recording(run) -> Recording:
     record = open_record(run)
     path, embedded = record.path, record.embedded
     ticks, feet = {}, []
-    for _, channel, message in record.messages(topics=[
-            topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
-            topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
-            topics.FOOTSTEP]):
+    per_tick = (topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
+                topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
+                topics.HAND_ODOM)
+    for _, channel, message in record.messages(topics=[*per_tick, topics.FOOTSTEP]):
         if channel.topic == topics.FOOTSTEP:
             p = messages.read_pose(message.data)[1]
             feet.append((message.log_time * 1e-9, p[0], p[1]))
@@ -70,21 +77,24 @@ def read_recording(run) -> Recording:
     rows = []
     for ns in sorted(ticks):
         box = ticks[ns]
-        if len(box) < 6:
+        if len(box) < len(per_tick):
             continue
         sensors = messages.robot_sensors(box)
         side, q, dq = state_from_sensors(biped, data, sensors)
         force = messages.read_wrench(box[topics.LEADER_WRENCH])[1]
         p_intended = messages.read_pose(box[topics.INTENDED_POSE])[1]
+        p_hand = messages.hand_motion(box[topics.HAND_ODOM])[1]
         rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,
-                     sensors.base_position[:2], force, p_intended[:2]))
+                     sensors.base_position, force, p_intended, p_hand))
     if not rows:
         raise ValueError(f"{path}: no complete tick recorded")
-    t, q, dq, stance, base, force, intended = (np.array(col) for col in zip(*rows))
-    return Recording(t, q, dq, stance, base, force, intended,
+    t, q, dq, stance, base, force, intended, hand = (np.array(col) for col in zip(*rows))
+    return Recording(t, q, dq, stance, base[:, :2], force, intended[:, :2],
                      np.array(feet) if feet else np.zeros((0, 3)),
                      yaml.safe_load(embedded.get("scenario", "")) or {},
-                     yaml.safe_load(embedded.get("gait", "")) or {}, record.note())
+                     yaml.safe_load(embedded.get("gait", "")) or {},
+                     base_position=base, hand_position=hand, intended_position=intended,
+                     note=record.note())
 
 
 def _steps(recording: Recording) -> list:
@@ -114,8 +124,8 @@ def _phase_plot(ax, x, y, stance, **style):
 
 
 def make_figures(run, out: Path | None = None, recording: Recording | None = None) -> list:
-    """Write the five figures next to the recording (or into ``out``); return their paths.
-    ``recording``: already read from ``run``."""
+    """Write the five figures and ``walk.gif`` next to the recording (or into ``out``);
+    return their paths. ``recording``: already read from ``run``."""
     recording = recording or read_recording(run)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
@@ -208,4 +218,5 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
         ax.legend(loc="best")
         ax.set_title(title)
         save(fig, name)
+    paths.append(write_animation(recording, out / "walk.gif"))
     return paths
