@@ -114,6 +114,14 @@ def test_the_markers_draw_obstacles_footsteps_the_leader_and_the_hand_force(reco
         np.testing.assert_allclose(tip - base, scene.FORCE_SCALE * np.array([f.x, f.y, f.z]),
                                    atol=1e-12)
     assert len(by_namespace["leader"]) == len(by_topic["/tf"])
+    # The leader's path so far: its intended positions every 0.1 s.
+    intended = {stamp(m.ros_msg): m.ros_msg.pose.position
+                for m in by_topic["/leader/intended_pose"]}
+    path = by_namespace["leader_path"][-1]
+    expected = [intended[k * 100_000_000] for k in range(len(path.points))]
+    assert len(path.points) == int(stamp(path) / 100_000_000) + 1 >= 20
+    for point, pose in zip(path.points, expected):
+        assert (point.x, point.y, point.z) == (pose.x, pose.y, pose.z)
 
 
 def test_impulses_balance_the_vertical_momentum_with_the_sole_forces(record):

@@ -6,8 +6,9 @@ everywhere and publishes them live where their Python types import.
 
 Markers (``visualization_msgs/MarkerArray`` on ``/markers``, frame ``odom``), by namespace:
 ``obstacles`` (cylinders and boxes, 0.5 m tall, drawn once), ``leader`` (the leader's
-intended hand position p_L, a sphere), ``hand_force`` (the hand force as an arrow from the
-hand, ``FORCE_SCALE`` m per N), ``footsteps`` (a disc at each footstep, kept).
+intended hand position p_L, a sphere), ``leader_path`` (p_L so far, a line of a point every
+0.1 s, sent every second), ``hand_force`` (the hand force as an arrow from the hand,
+``FORCE_SCALE`` m per N), ``footsteps`` (a disc at each footstep, kept).
 """
 from __future__ import annotations
 
@@ -138,6 +139,12 @@ def _leader_markers(ns: int, values) -> bytes:
                 (0.1, 0.4, 1.0, 0.9)),
         _marker(ns, "hand_force", 0, "ARROW", (0, 0, 0), (0.015, 0.03, 0.04),
                 (1.0, 0.3, 0.1, 1.0), points=(hand, tip))])
+
+
+def path_marker(ns: int, points) -> bytes:
+    """The leader's intended path so far, as a line through ``points`` [m]."""
+    return _array([_marker(ns, "leader_path", 0, "LINE_STRIP", (0, 0, 0), (0.01, 0.0, 0.0),
+                           (0.1, 0.4, 1.0, 0.6), points=points)])
 
 
 def footstep_marker(ns: int, step: int, position) -> bytes:

@@ -41,6 +41,8 @@ from biped_sim.core.sensors import measure
 ABSURD_TORQUE = 1e4
 #: How long the end of a run waits for the last intended poses [s].
 DRAIN_TIMEOUT = 2.0
+#: The leader's path marker: a point every 0.1 s of sim time, the line sent every second.
+PATH_POINT_NS, PATH_MARKER_NS = 100_000_000, 1_000_000_000
 #: Exit code of a run aborted because its record could not be written (disk full).
 RECORD_WRITE_FAILED = 6
 
@@ -150,6 +152,7 @@ class PlantNode(Node):
                                  peers=EXTERNAL_PEERS if leader == "external" else PEERS)
         self.link.on_arrival = self._on_arrival
         self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
+        self._leader_path = []                   # p_L [m] every PATH_POINT_NS
         self.pacer = Pacer(self.period, self.realtime)
         self.last_command_ns = None
         if self.command_topic:
@@ -254,8 +257,12 @@ class PlantNode(Node):
     def _on_arrival(self, topic: str, data: bytes, ns: int) -> None:
         if topic == t.INTENDED_POSE and ns in self._leader_scene:
             hand, force = self._leader_scene.pop(ns)
-            self.link.publish(t.MARKERS, self.scene.leader(
-                ns, messages.read_pose(data)[1], hand, force), ns)
+            intended = messages.read_pose(data)[1]
+            self.link.publish(t.MARKERS, self.scene.leader(ns, intended, hand, force), ns)
+            if ns % PATH_POINT_NS == 0:
+                self._leader_path.append(intended)
+            if ns % PATH_MARKER_NS == 0:
+                self.link.publish(t.MARKERS, scene.path_marker(ns, self._leader_path), ns)
 
     def run(self) -> int:
         """Handshake, then the ticks; the exit code (0 finished, 2 failed, 3 a peer silent,
