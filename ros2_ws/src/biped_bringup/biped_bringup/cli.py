@@ -248,6 +248,12 @@ def gait_verify(args) -> int:
     return 0
 
 
+def sweep(args) -> int:
+    from biped_bringup.sweep import sweep_command
+
+    return sweep_command(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="biped", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -329,6 +335,25 @@ def build_parser() -> argparse.ArgumentParser:
     verify_parser.add_argument("--json", action="store_true", help="one JSON object")
     verify_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     verify_parser.set_defaults(handler=gait_verify)
+
+    sweep_parser = commands.add_parser(
+        "sweep", help="map where the biped follows its leader: a grid of leader parameters, "
+                      "each case walked in one process, the cases in parallel on Dask")
+    sweep_parser.add_argument("spec", nargs="?", help="sweep spec YAML (default: the shipped "
+                              "envelope spec, config/sweeps/envelope.yaml)")
+    sweep_parser.add_argument("--out", help="results directory (default: sweeps/<spec "
+                              "name>); a sweep run again on it skips the cases it holds")
+    sweep_parser.add_argument("--workers", type=int, help="worker processes of the local "
+                              "Dask cluster (default: one per core)")
+    sweep_parser.add_argument("--scheduler", metavar="ADDRESS", help="use the Dask "
+                              "cluster of this scheduler (tcp://HOST:PORT, from `dask "
+                              "scheduler`) instead of a local one")
+    sweep_parser.add_argument("--serial", action="store_true", help="run the cases one "
+                              "after another in this process, without Dask")
+    sweep_parser.add_argument("--retry-crashed", action="store_true", help="run again the "
+                              "cases recorded as crashed or worker_died")
+    sweep_parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    sweep_parser.set_defaults(handler=sweep)
     return parser
 
 

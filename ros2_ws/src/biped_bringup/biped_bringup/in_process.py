@@ -17,11 +17,16 @@ def scenario_leader(scenario: Scenario) -> Leader:
 
 
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
-                  progress: bool = False) -> tuple[WalkResult, Leader]:
+                  progress: bool = False, leader=None) -> tuple[WalkResult, Leader]:
     """Walk the scenario for its duration (or until a failure); return the walk and the
-    leader (whose ``intended(t, None)`` gives ``p_L(t)`` after the first tick)."""
+    leader (whose ``intended(t, None)`` gives ``p_L(t)`` after the first tick).
+
+    leader: instead of the scenario's own leader, one built from it with something added
+    (``biped_bringup.sweep.PushedLeader``: a constant push on top of its force); it must
+    answer ``force(t, hand_position, hand_velocity)`` as ``Leader`` does.
+    """
     biped = biped if biped is not None else load_biped()
-    leader = scenario_leader(scenario)
+    leader = leader if leader is not None else scenario_leader(scenario)
     result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
                   dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,
                   record=record, progress=progress, max_time=scenario.duration)
