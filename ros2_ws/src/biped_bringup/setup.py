@@ -12,12 +12,16 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
         (f"share/{package_name}/config/scenarios", glob("config/scenarios/*.yaml")),
+        (f"share/{package_name}/config/sweeps", glob("config/sweeps/*.yaml")),
     ],
     # ROS packages (rclpy, messages) come from the ROS install or the ros-jazzy wheels.
     install_requires=[
         "setuptools",
         "numpy",
         "matplotlib",
+        "dask",
+        "distributed",
+        "pyarrow",
         "biped_description",
         "biped_lockstep",
         "biped_sim",

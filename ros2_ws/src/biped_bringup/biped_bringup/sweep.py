@@ -58,7 +58,7 @@ class SweepError(RuntimeError):
     """The sweep cannot run (its results directory, the cluster); the message says why."""
 
 
-# -- the leader's parameters -----------------------------------------------------------------
+# -- the leader's parameters ------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class Parameter:
@@ -85,9 +85,9 @@ PARAMETERS = {
     "turn_angle": Parameter(
         "deg", -360.0, 360.0, 0.0, "the turn's angle, + to the left (0: no turn)"),
     "turn_radius": Parameter(
-        "m", 0.05, 1000.0, 1.0, "the turn's radius"),
+        "m", 0.05, 1000.0, 3.0, "the turn's radius"),
     "turn_start": Parameter(
-        "s", 0.0, 3600.0, 4.0, "when the leader reaches the start of the turn"),
+        "s", 0.0, 3600.0, 3.0, "when the leader reaches the start of the turn"),
     "stiffness": Parameter(
         "N/m", *GAIN_RANGE, 10.0, "the leader's stiffness K_L"),
     "damping": Parameter(
@@ -99,7 +99,7 @@ PARAMETERS = {
 }
 
 
-# -- the spec ----------------------------------------------------------------------------------
+# -- the spec ---------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class Case:
@@ -115,12 +115,14 @@ class Case:
 @dataclass(frozen=True)
 class Grid:
     """kind: ``grid`` (every combination of the axes' values) or ``latin_hypercube``;
-    axes: the swept parameters, in the spec's order; case_ids: its cases, in order."""
+    axes: the swept parameters, in the spec's order; case_ids: its cases, in order;
+    fixed: the parameters it sets apart from the spec's base."""
 
     name: str
     kind: str
     axes: tuple
     case_ids: tuple
+    fixed: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,12 @@ def _parameter(name, value, where: str) -> float:
     return _number(value, where, p.low, p.high, p.unit, p.low_open)
 
 
+def _axis(name, where: str) -> str:
+    if name not in PARAMETERS:
+        raise SweepSpecError(f"{where}: unknown parameter (known: {', '.join(PARAMETERS)})")
+    return name
+
+
 def _name(value, where: str) -> str:
     if not isinstance(value, str) or not 0 < len(value) <= MAX_NAME_LENGTH \
             or not all(c.isalnum() or c in "-_." for c in value):
@@ -197,16 +205,19 @@ def _name(value, where: str) -> str:
     return value
 
 
-def _grid_cases(entry, index: int) -> tuple[str, str, tuple, list]:
-    """(name, kind, axes, [parameter overrides ...]) of one entry of ``grids``."""
+def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
+    """(name, kind, axes, fixed, [parameter overrides ...]) of one entry of ``grids``;
+    fixed: the parameters the grid sets apart from ``base`` without sweeping them."""
     where = f"grids[{index}]"
     entry = _mapping(entry, where)
     kinds = [kind for kind in ("grid", "latin_hypercube") if kind in entry]
     if len(kinds) != 1:
         raise SweepSpecError(f"{where}: expected exactly one of grid or latin_hypercube")
     kind = kinds[0]
-    _known(entry, ("name", kind), where)
+    _known(entry, ("name", "fixed", kind), where)
     name = _name(entry.get("name", f"grid{index}"), _where(where, "name"))
+    fixed = {key: _parameter(key, value, f"{where}.fixed.{key}") for key, value in
+             _mapping(entry.get("fixed", {}), f"{where}.fixed").items()}
     body = _mapping(entry[kind], _where(where, kind))
     if kind == "grid":
         if not body:
@@ -214,6 +225,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, list]:
         axes, values = [], []
         for axis, axis_values in body.items():
             axis_where = _where(where, "grid", axis)
+            _axis(axis, axis_where)
             if not isinstance(axis_values, list) or not 0 < len(axis_values) \
                     <= MAX_AXIS_VALUES:
                 raise SweepSpecError(f"{axis_where}: expected a list of 1 to "
@@ -228,8 +240,9 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, list]:
         if count > MAX_CASES:
             raise SweepSpecError(f"{where}.grid: {count} cases, more than the cap of "
                                  f"{MAX_CASES}")
-        return name, kind, tuple(axes), [dict(zip(axes, combination))
-                                         for combination in itertools.product(*values)]
+        return name, kind, tuple(axes), fixed, [
+            {**fixed, **dict(zip(axes, combination))}
+            for combination in itertools.product(*values)]
     _known(body, ("samples", "seed", "ranges"), _where(where, kind))
     samples = body.get("samples")
     if isinstance(samples, bool) or not isinstance(samples, int) \
@@ -247,6 +260,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, list]:
     axes, bounds = [], []
     for axis, pair in ranges.items():
         axis_where = _where(where, "latin_hypercube.ranges", axis)
+        _axis(axis, axis_where)
         if not isinstance(pair, list) or len(pair) != 2:
             raise SweepSpecError(f"{axis_where}: expected [low, high], got {pair!r:.60}")
         low, high = (_parameter(axis, v, f"{axis_where}[{i}]") for i, v in enumerate(pair))
@@ -263,7 +277,8 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, list]:
         strata = generator.permutation(samples) + generator.random(samples)
         # Rounded so that the values, and so the case ids, survive a trip through text.
         columns.append([float(f"{low + (high - low) * s / samples:.6g}") for s in strata])
-    return name, kind, tuple(axes), [dict(zip(axes, row)) for row in zip(*columns)]
+    return name, kind, tuple(axes), fixed, [{**fixed, **dict(zip(axes, row))}
+                                            for row in zip(*columns)]
 
 
 def _gait_speed(gait_file: str, where: str) -> float:
@@ -420,7 +435,10 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
     grids, cases, names = [], {}, set()
     for i, entry in enumerate(grids_data):
         where = f"grids[{i}]"
-        grid_name, kind, axes, overrides = _grid_cases(entry, i)
+        grid_name, kind, axes, fixed, overrides = _grid_cases(entry, i)
+        both = sorted(set(fixed) & set(axes))
+        if both:
+            raise SweepSpecError(f"{where}.fixed: {', '.join(both)} is swept by the grid too")
         if grid_name in names:
             raise SweepSpecError(f"{where}.name: {grid_name!r} names another grid too")
         names.add(grid_name)
@@ -443,7 +461,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                                      f"makes a scenario the plant or leader refuses: "
                                      f"{err}") from None
             cases[case_id] = Case(case_id, p, (grid_name,), scenario)
-        grids.append(Grid(grid_name, kind, axes, tuple(ids)))
+        grids.append(Grid(grid_name, kind, axes, tuple(ids), fixed))
         if len(cases) > MAX_CASES:
             raise SweepSpecError(f"grids: more than the cap of {MAX_CASES} cases")
     ordered = tuple(cases.values())
@@ -470,7 +488,7 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
         raise SweepSpecError(f"{path}: {err}") from None
 
 
-# -- one case ----------------------------------------------------------------------------------
+# -- one case ---------------------------------------------------------------------------------
 
 class PushedLeader:
     """A leader whose force on the hand has a constant push [N] (odom axes) added: what a
@@ -625,7 +643,7 @@ def lost_case_row(payload: dict, reason: str, message: str) -> dict:
     return {column.name: row.get(column.name, column.missing) for column in COLUMNS}
 
 
-# -- the results ---------------------------------------------------------------------------------
+# -- the results ------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class Column:
@@ -770,7 +788,7 @@ def read_results(out: str | Path) -> list:
     return list(journal.rows.values())
 
 
-# -- progress ------------------------------------------------------------------------------------
+# -- progress ---------------------------------------------------------------------------------
 
 def _duration_text(seconds: float) -> str:
     seconds = int(round(seconds))
@@ -817,9 +835,9 @@ class Progress:
                 self._printed_at, self._printed_done = now, self.done
             return
         step = max(1, self.total // 20)
-        if force or (self.done != self._printed_done and (
+        if self.done != self._printed_done and (force or
                 self.done % step == 0 or self.done == self.total
-                or now - self._printed_at >= 30.0)):
+                or now - self._printed_at >= 30.0):
             print(self.text(), file=self.stream, flush=True)
             self._printed_at, self._printed_done = now, self.done
 
@@ -829,7 +847,7 @@ class Progress:
             self.stream.flush()
 
 
-# -- running -------------------------------------------------------------------------------------
+# -- running ----------------------------------------------------------------------------------
 
 def _say(text: str, quiet: bool = False) -> None:
     if not quiet:
@@ -1034,7 +1052,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     return SweepReport(len(spec.cases), skipped, len(todo), rows, files, wall, envelope)
 
 
-# -- what the results say ------------------------------------------------------------------------
+# -- what the results say ---------------------------------------------------------------------
 
 def outcome_class(row: dict) -> str:
     """followed, completed (but not following), or what ended it."""
@@ -1073,7 +1091,8 @@ def describe_envelope(spec: SweepSpec, rows: list) -> list:
                 gaps = [ratio for ratio, row in line if low < ratio < high
                         and not row["followed"]]
                 text += (f"followed for speed ratios {low:g} to {high:g} ("
-                         f"{low * spec.gait_speed:.3f} to {high * spec.gait_speed:.3f} m/s)")
+                         f"{low * spec.gait_speed:.3f} to {high * spec.gait_speed:.3f} m/s)"
+                         if low < high else f"followed at speed ratio {low:g} only")
                 if below:
                     text += f"; below, {_edge(below[-1])}"
                 if above:
@@ -1093,7 +1112,7 @@ def _edge(row: dict) -> str:
     return f"{row['speed_ratio']:g}: {what}"
 
 
-# -- the command -----------------------------------------------------------------------------------
+# -- the command ------------------------------------------------------------------------------
 
 def sweep_command(args) -> int:
     """``biped sweep``: check the spec, run what is left of it, write the results."""

@@ -139,8 +139,12 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
     ticks(ax)
     ax.set_xlabel(_axis_label(spec, x_name))
     ax.set_ylabel(_axis_label(spec, y_name) if y_name else "")
-    fixed = {k: v for k, v in spec.base.items() if k not in grid.axes and k in (
-        "turn_angle", "turn_radius", "stiffness", "damping", "push_x", "push_y")}
+    # The leader's parameters that hold across the map (the speed schedule is in the spec).
+    first = cases[0].parameters
+    fixed = {k: first[k] for k in ("turn_angle", "turn_radius", "stiffness", "damping",
+                                   "push_x", "push_y") if k not in grid.axes}
+    if fixed.get("turn_angle") == 0.0:
+        fixed.pop("turn_radius")
     ax.set_title(f"{spec.name} / {grid.name}: outcome (failure time in the cell)\n"
                  + ", ".join(f"{k} {v:g} {PARAMETERS[k].unit}" for k, v in fixed.items()),
                  fontsize=10)
