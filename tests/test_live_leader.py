@@ -214,3 +214,6 @@ def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
         intended = start_position + np.array([0.577 * ns * 1e-9, 0.0, 0.0])
         expected = 10.0 * (intended - position) + 2.0 * (np.array([0.577, 0, 0]) - velocity)
         np.testing.assert_allclose(force, expected, atol=1e-9)
+    # The figures come from such a record too, without the leader's intended path.
+    from biped_bringup.plots import make_figures
+    assert len(make_figures(result.bag, tmp_path / "figures")) >= 5

@@ -75,14 +75,19 @@ def read_recording(run) -> Recording:
     biped = load_biped()
     data = {side: biped[side].model.createData() for side in ("left", "right")}
     rows = []
+    # An external leader owes no intended pose: the figures then draw none (NaN).
+    leader_poses = any(topics.INTENDED_POSE in box for box in ticks.values())
+    required = len(per_tick) - (not leader_poses)
+    unknown = np.full(3, np.nan)
     for ns in sorted(ticks):
         box = ticks[ns]
-        if len(box) < len(per_tick):
+        if len(box) < required:
             continue
         sensors = messages.robot_sensors(box)
         side, q, dq = state_from_sensors(biped, data, sensors)
         force = messages.read_wrench(box[topics.LEADER_WRENCH])[1]
-        p_intended = messages.read_pose(box[topics.INTENDED_POSE])[1]
+        p_intended = (messages.read_pose(box[topics.INTENDED_POSE])[1] if leader_poses
+                      else unknown)
         p_hand = messages.hand_motion(box[topics.HAND_ODOM])[1]
         rows.append((ns * 1e-9, q, dq, 1.0 if side == "left" else -1.0,
                      sensors.base_position, force, p_intended, p_hand))
