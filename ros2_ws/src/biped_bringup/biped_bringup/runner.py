@@ -206,6 +206,10 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     one process (``biped_bringup.compose``), logging to ``biped_sim.log``; viz_port >= 0:
     the plant streams what it records to Foxglove on that port of 127.0.0.1 (0: any).
     """
+    external = scenario.leader_source == "external"
+    if external and compose:
+        raise ValueError(f"scenario {scenario.name!r}: an external leader is a process of "
+                         "its own; run it without --compose")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     bag, logs, params_dir = out / "run", out / "logs", out / "params"
@@ -213,22 +217,9 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         raise FileExistsError(f"{bag} exists: choose another --out")
     logs.mkdir(exist_ok=True)
     params_dir.mkdir(exist_ok=True)
-    reservation = DomainReservation(domain_id)
-    domain_id = reservation.domain_id
-    (out / "domain_id").write_text(f"{domain_id}\n")     # for biped teleop
-    env = localhost_environment(domain_id)
-    env[KEY_VARIABLE] = new_key()
-    external = scenario.leader_source == "external"
-    if external:
-        if compose:
-            raise ValueError(f"scenario {scenario.name!r}: an external leader is a process "
-                             "of its own; run it without --compose")
-        env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH     # a device cannot sign
     parameters = node_parameters(scenario, bag, duration, realtime, viz_port)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
-    processes, files = {}, []
-    start = time.monotonic()
     if compose:
         nodes = (("biped_sim", COMPOSED),)
         (params_dir / "biped_sim.yaml").write_text(yaml.safe_dump(
@@ -239,7 +230,17 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         for node, _ in nodes:
             (params_dir / f"{node}.yaml").write_text(yaml.safe_dump(
                 {"/**": {"ros__parameters": parameters[node]}}))
+    # From here on the domain is reserved: whatever happens, the finally below frees it.
+    reservation = DomainReservation(domain_id)
+    domain_id = reservation.domain_id
+    env = localhost_environment(domain_id)
+    env[KEY_VARIABLE] = new_key()
+    if external:
+        env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH     # a device cannot sign
+    processes, files = {}, []
+    start = time.monotonic()
     try:
+        (out / "domain_id").write_text(f"{domain_id}\n")     # for biped teleop
         for node, module in nodes:
             params_file = params_dir / f"{node}.yaml"
             log = open(logs / f"{node}.log", "w")
