@@ -217,3 +217,9 @@ def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
     # The figures come from such a record too, without the leader's intended path.
     from biped_bringup.plots import make_figures
     assert len(make_figures(result.bag, tmp_path / "figures")) >= 5
+
+
+def test_the_plant_counts_as_live_what_the_leader_accepts():
+    from biped_sim.node import ABSURD_COMMAND
+    from leader_node.core.commanded import ABSURD
+    assert ABSURD_COMMAND == ABSURD

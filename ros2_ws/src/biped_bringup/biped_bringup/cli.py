@@ -79,6 +79,14 @@ def run(args) -> int:
         print(f"biped run: steer it from another terminal: biped teleop {out}",
               file=sys.stderr)
     if args.viz:
+        import socket
+        with socket.socket() as probe:
+            try:
+                probe.bind(("127.0.0.1", args.viz_port))
+            except OSError as err:
+                print(f"biped run: --viz-port {args.viz_port}: cannot serve the live view "
+                      f"there ({err.strerror}); choose another port", file=sys.stderr)
+                return 2
         print(f"biped run: live 3D view for Foxglove on ws://127.0.0.1:{args.viz_port} "
               "(open it in Foxglove: Open connection, Foxglove WebSocket; the layout is "
               "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)", file=sys.stderr)
@@ -366,7 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "record, faster on few cores")
     run_parser.add_argument("--viz", action="store_true", help="stream the run to Foxglove "
                             "(WebSocket on 127.0.0.1) as it goes: the robot, markers, forces")
-    run_parser.add_argument("--viz-port", type=int, default=8765,
+    run_parser.add_argument("--viz-port", type=port, default=8765,
                             help="port of the live view (default 8765, Foxglove's)")
     run_parser.set_defaults(handler=run)
 
@@ -480,6 +488,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def port(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a TCP port, 1 to 65535, got {text}")
+    return value
+
+
 def positive(text: str) -> float:
     value = float(text)
     if not (np.isfinite(value) and value > 0):
@@ -498,6 +513,9 @@ def main(argv=None) -> int:
     except (GaitError, ParameterError, RecordError, OSError, ValueError) as err:
         print(f"biped {args.command}: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:        # a signal after the nodes were stopped: no traceback
+        print(f"biped {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

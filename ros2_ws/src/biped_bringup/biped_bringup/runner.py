@@ -46,7 +46,10 @@ class DomainReservation:
         candidates = [preferred] if preferred is not None else random.sample(
             list(DOMAIN_IDS), len(DOMAIN_IDS))
         for domain_id in candidates:
-            handle = open(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock", "w")
+            try:
+                handle = open(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock", "w")
+            except OSError:                  # another user's lock file: not ours to take
+                continue
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -89,13 +92,17 @@ class RunResult:
 
 
 PR_SET_PDEATHSIG = 1
+# Resolved once here: the pre-exec hook runs between fork and exec, where loading a
+# library is not safe.
+_prctl = ctypes.CDLL(None, use_errno=True).prctl
 
 
 def _die_with(parent: int):
     """A child's pre-exec hook: SIGTERM when ``parent`` dies, however it dies (SIGKILL,
     SIGHUP of the terminal), so that no node of a run outlives its runner."""
     def hook():
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if _prctl(PR_SET_PDEATHSIG, signal.SIGTERM) != 0:
+            os._exit(126)                    # a node that would outlive its runner: none
         if os.getppid() != parent:           # the parent died before the hook ran
             os.kill(os.getpid(), signal.SIGTERM)
     return hook
@@ -235,8 +242,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     domain_id = reservation.domain_id
     env = localhost_environment(domain_id)
     env[KEY_VARIABLE] = new_key()
-    if external:
-        env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH     # a device cannot sign
+    # A device cannot sign; nothing else is heard unsigned, whatever the caller exported.
+    env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH if external else ""
     processes, files = {}, []
     start = time.monotonic()
     try:

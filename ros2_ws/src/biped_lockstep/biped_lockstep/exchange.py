@@ -23,6 +23,8 @@ from biped_lockstep.trust import Trust
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
 #: ``max_retries``: 30 s at the default reply timeout.
 FLOOD_RETRIES = 120
+#: Refusals within one wait that make it a flood: a reader's history depth (topics.QOS).
+FLOOD_MESSAGES = 50
 
 
 class PeerSilent(Exception):
@@ -172,9 +174,10 @@ class TickExchange:
                 self._publishers[topic].publish(data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
             # Under a flood of unsigned messages a reply can be pushed out of a reader's
-            # history: while the plant refuses messages, a re-request is not a sign of
-            # silence, up to FLOOD_RETRIES of them.
-            if sum(self.trust.refused.values()) > refused and flooded < FLOOD_RETRIES:
+            # history (keep last FLOOD_MESSAGES): while the plant refuses that many in a
+            # wait, a re-request is not a sign of silence, up to FLOOD_RETRIES of them.
+            if (sum(self.trust.refused.values()) - refused >= FLOOD_MESSAGES
+                    and flooded < FLOOD_RETRIES):
                 flooded += 1
             else:
                 retries += 1

@@ -8,7 +8,9 @@ ticks to the wall clock and counts the ticks that end late.
 """
 from __future__ import annotations
 
+import math
 import signal
+import struct
 import sys
 import time
 from pathlib import Path
@@ -39,6 +41,9 @@ from biped_sim.core.sensors import measure
 
 #: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.
 ABSURD_TORQUE = 1e4
+#: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
+#: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
+ABSURD_COMMAND = (10.0, 10.0)
 #: How long the end of a run waits for the last intended poses [s].
 DRAIN_TIMEOUT = 2.0
 #: The leader's path marker: a point every 0.1 s of sim time, the line sent every second.
@@ -134,14 +139,16 @@ class PlantNode(Node):
         self.plant = HybridPlant(self.biped, dt=self.period)
         self.data = self.biped[self.state.stance].model.createData()
         embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
-        self.recorder = Recorder(output, embed) if output else None
+        # What can fail comes before the record is opened, so that no record is left open.
+        self.trust = Trust.from_environment(self._refusing)
         self.view = None
-        if viz_port >= 0 and self.recorder is not None:
+        if viz_port >= 0 and output:
             from biped_lockstep.live_view import LiveView
             self.view = LiveView(viz_port, self.tf_every * self.period_ns)
-            self.recorder.mirror = self.view.log
             self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}")
-        self.trust = Trust.from_environment(self._refusing)
+        self.recorder = Recorder(output, embed) if output else None
+        if self.view is not None:
+            self.recorder.mirror = self.view.log
         if not self.trust.enabled:
             self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process on "
                                       "this ROS domain")
@@ -169,7 +176,14 @@ class PlantNode(Node):
                                   "key (another process on the domain)")
 
     def _on_command(self, data: bytes) -> None:
-        self.last_command_ns = self.current_ns
+        # The leader's own test (finite, not absurd) decides what counts as a live command.
+        try:
+            speed, *_, turn_rate = struct.unpack_from("<6d", data, 4)
+        except struct.error:
+            speed = turn_rate = math.nan
+        if (math.isfinite(speed) and math.isfinite(turn_rate) and abs(speed) <= ABSURD_COMMAND[0]
+                and abs(turn_rate) <= ABSURD_COMMAND[1]):
+            self.last_command_ns = self.current_ns
         if self.recorder is not None:
             self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
 
@@ -249,6 +263,8 @@ class PlantNode(Node):
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
+        if t.INTENDED_POSE not in self.link.arriving:
+            return                           # an external leader sends no intended pose
         self._leader_scene[ns] = (sensors.hand_position, hand_force)
         pose = self.link.latest.get(t.INTENDED_POSE)
         if pose is not None:
@@ -256,6 +272,8 @@ class PlantNode(Node):
 
     def _on_arrival(self, topic: str, data: bytes, ns: int) -> None:
         if topic == t.INTENDED_POSE and ns in self._leader_scene:
+            for lost in [n for n in self._leader_scene if n < ns]:   # poses that never came
+                del self._leader_scene[lost]
             hand, force = self._leader_scene.pop(ns)
             intended = messages.read_pose(data)[1]
             self.link.publish(t.MARKERS, self.scene.leader(ns, intended, hand, force), ns)

@@ -98,3 +98,4 @@ def test_limits_are_checked():
         CommandLimits(hold=0.0)
     with pytest.raises(ValueError, match="max_turn_rate"):
         CommandLimits(max_turn_rate=float("nan"))
+
