@@ -77,7 +77,7 @@ def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_
     scenario = load_scenario(live_scenario(tmp_path, 24.0))
     turn_rate, turn_time, slow = 0.1, 5.0, 0.52            # a 0.5 rad left turn
     # Half a second of bad commands (not finite, then absurd) on the way: refused.
-    phases = [f"0:{scenario.commands['fallback_speed']}:0", "2:nan:0", "2.25:0.577:50",
+    phases = [f"0:{scenario.leader.commands.limits.fallback_speed}:0", "2:nan:0", "2.25:0.577:50",
               "2.5:0.577:0", f"4:0.577:{turn_rate}", f"{4 + turn_time}:{slow}:0"]
     script = []
 
@@ -166,7 +166,7 @@ def test_the_keyboard_teleop_steers_and_when_it_dies_the_leader_walks_on(tmp_pat
     assert len(late) > 500
     velocity = np.diff(late[:, 1:], axis=0) / np.diff(late[:, 0])[:, None]
     np.testing.assert_allclose(np.linalg.norm(velocity, axis=1),
-                               scenario.commands["fallback_speed"], rtol=1e-6)
+                               scenario.leader.commands.limits.fallback_speed, rtol=1e-6)
     headings = np.arctan2(velocity[:, 1], velocity[:, 0])
     assert np.ptp(headings) < 1e-6
     leader_log = (result.logs / "biped_sim.log").read_text()     # composed: one log

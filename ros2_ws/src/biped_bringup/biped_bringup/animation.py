@@ -37,6 +37,7 @@ from PIL import GifImagePlugin, Image  # noqa: E402
 
 from biped_description.kinematics import link_poses  # noqa: E402
 from biped_description.model import load_biped  # noqa: E402
+from biped_description.obstacles import Circle, Obstacle  # noqa: E402
 
 #: Frames per second of sim time; the GIF plays at the same rate, so in real time (GIF frame
 #: delays are whole centiseconds: 20 fps is exactly 50 ms).
@@ -141,19 +142,17 @@ def _clip_polygon(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.n
     return points
 
 
-def _obstacle_outline(obstacle: dict) -> np.ndarray:
+def _obstacle_outline(obstacle: Obstacle) -> np.ndarray:
     """The obstacle's boundary in plan (N, 2) [m]."""
-    if "circle" in obstacle:
-        circle = obstacle["circle"]
+    if isinstance(obstacle, Circle):
         angle = np.linspace(0, 2 * np.pi, 72, endpoint=False)
-        return np.asarray(circle["center"], float) + float(circle["radius"]) * np.c_[
+        return np.asarray(obstacle.center, float) + float(obstacle.radius) * np.c_[
             np.cos(angle), np.sin(angle)]
-    box = obstacle["box"]
-    yaw = float(box.get("yaw", 0.0))
-    half = 0.5 * np.asarray(box["size"], float)
+    yaw = float(obstacle.yaw)
+    half = 0.5 * np.asarray(obstacle.size, float)
     corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
     rotation = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-    return np.asarray(box["center"], float) + corners @ rotation.T
+    return np.asarray(obstacle.center, float) + corners @ rotation.T
 
 
 def _arrow_segments(start: np.ndarray, vector: np.ndarray) -> list:
@@ -205,8 +204,7 @@ class _Scene:
         self.floor = Poly3DCollection([], facecolors=GROUND_COLOR, edgecolors="none",
                                       zorder=0)
         self.grid = Line3DCollection([], colors=GRID_COLOR, linewidths=0.7, zorder=1)
-        self.obstacles = [_obstacle_outline(o) for o in
-                          recording.scenario.get("obstacles", []) or []]
+        self.obstacles = [_obstacle_outline(o) for o in recording.obstacles]
         self.obstacle_patches = Poly3DCollection([], facecolors=OBSTACLE_COLOR,
                                                  edgecolors="0.3", linewidths=1.0, zorder=2)
         for collection in (self.floor, self.grid, self.obstacle_patches):
@@ -234,7 +232,7 @@ class _Scene:
                                       linespacing=1.5)
         self.legend = self._render_legend(scale)
         self.recording, self.scale, self.body_radius = recording, scale, body_radius
-        self.name = recording.scenario.get("scenario", "")
+        self.name = recording.scenario_name
 
     def _render_legend(self, scale: float):
         """The legend is the same in every frame: drawn once, then pasted into each."""

@@ -38,23 +38,14 @@ def _interrupt(*_):
 
 
 def run(args) -> int:
-    from biped_bringup.runner import run_scenario
+    from biped_bringup.runner import check_options, run_scenario
     from biped_bringup.scenario import load_scenario
     from biped_bringup.summary import summarize, summary_json
 
-    scenario = load_scenario(args.scenario)   # refused here, before any node starts
-    if scenario.leader_source == "cmd_vel" and not args.realtime:
-        print(f"biped run: scenario {scenario.name!r} has a live leader (leader.source: "
-              "cmd_vel), steered as time goes by: run it with --realtime", file=sys.stderr)
-        return 2
-    if args.duration is not None:
-        from biped_bringup.scenario import DURATION_RANGE
-        shortest, longest = max(DURATION_RANGE[0], 1.0 / scenario.control_rate), \
-            DURATION_RANGE[1]
-        if not shortest <= args.duration <= longest:
-            print(f"biped run: --duration must be within [{shortest:g}, {longest:g}] s (the "
-                  f"plant's range, at least one tick), got {args.duration:g}", file=sys.stderr)
-            return 2
+    # Refused here, before any node starts or any file is written.
+    scenario = load_scenario(args.scenario)
+    check_options(scenario, args.duration, args.realtime, args.compose,
+                  args.viz_port if args.viz else -1)
     # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
     # plant finalize its recording.
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -75,18 +66,10 @@ def run(args) -> int:
           f"{'nodes of one process' if args.compose else 'processes'} (localhost only)"
           f"{', paced to the wall clock' if args.realtime else ''}, "
           f"recording to {out / 'run'}", file=sys.stderr)
-    if scenario.leader_source == "cmd_vel":
+    if scenario.leader.source == "cmd_vel":
         print(f"biped run: steer it from another terminal: biped teleop {out}",
               file=sys.stderr)
     if args.viz:
-        import socket
-        with socket.socket() as probe:
-            try:
-                probe.bind(("127.0.0.1", args.viz_port))
-            except OSError as err:
-                print(f"biped run: --viz-port {args.viz_port}: cannot serve the live view "
-                      f"there ({err.strerror}); choose another port", file=sys.stderr)
-                return 2
         print(f"biped run: live 3D view for Foxglove on ws://127.0.0.1:{args.viz_port} "
               "(open it in Foxglove: Open connection, Foxglove WebSocket; the layout is "
               "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)", file=sys.stderr)
@@ -195,7 +178,12 @@ def teleop_run(args) -> int:
     from biped_bringup.teleop import run_settings, teleop
     from biped_lockstep.network import localhost_environment
 
-    settings = {"topic": "/cmd_vel", "speed": 0.577, "max_speed": 1.0, "max_turn_rate": 0.6}
+    from leader_node.parameters import LEADER_PARAMETERS
+
+    # A run's leader has these unless its parameters say otherwise.
+    defaults = LEADER_PARAMETERS.defaults()
+    settings = {"topic": defaults["command_topic"], "speed": defaults["fallback_speed"],
+                "max_speed": defaults["max_speed"], "max_turn_rate": defaults["max_turn_rate"]}
     if args.domain_id is not None:
         settings["domain_id"] = args.domain_id
     else:
@@ -214,7 +202,6 @@ def walk(args) -> int:
     from biped_gait.closed_loop import walk as walk_loop
     from biped_gait.gaits import default_gait_path
 
-    biped = load_biped(args.robot)
     force = np.asarray(args.force, dtype=float)
     if not np.all(np.isfinite(force)):
         print(f"biped walk: --force must be finite, got {args.force}", file=sys.stderr)
@@ -223,17 +210,18 @@ def walk(args) -> int:
         from biped_bringup.in_process import walk_scenario
         from biped_bringup.scenario import load_scenario
 
-        if (np.any(force) or args.gait or args.dt != 1e-3 or args.eps_l != Gains.eps_l
-                or args.steps != 20):
-            print("biped walk: --scenario sets the gait, the force (its leader's), the rate "
-                  "and the duration; --gait, --force, --dt, --eps-l and --steps do not apply",
-                  file=sys.stderr)
+        if (np.any(force) or args.gait or args.robot or args.dt != 1e-3
+                or args.eps_l != Gains.eps_l or args.steps != 20):
+            print("biped walk: --scenario sets the gait, the robot, the force (its leader's), "
+                  "the rate and the duration; --gait, --robot, --force, --dt, --eps-l and "
+                  "--steps do not apply", file=sys.stderr)
             return 2
-        result, _ = walk_scenario(load_scenario(args.scenario), biped, record=False,
+        result, _ = walk_scenario(load_scenario(args.scenario), record=False,
                                   progress=not args.json)
     else:
         gait = load_gait(args.gait or default_gait_path())
-        result = walk_loop(biped, gait, args.steps, dt=args.dt, gains=Gains(eps_l=args.eps_l),
+        result = walk_loop(load_biped(args.robot), gait, args.steps, dt=args.dt,
+                           gains=Gains(eps_l=args.eps_l),
                            force=(lambda t, state: force) if np.any(force) else None,
                            progress=not args.json)
     if args.json:

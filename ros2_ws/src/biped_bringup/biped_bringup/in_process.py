@@ -12,11 +12,11 @@ from leader_node.core.leader import Leader
 
 
 def scenario_leader(scenario: Scenario) -> Leader:
-    if scenario.leader_source != "path":
+    leader = scenario.leader
+    if leader.source != "path":
         raise ValueError(f"scenario {scenario.name!r}: its leader is steered live "
-                         f"({scenario.leader_source}); run it with biped run --realtime")
-    return Leader(scenario.waypoints, scenario.speed,
-                  LeaderImpedance(scenario.stiffness, scenario.damping))
+                         f"({leader.source}); run it with biped run --realtime")
+    return Leader(leader.path, leader.speed, LeaderImpedance(leader.stiffness, leader.damping))
 
 
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
@@ -24,11 +24,12 @@ def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool =
     """Walk the scenario for its duration (or until a failure); return the walk and the
     leader (whose ``intended(t, None)`` gives ``p_L(t)`` after the first tick).
 
+    biped: the scenario's robot, if already loaded (default: loaded from its file).
     leader: instead of the scenario's own leader, one built from it with something added
     (``biped_bringup.sweep.PushedLeader``: a constant push on top of its force); it must
     answer ``force(t, hand_position, hand_velocity)`` as ``Leader`` does.
     """
-    biped = biped if biped is not None else load_biped()
+    biped = biped if biped is not None else load_biped(scenario.robot)
     leader = leader if leader is not None else scenario_leader(scenario)
     result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
                   dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,

@@ -20,15 +20,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
 from biped_bringup.animation import write_animation  # noqa: E402
 from biped_bringup.records import open_record  # noqa: E402
 from biped_controller.core.gait import gait_from_dict  # noqa: E402
 from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
+from biped_description import obstacles  # noqa: E402
 from biped_description.kinematics import theta, theta_rate  # noqa: E402
 from biped_description.model import load_biped  # noqa: E402
+from biped_description.obstacles import obstacles_from_list  # noqa: E402
+from biped_description.yaml_file import parse  # noqa: E402
 from biped_lockstep import messages  # noqa: E402
 from biped_lockstep import topics  # noqa: E402
 
@@ -38,7 +40,8 @@ FINAL_STEPS = 2
 @dataclass
 class Recording:
     """Per-tick arrays (t [s]; q, dq in the stance chart; stance +1 left / -1 right; base
-    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded.
+    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded:
+    the scenario's name and obstacles, the gait.
     ``base_position``, ``hand_position`` (from ``/hand/odom``) and ``intended_position``
     are the same ticks in 3D [m, odom]; the animation draws the robot from them."""
 
@@ -50,7 +53,8 @@ class Recording:
     force: np.ndarray
     intended: np.ndarray
     footsteps: np.ndarray
-    scenario: dict
+    scenario_name: str
+    obstacles: tuple
     gait: dict
     base_position: np.ndarray
     hand_position: np.ndarray
@@ -96,10 +100,19 @@ def read_recording(run) -> Recording:
     t, q, dq, stance, base, force, intended, hand = (np.array(col) for col in zip(*rows))
     return Recording(t, q, dq, stance, base[:, :2], force, intended[:, :2],
                      np.array(feet) if feet else np.zeros((0, 3)),
-                     yaml.safe_load(embedded.get("scenario", "")) or {},
-                     yaml.safe_load(embedded.get("gait", "")) or {},
+                     *_recorded_scenario(embedded.get("scenario", "")),
+                     parse(embedded.get("gait", "")) or {},
                      base_position=base, hand_position=hand, intended_position=intended,
                      note=record.note())
+
+
+def _recorded_scenario(text: str) -> tuple[str, tuple]:
+    """The name and the obstacles of the scenario a record embeds ('' and none if it embeds
+    none), read and checked as the scenario reader reads them."""
+    data = parse(text) if text else None
+    if not isinstance(data, dict):
+        return "", ()
+    return str(data.get("scenario", "")), obstacles_from_list(data.get("obstacles", []))
 
 
 def _steps(recording: Recording) -> list:
@@ -148,13 +161,11 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
 
     # (a) workspace
     fig, ax = plt.subplots(figsize=(8, 5))
-    for obstacle in recording.scenario.get("obstacles", []) or []:
-        if "circle" in obstacle:
-            c = obstacle["circle"]
-            ax.add_patch(Circle(c["center"], c["radius"], color="0.6"))
-        elif "box" in obstacle:
-            b = obstacle["box"]
-            (cx, cy), (sx, sy), yaw = b["center"], b["size"], b.get("yaw", 0.0)
+    for obstacle in recording.obstacles:
+        if isinstance(obstacle, obstacles.Circle):
+            ax.add_patch(Circle(obstacle.center, obstacle.radius, color="0.6"))
+        else:
+            (cx, cy), (sx, sy), yaw = obstacle.center, obstacle.size, obstacle.yaw
             corner = np.array([cx, cy]) - np.array([[np.cos(yaw), -np.sin(yaw)],
                                                     [np.sin(yaw), np.cos(yaw)]]) @ [sx / 2,
                                                                                     sy / 2]

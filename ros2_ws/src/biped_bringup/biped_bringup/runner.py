@@ -15,6 +15,7 @@ import fcntl
 import os
 import random
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -28,6 +29,8 @@ from biped_bringup.scenario import Scenario
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.topics import LEADER_WRENCH
 from biped_lockstep.trust import KEY_VARIABLE, OPEN_TOPICS_VARIABLE, new_key
+from biped_sim.parameters import PLANT_PARAMETERS
+from leader_node.parameters import LIMIT_FIELDS
 
 NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
          ("biped_sim", "biped_sim.node"))
@@ -108,37 +111,57 @@ def _die_with(parent: int):
     return hook
 
 
+def check_options(scenario: Scenario, duration: float | None = None, realtime: bool = False,
+                  compose: bool = False, viz_port: int = -1) -> None:
+    """Refuse, before anything is started or written, a run of ``scenario`` the nodes could
+    not make with these options (``run_scenario``'s); ValueError says which to change."""
+    if scenario.leader.source == "cmd_vel" and not realtime:
+        raise ValueError(f"scenario {scenario.name!r} has a live leader (leader.source: "
+                         "cmd_vel), steered as time goes by: run it with --realtime")
+    if scenario.leader.source == "external" and compose:
+        raise ValueError(f"scenario {scenario.name!r}: an external leader is a process of "
+                         "its own; run it without --compose")
+    if duration is not None:
+        low, longest = PLANT_PARAMETERS["duration"].range
+        shortest = max(low, 1.0 / scenario.control_rate)
+        if not shortest <= duration <= longest:
+            raise ValueError(f"--duration must be within [{shortest:g}, {longest:g}] s (the "
+                             f"plant's range, at least one tick), got {duration:g}")
+    if viz_port > 0:
+        with socket.socket() as probe:
+            try:
+                probe.bind(("127.0.0.1", viz_port))
+            except OSError as err:
+                raise ValueError(f"--viz-port {viz_port}: cannot serve the live view there "
+                                 f"({err.strerror}); choose another port") from None
+
+
 def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
                     realtime: bool = False, viz_port: int = -1) -> dict:
     """Each node's parameters for a scenario (the plant embeds the scenario's file and
-    starts from its gait's fixed point)."""
+    starts from its gait's fixed point; the plant and the controller load its robot)."""
+    leader = scenario.leader
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
     parameters = {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
-                      "start_state": scenario.gait, "output": str(bag),
-                      "scenario_file": scenario.source, "realtime": realtime,
-                      "viz_port": viz_port},
-        "biped_controller": {"gait": scenario.gait},
-        "leader": {"stiffness": scenario.stiffness, "damping": scenario.damping},
+                      "start_state": scenario.gait, "robot": scenario.robot,
+                      "output": str(bag), "scenario_file": scenario.source,
+                      "realtime": realtime, "viz_port": viz_port},
+        "biped_controller": {"gait": scenario.gait, "robot": scenario.robot},
+        "leader": {"stiffness": leader.stiffness, "damping": leader.damping},
     }
-    if scenario.leader_source == "external":
+    if leader.source == "external":
         parameters["biped_sim"]["leader"] = "external"
         del parameters["leader"]
-    elif scenario.leader_source == "cmd_vel":
-        commands = scenario.commands
-        parameters["biped_sim"].update(command_topic=commands["topic"],
-                                       command_hold=commands["hold"])
-        parameters["leader"].update(
-            source="cmd_vel", command_topic=commands["topic"],
-            command_hold=commands["hold"],
-            **{name: commands[name] for name in ("max_speed", "max_turn_rate",
-                                                 "max_acceleration",
-                                                 "max_angular_acceleration",
-                                                 "fallback_speed")})
+    elif leader.source == "cmd_vel":
+        topic, limits = leader.commands.topic, leader.commands.limits
+        parameters["biped_sim"].update(command_topic=topic, command_hold=limits.hold)
+        parameters["leader"].update(source="cmd_vel", command_topic=topic, **{
+            name: getattr(limits, field) for name, field in LIMIT_FIELDS.items()})
     else:
-        parameters["leader"].update(waypoints=flat(scenario.waypoints),
-                                    speed_profile=flat(scenario.speed))
+        parameters["leader"].update(waypoints=flat(leader.path),
+                                    speed_profile=flat(leader.speed))
     return parameters
 
 
@@ -213,10 +236,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     one process (``biped_bringup.compose``), logging to ``biped_sim.log``; viz_port >= 0:
     the plant streams what it records to Foxglove on that port of 127.0.0.1 (0: any).
     """
-    external = scenario.leader_source == "external"
-    if external and compose:
-        raise ValueError(f"scenario {scenario.name!r}: an external leader is a process of "
-                         "its own; run it without --compose")
+    check_options(scenario, duration, realtime, compose, viz_port)
+    external = scenario.leader.source == "external"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     bag, logs, params_dir = out / "run", out / "logs", out / "params"

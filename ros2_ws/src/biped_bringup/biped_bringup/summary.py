@@ -105,12 +105,12 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     """Outcome, steps, distance, speeds, forces, obstacle clearance, tracking error and
     timing of a run (DESIGN.md section 9).
 
-    body_radius [m]: the biped's (default: the shipped robot's), reported next to the
+    body_radius [m]: the biped's (default: the scenario's robot's), reported next to the
     base's clearance. Tracking error: horizontal distance [m] from the hand to the leader's
     intended position, per tick.
     """
     if body_radius is None:
-        body_radius = load_params().body_radius
+        body_radius = load_params(scenario.robot).body_radius
     record = open_record(result.bag)
     decoders = DecoderFactory()
     series = {topic: [] for topic in TOPICS}

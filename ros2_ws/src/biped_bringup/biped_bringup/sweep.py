@@ -35,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_bringup.scenario import ScenarioError, scenario_from_dict
+from biped_description.fields import FieldError
 # The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
-from biped_bringup.scenario import (GAIN_RANGE, ScenarioError, _parse, _read_text,
-                                    scenario_from_dict)
+from biped_description.yaml_file import parse, read_text
+from leader_node.parameters import LEADER_PARAMETERS
 
 #: The shipped default spec, relative to the package's share directory.
 DEFAULT_SPEC = "config/sweeps/envelope.yaml"
@@ -88,10 +90,9 @@ PARAMETERS = {
         "m", 0.05, 1000.0, 3.0, "the turn's radius"),
     "turn_start": Parameter(
         "s", 0.0, 3600.0, 3.0, "when the leader reaches the start of the turn"),
-    "stiffness": Parameter(
-        "N/m", *GAIN_RANGE, 10.0, "the leader's stiffness K_L"),
-    "damping": Parameter(
-        "N s/m", *GAIN_RANGE, 2.0, "the leader's damping N_L"),
+    **{name: Parameter(LEADER_PARAMETERS[name].unit, *LEADER_PARAMETERS[name].range,
+                       LEADER_PARAMETERS[name].default, f"the leader's {meaning}")
+       for name, meaning in (("stiffness", "stiffness K_L"), ("damping", "damping N_L"))},
     "push_x": Parameter(
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +x of odom"),
     "push_y": Parameter(
@@ -479,12 +480,12 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
 
     path = Path(path) if path else share_path("biped_bringup", DEFAULT_SPEC)
     try:
-        text = _read_text(path)
-        data = _parse(text)
+        text = read_text(path)
+        data = parse(text)
         if data is None:
             raise SweepSpecError("empty: no fields")
         return spec_from_dict(data, str(path.resolve()), path.resolve().parent, text)
-    except (ScenarioError, SweepSpecError) as err:
+    except (FieldError, SweepSpecError) as err:
         raise SweepSpecError(f"{path}: {err}") from None
 
 

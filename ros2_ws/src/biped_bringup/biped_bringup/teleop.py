@@ -150,8 +150,6 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
 def run_settings(run: Path, wait: float = 30.0) -> dict:
     """The domain id and the live leader's limits of a run directory written by
     ``biped run`` (waiting up to ``wait`` [s] for it to start)."""
-    import yaml
-
     domain_file = run / "domain_id"
     deadline = time.monotonic() + wait
     while not domain_file.exists():
@@ -160,12 +158,25 @@ def run_settings(run: Path, wait: float = 30.0) -> dict:
                                     "running with this --out?")
         time.sleep(0.1)
     settings = {"domain_id": int(domain_file.read_text())}
-    params = run / "params" / "leader.yaml"
-    if params.exists():
-        leader = yaml.safe_load(params.read_text())["/**"]["ros__parameters"]
+    leader = _leader_parameters(run / "params")
+    if leader is not None:
         if leader.get("source") != "cmd_vel":
             raise ValueError(f"{run}: its leader follows a path; only a run of a scenario "
                              "with leader.source cmd_vel can be steered")
         settings.update(topic=leader["command_topic"], speed=leader["fallback_speed"],
                         max_speed=leader["max_speed"], max_turn_rate=leader["max_turn_rate"])
     return settings
+
+
+def _leader_parameters(params: Path) -> dict | None:
+    """The leader's parameters as ``biped run`` gave them: its own file, or its section of
+    the plant's file when the nodes ran in one process (--compose); None if neither."""
+    import yaml
+
+    own, composed = params / "leader.yaml", params / "biped_sim.yaml"
+    if own.exists():
+        return yaml.safe_load(own.read_text())["/**"]["ros__parameters"]
+    if composed.exists():
+        section = yaml.safe_load(composed.read_text()).get("leader")
+        return section["ros__parameters"] if section else None
+    return None

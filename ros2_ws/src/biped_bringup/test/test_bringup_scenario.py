@@ -1,6 +1,5 @@
 """Scenario files: the shipped ones load unchanged; a malformed one is refused, before any
 node starts, with one line naming the file, the field and the problem."""
-import dataclasses
 import json
 import math
 import os
@@ -11,10 +10,13 @@ import pytest
 import yaml
 
 from biped_bringup import scenario as scenario_module
-from biped_bringup.scenario import (MAX_FILE_BYTES, MAX_OBSTACLES, MAX_SPEED_POINTS,
-                                    MAX_WAYPOINTS, ScenarioError, Yaml12Loader, load_scenario)
+from biped_bringup.scenario import (MAX_SPEED_POINTS, MAX_WAYPOINTS, ScenarioError,
+                                    load_scenario)
 from biped_controller.gait_file import default_gait_file
+from biped_description.obstacles import MAX_OBSTACLES, Circle
+from biped_description.params import default_params_path
 from biped_description.resources import share_path
+from biped_description.yaml_file import MAX_FILE_BYTES, Yaml12Loader
 
 SCENARIOS = share_path("biped_bringup", "config/scenarios")
 #: The shipped scenarios' values as the loader read them before every field had a range.
@@ -25,8 +27,23 @@ GOOD = (SCENARIOS / "straight.yaml").read_text()
 def test_the_default_scenario_is_the_steering_experiment():
     scenario = load_scenario()
     assert scenario.name == "steering" and scenario.duration == 30.0
-    assert scenario.stiffness == 10.0 and scenario.damping == 2.0
-    assert len(scenario.obstacles) == 2
+    assert scenario.leader.stiffness == 10.0 and scenario.leader.damping == 2.0
+    assert scenario.robot == str(default_params_path())
+    assert len(scenario.obstacles) == 2 and isinstance(scenario.obstacles[0], Circle)
+
+
+def flat(scenario) -> dict:
+    """The scenario in the flat form the loader returned before it was nested, obstacles
+    as in the file."""
+    def obstacle(o):
+        if isinstance(o, Circle):
+            return {"circle": {"center": o.center, "radius": o.radius}}
+        return {"box": {"center": o.center, "size": o.size, "yaw": o.yaw}}
+    leader = scenario.leader
+    return {"name": scenario.name, "duration": scenario.duration,
+            "control_rate": scenario.control_rate, "stiffness": leader.stiffness,
+            "damping": leader.damping, "waypoints": leader.path, "speed": leader.speed,
+            "obstacles": [obstacle(o) for o in scenario.obstacles]}
 
 
 def test_the_shipped_scenarios_load_to_the_same_values_as_before():
@@ -34,14 +51,14 @@ def test_the_shipped_scenarios_load_to_the_same_values_as_before():
     # live.yaml came later, with a leader the old loader did not know.
     assert sorted([*expected, "live.yaml"]) == sorted(
         path.name for path in SCENARIOS.glob("*.yaml"))
-    assert load_scenario(SCENARIOS / "live.yaml").leader_source == "cmd_vel"
+    assert load_scenario(SCENARIOS / "live.yaml").leader.source == "cmd_vel"
     for name, values in expected.items():
-        scenario = dataclasses.asdict(load_scenario(SCENARIOS / name))
-        assert scenario.pop("gait") == str(default_gait_file())
-        assert scenario.pop("source") == str((SCENARIOS / name).resolve())
-        assert (scenario.pop("leader_source"), scenario.pop("commands")) == ("path", None)
+        scenario = load_scenario(SCENARIOS / name)
+        assert scenario.gait == str(default_gait_file())
+        assert scenario.source == str((SCENARIOS / name).resolve())
+        assert (scenario.leader.source, scenario.leader.commands) == ("path", None)
         # Through JSON, so that an int where a float was (or the reverse) shows too.
-        assert json.dumps(scenario) == json.dumps(values), name
+        assert json.dumps(flat(scenario)) == json.dumps(values), name
 
 
 def test_numbers_are_read_as_yaml_1_2_reads_them():

@@ -2,9 +2,10 @@ import numpy as np
 import pytest
 
 from biped_bringup.workspace import clearance, obstacle_distance
+from biped_description.obstacles import Box, Circle
 
-CIRCLE = {"circle": {"center": [1.0, 2.0], "radius": 0.5}}
-BOX = {"box": {"center": [0.0, 0.0], "size": [2.0, 1.0], "yaw": np.pi / 2}}
+CIRCLE = Circle(center=(1.0, 2.0), radius=0.5)
+BOX = Box(center=(0.0, 0.0), size=(2.0, 1.0), yaw=np.pi / 2)
 
 
 def test_circle_distance_is_signed():
@@ -19,7 +20,7 @@ def test_box_distance_follows_its_yaw():
 
 
 def test_box_distance_equals_the_nearest_sampled_boundary_point():
-    box = {"box": {"center": [0.3, -0.2], "size": [1.2, 0.4], "yaw": 0.7}}
+    box = Box(center=(0.3, -0.2), size=(1.2, 0.4), yaw=0.7)
     u = np.linspace(-0.5, 0.5, 2001)
     edges = np.concatenate([np.c_[u * 1.2, np.full_like(u, 0.2)],
                             np.c_[u * 1.2, np.full_like(u, -0.2)],

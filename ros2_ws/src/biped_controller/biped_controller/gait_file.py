@@ -6,6 +6,8 @@ from pathlib import Path
 import yaml
 
 from biped_controller.core.gait import Gait, GaitError, gait_from_dict
+from biped_description.fields import FieldError
+from biped_description.yaml_file import read_yaml
 
 __all__ = ["load_gait", "save_gait", "default_gait_file", "GaitError"]
 
@@ -20,11 +22,13 @@ def default_gait_file() -> Path:
 
 
 def load_gait(path: str | Path) -> Gait:
+    """Read a gait file as every file the project is given is read (YAML 1.2, duplicate
+    keys refused, size capped: ``biped_description.yaml_file``)."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise GaitError(f"{path}: cannot read ({err})") from err
+        data = read_yaml(path)
+    except FieldError as err:
+        raise GaitError(f"{path}: {err}") from None
     try:
         return gait_from_dict(data)
     except GaitError as err:

@@ -10,38 +10,29 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import state_from_sensors
 from biped_controller.gait_file import default_gait_file, load_gait
+from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.model import load_biped
 from biped_lockstep import messages, peer
 from biped_lockstep import topics as t
+from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import CONTROLLER
 
 COMPUTE_ERRORS = (ValueError, ArithmeticError, np.linalg.LinAlgError)
-#: The law's gains as parameters: name -> unit.
-GAIN_UNITS = {"eps_l": "[-]", "K_l": "[-]", "N_l": "[-]", "M_m": "[kg]", "K_m": "[N/m]",
-              "N_m": "[N s/m]", "eps_m": "[-]"}
 
 
 class ControllerNode(peer.ReplyingNode):
     def __init__(self, **kwargs):
         super().__init__(CONTROLLER, **kwargs)
-        declare = self.declare_parameter
-        gait = declare("gait", "", ParameterDescriptor(
-            description="gait file ('' = the shipped gait)", read_only=True)).value
-        robot = declare("robot", "", ParameterDescriptor(
-            description="robot parameter YAML ('' = the shipped one)", read_only=True)).value
-        defaults = Gains()
-        gains = {name: declare(name, getattr(defaults, name), ParameterDescriptor(
-            description=f"{name} of the law (14)/(10): {unit}", read_only=True)).value
-            for name, unit in GAIN_UNITS.items()}
-        self.biped = load_biped(robot or None)
-        self.gait = load_gait(gait or default_gait_file())
-        self.law = HZDController(self.biped, self.gait, Gains(**gains))
+        p = declare(self, CONTROLLER_PARAMETERS)
+        self.biped = load_biped(p.robot or None)
+        self.gait = load_gait(p.gait or default_gait_file())
+        self.law = HZDController(self.biped, self.gait,
+                                 Gains(**{name: getattr(p, name) for name in GAIN_NAMES}))
         self.data = {side: self.biped[side].model.createData() for side in ("left", "right")}
 
     def _prepare_law(self, inputs: dict):

@@ -5,19 +5,19 @@ Every model of the robot (simulator, controller, analysis, URDF) is built from a
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from biped_description.fields import (FieldError, mapping, number_field, required, shown,
+                                      unknown, vector)
 from biped_description.resources import share_path
+from biped_description.yaml_file import read_yaml
 
 SCHEMA_VERSION = 1
 
 
-class ParameterError(ValueError):
-    """A robot parameter file is malformed; the message names the field."""
+class ParameterError(FieldError):
+    """A robot parameter file is malformed; the message names the file and the field."""
 
 
 @dataclass(frozen=True)
@@ -69,91 +69,69 @@ class RobotParams:
                 + self.upper_arm.mass + self.forearm.mass)
 
 
-def _number(section: dict, key: str, where: str, positive: bool = True) -> float:
-    if key not in section:
-        raise ParameterError(f"{where}.{key}: missing")
-    value = section[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where}.{key}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(f"{where}.{key}: not finite ({value})")
-    if positive and value <= 0.0:
-        raise ParameterError(f"{where}.{key}: must be positive, got {value}")
-    return value
+#: Every length, mass and inertia is positive; the shoulder may sit anywhere.
+POSITIVE = {"low": 0.0, "low_open": True}
 
 
-def _vector(section: dict, key: str, where: str, positive: bool) -> tuple[float, float, float]:
-    if key not in section:
-        raise ParameterError(f"{where}.{key}: missing")
-    value = section[key]
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ParameterError(f"{where}.{key}: expected a list of 3 numbers, got {value!r}")
-    items = {str(i): v for i, v in enumerate(value)}
-    return tuple(_number(items, str(i), f"{where}.{key}", positive) for i in range(3))
+def _positive(section: dict, key: str, where: str, unit: str) -> float:
+    return number_field(section, key, where, unit=unit, **POSITIVE)
 
 
-def _section(data: dict, key: str, where: str = "robot") -> dict:
-    if key not in data:
-        raise ParameterError(f"{where}.{key}: missing")
-    if not isinstance(data[key], dict):
-        raise ParameterError(f"{where}.{key}: expected a mapping, got {data[key]!r}")
-    return data[key]
+def _inertia(section: dict, where: str) -> tuple[float, float, float]:
+    return vector(required(section, "inertia", where), f"{where}inertia", 3, unit="kg m^2",
+                  **POSITIVE)
 
 
-def _check_keys(section: dict, allowed: set[str], where: str) -> None:
-    unknown = sorted(set(section) - allowed)
-    if unknown:
-        raise ParameterError(f"{where}: unknown field(s) {', '.join(unknown)}")
+def _section(data: dict, key: str, allowed: set[str]) -> dict:
+    section = mapping(required(data, key), key)
+    unknown(section, allowed, key)
+    return section
 
 
 def _link(data: dict, key: str) -> Link:
-    section = _section(data, key)
-    _check_keys(section, {"mass", "length", "com_from_proximal", "inertia"}, key)
-    link = Link(
-        mass=_number(section, "mass", key),
-        length=_number(section, "length", key),
-        com_from_proximal=_number(section, "com_from_proximal", key),
-        inertia=_vector(section, "inertia", key, positive=True),
-    )
+    section = _section(data, key, {"mass", "length", "com_from_proximal", "inertia"})
+    where = f"{key}."
+    link = Link(mass=_positive(section, "mass", where, "kg"),
+                length=_positive(section, "length", where, "m"),
+                com_from_proximal=_positive(section, "com_from_proximal", where, "m"),
+                inertia=_inertia(section, where))
     if link.com_from_proximal > link.length:
-        raise ParameterError(f"{key}.com_from_proximal: beyond the link's length")
+        raise FieldError(f"{where}com_from_proximal: {link.com_from_proximal:g} m is beyond "
+                         f"the link's length, {link.length:g} m")
     return link
 
 
-def params_from_dict(data: dict) -> RobotParams:
-    """Validate a parsed parameter mapping; raise :class:`ParameterError` naming the field."""
+def params_from_dict(data) -> RobotParams:
+    """Check a parsed parameter mapping; raise a ``FieldError`` naming the field."""
     if not isinstance(data, dict):
-        raise ParameterError("robot: expected a mapping at the top level")
-    _check_keys(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius",
-                       "thigh", "shin", "shoulder_position", "upper_arm", "forearm", "limits"},
-                "robot")
+        raise FieldError(f"top level: expected a mapping of fields, got {shown(data)}")
+    unknown(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius", "thigh",
+                   "shin", "shoulder_position", "upper_arm", "forearm", "limits"}, "")
     version = data.get("schema_version")
     if version != SCHEMA_VERSION:
-        raise ParameterError(f"robot.schema_version: expected {SCHEMA_VERSION}, got {version!r}")
-    torso = _section(data, "torso")
-    _check_keys(torso, {"mass", "height", "com_height", "inertia"}, "torso")
-    limits = _section(data, "limits")
-    _check_keys(limits, {"leg_torque", "foot_roll_torque", "arm_torque",
-                         "friction_coefficient"}, "limits")
+        raise FieldError(f"schema_version: expected {SCHEMA_VERSION}, got {shown(version)}")
+    torso = _section(data, "torso", {"mass", "height", "com_height", "inertia"})
+    limits = _section(data, "limits", {"leg_torque", "foot_roll_torque", "arm_torque",
+                                       "friction_coefficient"})
     return RobotParams(
-        gravity=_number(data, "gravity", "robot"),
-        torso_mass=_number(torso, "mass", "torso"),
-        torso_height=_number(torso, "height", "torso"),
-        torso_com_height=_number(torso, "com_height", "torso"),
-        torso_inertia=_vector(torso, "inertia", "torso", positive=True),
-        hip_width=_number(data, "hip_width", "robot"),
-        body_radius=_number(data, "body_radius", "robot"),
+        gravity=_positive(data, "gravity", "", "m/s^2"),
+        torso_mass=_positive(torso, "mass", "torso.", "kg"),
+        torso_height=_positive(torso, "height", "torso.", "m"),
+        torso_com_height=_positive(torso, "com_height", "torso.", "m"),
+        torso_inertia=_inertia(torso, "torso."),
+        hip_width=_positive(data, "hip_width", "", "m"),
+        body_radius=_positive(data, "body_radius", "", "m"),
         thigh=_link(data, "thigh"),
         shin=_link(data, "shin"),
-        shoulder_position=_vector(data, "shoulder_position", "robot", positive=False),
+        shoulder_position=vector(required(data, "shoulder_position"), "shoulder_position", 3,
+                                 unit="m"),
         upper_arm=_link(data, "upper_arm"),
         forearm=_link(data, "forearm"),
         limits=Limits(
-            leg_torque=_number(limits, "leg_torque", "limits"),
-            foot_roll_torque=_number(limits, "foot_roll_torque", "limits"),
-            arm_torque=_number(limits, "arm_torque", "limits"),
-            friction_coefficient=_number(limits, "friction_coefficient", "limits"),
+            leg_torque=_positive(limits, "leg_torque", "limits.", "N m"),
+            foot_roll_torque=_positive(limits, "foot_roll_torque", "limits.", "N m"),
+            arm_torque=_positive(limits, "arm_torque", "limits.", "N m"),
+            friction_coefficient=_positive(limits, "friction_coefficient", "limits.", "-"),
         ),
     )
 
@@ -163,13 +141,10 @@ def default_params_path() -> Path:
 
 
 def load_params(path: str | Path | None = None) -> RobotParams:
-    """Read a robot parameter file (default: the shipped ``config/robot.yaml``)."""
+    """Read a robot parameter file (default: the shipped ``config/robot.yaml``) as YAML 1.2,
+    refusing a file that is not regular or too large (``biped_description.yaml_file``)."""
     path = Path(path) if path is not None else default_params_path()
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ParameterError(f"{path}: not valid YAML ({err})") from err
-    try:
-        return params_from_dict(data)
-    except ParameterError as err:
-        raise ParameterError(f"{path}: {err}") from err
+        return params_from_dict(read_yaml(path))
+    except FieldError as err:
+        raise ParameterError(f"{path}: {err}") from None

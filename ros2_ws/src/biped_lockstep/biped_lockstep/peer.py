@@ -17,14 +17,15 @@ from functools import partial
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from biped_lockstep import topics as t
+from biped_lockstep.declaration import declare
 from biped_lockstep.messages import stamp_of
+from biped_lockstep.parameters import PEER_PARAMETERS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.trust import Trust
 
@@ -42,12 +43,7 @@ class ReplyingNode(Node):
         if not self.trust.enabled:
             self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process "
                                       "on this ROS domain")
-        self.watchdog_timeout = self.declare_parameter(
-            "watchdog_timeout", 30.0, ParameterDescriptor(
-                description="exit when the plant has been silent this long after tick 0 [s]",
-                read_only=True,
-                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=1e6)])
-        ).value
+        self.watchdog_timeout = declare(self, PEER_PARAMETERS).watchdog_timeout
         self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, t.QOS)
                          for topic in reply.outputs}
         for topic in reply.inputs:

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from biped_description.obstacles import Circle
 from biped_description.tf_tree import Transform
 from biped_lockstep import cdr
 
@@ -113,21 +114,20 @@ def _array(markers) -> bytes:
 
 
 def obstacle_markers(ns: int, obstacles) -> bytes:
-    """The scenario's obstacles ({circle: {center, radius}} or {box: {center, size, yaw}})."""
+    """The scenario's obstacles (``biped_description.obstacles``: circles and boxes)."""
     markers = []
     for i, obstacle in enumerate(obstacles):
-        kind, body = next(iter(obstacle.items()))
-        x, y = body["center"]
+        x, y = obstacle.center
         position = (x, y, OBSTACLE_HEIGHT / 2)
-        if kind == "circle":
-            diameter = 2 * body["radius"]
+        if isinstance(obstacle, Circle):
+            diameter = 2 * obstacle.radius
             markers.append(_marker(ns, "obstacles", i, "CYLINDER", position,
                                    (diameter, diameter, OBSTACLE_HEIGHT),
                                    (0.55, 0.55, 0.6, 0.8)))
         else:
-            yaw = body.get("yaw", 0.0)
+            yaw = obstacle.yaw
             markers.append(_marker(ns, "obstacles", i, "CUBE", position,
-                                   (*body["size"], OBSTACLE_HEIGHT), (0.55, 0.55, 0.6, 0.8),
+                                   (*obstacle.size, OBSTACLE_HEIGHT), (0.55, 0.55, 0.6, 0.8),
                                    (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))))
     return _array(markers)
 

@@ -13,31 +13,32 @@ import signal
 import struct
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import rclpy
-import yaml
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
+from biped_description.fields import FieldError
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.model import load_biped
+from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
 from biped_description.tf_tree import TransformTree
 from biped_description.urdf import generate_urdf
+from biped_description.yaml_file import read_yaml
 from biped_lockstep import messages, scene
 from biped_lockstep import topics as t
+from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.trust import Trust
-from biped_sim import ranges
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
+from biped_sim.parameters import PLANT_PARAMETERS
 
 #: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.
 ABSURD_TORQUE = 1e4
@@ -53,8 +54,12 @@ RECORD_WRITE_FAILED = 6
 
 
 def load_start(path: str) -> PlantState:
-    """The ``start`` block (stance, q, dq) of a gait file or a start-state YAML."""
-    data = yaml.safe_load(Path(path).read_text())
+    """The ``start`` block (stance, q, dq) of a gait file or a start-state YAML, read as
+    the gait reader reads it (``biped_description.yaml_file``)."""
+    try:
+        data = read_yaml(path)
+    except FieldError as err:
+        raise ValueError(f"{path}: {err}") from None
     start = data.get("start") if isinstance(data, dict) else None
     if not isinstance(start, dict):
         raise ValueError(f"{path}: no 'start' block with stance, q and dq")
@@ -78,63 +83,21 @@ class PlantNode(Node):
         """stop: called between ticks and between waits; raises to end the run (Ctrl-C)."""
         super().__init__("biped_sim", **kwargs)
         self.check_stop = stop or (lambda: None)
-
-        def declare(name, default, description, **ranges):
-            return self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=True, **ranges)).value
-
-        def seconds(low, high):
-            return {"floating_point_range": [FloatingPointRange(from_value=low,
-                                                                to_value=high)]}
-        self.period = declare("control_period", 0.001, "control period [s]",
-                              **seconds(*ranges.CONTROL_PERIOD))
-        self.duration = declare("duration", 10.0, "sim time to run [s]",
-                                **seconds(*ranges.DURATION))
-        robot = declare("robot", "", "robot parameter YAML ('' = the shipped one)")
-        start = declare("start_state", "", "YAML with a 'start' block (stance, q, dq), such "
-                        "as a gait file; required")
-        self.reply_timeout = declare("reply_timeout", 0.25, "wait for a reply before "
-                                     "re-requesting it [s]", **seconds(1e-3, 60.0))
-        self.max_retries = declare("max_retries", 8, "re-requests before the run aborts",
-                                   integer_range=[IntegerRange(from_value=0, to_value=1000)])
-        self.handshake_timeout = declare("handshake_timeout", 60.0, "wait for both peers "
-                                         "before tick 0 [s]", **seconds(0.1, 3600.0))
-        self.max_hand_force = declare("max_hand_force", 1000.0, "a hand force above this "
-                                      "[N] is refused as bad input", **seconds(1.0, 1e6))
-        self.realtime = declare("realtime", False, "pace ticks to the wall clock "
-                                "(real-time factor 1) and count overruns")
-        output = declare("output", "", "rosbag2 directory to record to ('' = no recording)")
-        scenario = declare("scenario_file", "", "scenario YAML to embed in the recording "
-                           "('' = none)")
-        leader = declare("leader", "node", "who answers /hand/odom with /leader/wrench: "
-                         "'node' (the project's leader node) or 'external' (a device that "
-                         "owes the wrench only)")
-        if leader not in ("node", "external"):
-            raise ValueError(f"parameter leader: expected 'node' or 'external', got {leader!r}")
-        self.command_topic = declare("command_topic", "", "a live leader's geometry_msgs/"
-                                     "Twist commands, recorded as /cmd_vel as they come, "
-                                     "stamped with the current tick ('' = none)")
-        self.command_hold = declare("command_hold", 1.0, "the leader input is stale when no "
-                                    "command came for this long [s] (the leader's "
-                                    "command_hold)", **seconds(1e-3, 3600.0))
-        if not start:
-            raise ValueError("parameter start_state is required: a gait file (its 'start' "
-                             "block is the initial state), e.g. biped_controller/gaits/"
-                             "nominal.yaml")
-        viz_port = declare("viz_port", -1, "stream what is recorded to Foxglove over "
-                           "WebSocket on 127.0.0.1 at this port (0: any free port; -1: off)",
-                           integer_range=[IntegerRange(from_value=-1, to_value=65535)])
-        tf_period = declare("tf_period", 0.01, "record (and, where tf2_msgs imports, "
-                            "publish) /tf and the markers every this much sim time [s]; at "
-                            "least every tick", **seconds(1e-5, 0.01))
+        p = declare(self, PLANT_PARAMETERS)
+        self.period, self.duration = p.control_period, p.duration
+        self.reply_timeout, self.max_retries = p.reply_timeout, p.max_retries
+        self.handshake_timeout, self.max_hand_force = p.handshake_timeout, p.max_hand_force
+        self.realtime, self.command_topic = p.realtime, p.command_topic
+        self.command_hold = p.command_hold
+        robot, start, output, scenario = p.robot, p.start_state, p.output, p.scenario_file
+        viz_port = p.viz_port
         self.period_ns = round(self.period * 1e9)
-        self.tf_every = max(1, round(tf_period / self.period))
+        self.tf_every = max(1, round(p.tf_period / self.period))
         self.biped = load_biped(robot or None)
         self.urdf = generate_urdf(load_params(robot or None))
         self.tree = TransformTree(self.urdf)
         self.scene = scene.SceneCodec(self.tree)
-        self.obstacles = (yaml.safe_load(Path(scenario).read_text()) or {}).get(
-            "obstacles", []) if scenario else []
+        self.obstacles = read_obstacles(scenario) if scenario else ()
         self.state = load_start(start)
         self.plant = HybridPlant(self.biped, dt=self.period)
         self.data = self.biped[self.state.stance].model.createData()
@@ -156,7 +119,7 @@ class PlantNode(Node):
         self.events.add_node(self)
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
                                  self.max_retries, stop=self.check_stop, trust=self.trust,
-                                 peers=EXTERNAL_PEERS if leader == "external" else PEERS)
+                                 peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
         self.link.on_arrival = self._on_arrival
         self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
         self._leader_path = []                   # p_L [m] every PATH_POINT_NS

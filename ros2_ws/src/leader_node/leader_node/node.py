@@ -13,26 +13,15 @@ import sys
 
 import numpy as np
 from geometry_msgs.msg import Twist
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from biped_lockstep import messages, peer
 from biped_lockstep import topics as t
+from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import LEADER
 from leader_node.core.commanded import CommandedLeader, CommandLimits
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
-from leader_node.ranges import GAIN
-
-SOURCES = ("path", "cmd_vel")
-#: The commanded leader's limits as parameters: name -> (unit, meaning).
-LIMIT_PARAMETERS = {
-    "max_speed": ("m/s", "the fastest the leader walks (never backwards)"),
-    "max_turn_rate": ("rad/s", "the fastest it turns"),
-    "max_acceleration": ("m/s^2", "how fast its speed follows the commands"),
-    "max_angular_acceleration": ("rad/s^2", "how fast its turn rate follows them"),
-    "command_hold": ("s", "how long the last command lasts when the commands stop"),
-    "fallback_speed": ("m/s", "the speed it then ramps to, straight ahead (the gait's)"),
-}
+from leader_node.parameters import LEADER_PARAMETERS, LIMIT_FIELDS
 
 
 def _pairs(values, name: str) -> np.ndarray:
@@ -45,43 +34,15 @@ def _pairs(values, name: str) -> np.ndarray:
 class LeaderNode(peer.ReplyingNode):
     def __init__(self, **kwargs):
         super().__init__(LEADER, **kwargs)
-        declare = self.declare_parameter
-        gain_range = FloatingPointRange(from_value=GAIN[0], to_value=GAIN[1])
-        stiffness = declare("stiffness", 10.0, ParameterDescriptor(
-            description="K_L [N/m]", read_only=True,
-            floating_point_range=[gain_range])).value
-        damping = declare("damping", 2.0, ParameterDescriptor(
-            description="N_L [N s/m]", read_only=True,
-            floating_point_range=[gain_range])).value
-        waypoints = declare("waypoints", [0.0, 0.0, 100.0, 0.0], ParameterDescriptor(
-            description="path x0, y0, x1, y1, ... [m] in odom; shifted to start at the hand",
-            read_only=True)).value
-        speed = declare("speed_profile", [0.0, 0.577], ParameterDescriptor(
-            description="speed along the path t0, v0, t1, v1, ... [s, m/s]",
-            read_only=True)).value
-        source = declare("source", "path", ParameterDescriptor(
-            description="where p_L comes from: 'path' (waypoints and speed_profile) or "
-                        "'cmd_vel' (geometry_msgs/Twist on command_topic)",
-            read_only=True)).value
-        if source not in SOURCES:
-            raise ValueError(f"parameter source: expected one of {SOURCES}, got {source!r}")
-        impedance = LeaderImpedance(stiffness, damping)
-        if source == "path":
-            self.leader = Leader(_pairs(waypoints, "waypoints"),
-                                 _pairs(speed, "speed_profile"), impedance)
+        p = declare(self, LEADER_PARAMETERS)
+        impedance = LeaderImpedance(p.stiffness, p.damping)
+        if p.source == "path":
+            self.leader = Leader(_pairs(p.waypoints, "waypoints"),
+                                 _pairs(p.speed_profile, "speed_profile"), impedance)
             return
-        defaults = CommandLimits()
-        limits = {name: declare(name, getattr(defaults, name.replace("command_", "")),
-                                ParameterDescriptor(description=f"{meaning} [{unit}]",
-                                                    read_only=True)).value
-                  for name, (unit, meaning) in LIMIT_PARAMETERS.items()}
         self.leader = CommandedLeader(CommandLimits(
-            **{name.replace("command_", ""): value for name, value in limits.items()}),
-            impedance)
-        topic = declare("command_topic", "/cmd_vel", ParameterDescriptor(
-            description="geometry_msgs/Twist commands: linear.x [m/s], angular.z [rad/s]",
-            read_only=True)).value
-        self.create_subscription(Twist, topic, self._on_command, 10)
+            **{field: getattr(p, name) for name, field in LIMIT_FIELDS.items()}), impedance)
+        self.create_subscription(Twist, p.command_topic, self._on_command, 10)
         self._time, self._stale = 0.0, None
 
     def _on_command(self, message: Twist) -> None:

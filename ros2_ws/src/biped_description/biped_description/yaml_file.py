@@ -1,0 +1,133 @@
+"""Reading the YAML files the project is given: scenarios, sweep specs, robot parameter files,
+gait files.
+
+A file is read as YAML 1.2 (core schema) where PyYAML reads YAML 1.1, so ``1e9`` and
+``.5`` are numbers and ``yes`` is text, whoever wrote it; a key given twice in one mapping
+is refused instead of the second silently winning; and only a regular file of at most
+:data:`MAX_FILE_BYTES`, in UTF-8, is read at all. Problems raise
+:class:`~biped_description.fields.FieldError` without the file's name, which the caller
+puts in front.
+"""
+from __future__ import annotations
+
+import os
+import re
+import stat
+from pathlib import Path
+
+import yaml
+
+from biped_description.fields import FieldError, shown
+
+#: Files larger than this [bytes] are refused unread. A scenario at its caps written out in
+#: full precision takes about 100 kB; parsing 256 kB of YAML takes about a second here.
+MAX_FILE_BYTES = 256 * 1024
+
+
+def _integer(loader, node) -> int:
+    text = loader.construct_scalar(node)
+    sign = -1 if text[:1] == "-" else 1
+    digits = text[1:] if text[:1] in ("-", "+") else text
+    try:
+        if digits[:2] in ("0x", "0o"):
+            return sign * int(digits[2:], 16 if digits[1] == "x" else 8)
+        if len(digits) > 4000 and digits.isdigit():
+            # Python will not parse this many decimal digits; a number of the same size is
+            # as far outside every range and keeps the message about the field.
+            return sign * 10 ** (len(digits) - 1)
+        return sign * int(digits, 10)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r} is not an integer", node.start_mark) from None
+
+
+class Yaml12Loader(yaml.SafeLoader):
+    """YAML 1.2 (core schema) where PyYAML reads YAML 1.1: ``1e9`` and ``.5`` are floats,
+    ``012`` is twelve, ``yes``, ``on`` and ``2024-01-01`` are text; and a key given twice
+    in one mapping is refused instead of the second silently winning."""
+
+    def construct_mapping(self, node, deep=False):
+        first_seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = first_seen.setdefault(key, key_node)
+            except TypeError:
+                continue    # an unhashable key: the base class says so
+            if first is not key_node:
+                raise FieldError(f"{key if isinstance(key, str) else shown(key)}: "
+                                 f"duplicate key on line {key_node.start_mark.line + 1} "
+                                 f"(first on line {first.start_mark.line + 1})")
+        return super().construct_mapping(node, deep)
+
+
+Yaml12Loader.yaml_implicit_resolvers = {}
+for _tag, _pattern, _first in (
+        ("null", r"~|null|Null|NULL|", ["~", "n", "N", ""]),
+        ("bool", r"true|True|TRUE|false|False|FALSE", list("tTfF")),
+        ("int", r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+", list("-+0123456789")),
+        ("float", r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
+                  r"|[-+]?\.(inf|Inf|INF)|\.nan|\.NaN|\.NAN", list("-+.0123456789"))):
+    Yaml12Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}",
+                                       re.compile(f"^(?:{_pattern})$"), _first)
+Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _integer)
+
+
+def read_text(path: str | Path) -> str:
+    """The file's text; refused unread if it is not a regular file or too large."""
+    try:
+        # Non-blocking, so that opening a FIFO returns at once and is refused below.
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as err:
+        raise FieldError(f"cannot open ({err.strerror})") from err
+    try:
+        mode = os.fstat(descriptor).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "a socket" if stat.S_ISSOCK(mode) else "not a file")
+            raise FieldError(f"not a regular file ({kind})")
+        chunks, size = [], 0
+        # Read to one byte past the cap: st_size may be 0 or stale (e.g. /proc files).
+        while size <= MAX_FILE_BYTES:
+            chunk = os.read(descriptor, MAX_FILE_BYTES + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as err:
+        raise FieldError(f"cannot read ({err.strerror})") from err
+    finally:
+        os.close(descriptor)
+    if size > MAX_FILE_BYTES:
+        raise FieldError(f"larger than the cap of {MAX_FILE_BYTES} bytes")
+    content = b"".join(chunks)
+    try:
+        return content.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise FieldError(f"not UTF-8 text (byte 0x{content[err.start]:02x} at offset "
+                         f"{err.start})") from None
+
+
+def parse(text: str):
+    """The document in ``text``, read as YAML 1.2."""
+    try:
+        return yaml.load(text, Loader=Yaml12Loader)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        what = "; ".join(part for part in (err.context, err.problem) if part)
+        raise FieldError(f"not valid YAML: {where}{what}") from None
+    except yaml.reader.ReaderError as err:
+        line = text.count("\n", 0, err.position) + 1
+        raise FieldError(f"not valid YAML: line {line}: character #x{err.character:04x} "
+                         "is not allowed") from None
+    except yaml.YAMLError as err:
+        raise FieldError(f"not valid YAML: {' '.join(str(err).split())}") from None
+    except RecursionError:
+        raise FieldError("not valid YAML: nested too deeply") from None
+
+
+def read_yaml(path: str | Path):
+    """The document in the file at ``path`` (None if it holds none)."""
+    return parse(read_text(path))
