@@ -272,6 +272,13 @@ MALFORMED = {
                       "gait: /dev/null is not a regular file"),
     "gait not a gait file": (edited("gait: default", f"gait: {SCENARIOS / 'straight.yaml'}"),
                              "gait: .*straight.yaml"),
+    # -- the robot
+    "robot not text": (GOOD + "robot: 5\n", "robot: expected a file name or 'default', got 5"),
+    "robot does not exist": (GOOD + "robot: no/such/robot.yaml\n",
+                             "robot: .*no/such/robot.yaml does not exist"),
+    "robot a device": (GOOD + "robot: /dev/null\n", "robot: /dev/null is not a regular file"),
+    "robot not a robot file": (GOOD + f"robot: {SCENARIOS / 'straight.yaml'}\n",
+                               r"robot: .*straight.yaml: top level: unknown field\(s\) "),
 }
 
 
@@ -355,3 +362,25 @@ def test_biped_run_refuses_a_duration_outside_the_plants_range_before_starting(
     assert main(["run", "--duration", duration, "--out", str(tmp_path / "run")]) == 2
     assert "--duration must be within [0.001, 100000] s" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_the_robot_is_the_scenarios_own_file_given_to_the_plant_and_the_controller(tmp_path):
+    from biped_bringup.runner import node_parameters
+
+    wide = default_params_path().read_text().replace("body_radius: 0.20", "body_radius: 0.40")
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "wide.yaml").write_text(wide)
+    # About 0.35 m from the base: clear of the shipped robot's body radius, not of this one's.
+    near = with_obstacles("[{circle: {center: [-0.158, -0.55], radius: 0.15}}]")
+    (tmp_path / "shipped.yaml").write_text(near)
+    assert load_scenario(tmp_path / "shipped.yaml").robot == str(default_params_path())
+    (tmp_path / "wide.yaml").write_text(near + "robot: robots/wide.yaml\n")
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]: overlaps the biped at the "
+                       r"start: .* less than the body radius 0.4 m"):
+        load_scenario(tmp_path / "wide.yaml")
+    (tmp_path / "wide.yaml").write_text(GOOD + "robot: robots/wide.yaml\n")
+    scenario = load_scenario(tmp_path / "wide.yaml")
+    assert scenario.robot == str(tmp_path / "robots" / "wide.yaml")
+    parameters = node_parameters(scenario, tmp_path / "run", None)
+    assert parameters["biped_sim"]["robot"] == parameters["biped_controller"]["robot"] \
+        == scenario.robot
