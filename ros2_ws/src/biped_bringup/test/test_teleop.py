@@ -3,6 +3,7 @@ import curses
 from types import SimpleNamespace
 
 import pytest
+import yaml
 
 from biped_bringup.teleop import Command, Observer
 
@@ -35,3 +36,27 @@ def test_the_last_step_speed_is_the_distance_between_footsteps_over_their_time()
     observer.on_footstep(footstep(1.0, 0.0, 0.0))
     observer.on_footstep(footstep(1.5, 0.3, 0.4))
     assert observer.step_speed == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("compose", [False, True])
+def test_the_run_settings_are_the_live_leaders_parameters_with_or_without_compose(tmp_path,
+                                                                                  compose):
+    from biped_bringup.runner import node_parameters
+    from biped_bringup.scenario import load_scenario
+    from biped_bringup.teleop import run_settings
+    from biped_description.resources import share_path
+
+    scenario = load_scenario(share_path("biped_bringup", "config/scenarios/live.yaml"))
+    parameters = node_parameters(scenario, tmp_path / "run", None, realtime=True)
+    (tmp_path / "params").mkdir()
+    (tmp_path / "domain_id").write_text("42\n")
+    files = ({"biped_sim.yaml": {node: {"ros__parameters": values}
+                                 for node, values in parameters.items()}} if compose else
+             {f"{node}.yaml": {"/**": {"ros__parameters": values}}
+              for node, values in parameters.items()})
+    for name, content in files.items():
+        (tmp_path / "params" / name).write_text(yaml.safe_dump(content))
+    limits = scenario.leader.commands.limits
+    assert run_settings(tmp_path) == {
+        "domain_id": 42, "topic": "/cmd_vel", "speed": limits.fallback_speed,
+        "max_speed": limits.max_speed, "max_turn_rate": limits.max_turn_rate}
