@@ -77,8 +77,9 @@ def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_
     scenario = load_scenario(live_scenario(tmp_path, 24.0))
     turn_rate, turn_time, slow = 0.1, 5.0, 0.52            # a 0.5 rad left turn
     # Half a second of bad commands (not finite, then absurd) on the way: refused.
-    phases = [f"0:{scenario.leader.commands.limits.fallback_speed}:0", "2:nan:0", "2.25:0.577:50",
-              "2.5:0.577:0", f"4:0.577:{turn_rate}", f"{4 + turn_time}:{slow}:0"]
+    fallback = scenario.leader.commands.limits.fallback_speed
+    phases = [f"0:{fallback}:0", "2:nan:0", "2.25:0.577:50", "2.5:0.577:0", f"4:0.577:{turn_rate}",
+              f"{4 + turn_time}:{slow}:0"]
     script = []
 
     def start(_):
