@@ -8,9 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import sys
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -20,6 +18,8 @@ from biped_controller.core.law import Gains
 from biped_description.model import load_biped
 
 
+#: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
+WALK_STEPS, WALK_PERIOD = 20, 1e-3
 #: ``biped plot -h``. The numbers are biped_bringup.animation's (a test holds them equal);
 #: importing it here would load matplotlib for every command.
 PLOT_DESCRIPTION = (
@@ -33,90 +33,12 @@ PLOT_DESCRIPTION = (
     "the footsteps on the ground; the title gives the sim time and the step count.")
 
 
-def _interrupt(*_):
-    raise KeyboardInterrupt
-
-
 def run(args) -> int:
-    from biped_bringup.runner import check_options, run_scenario
-    from biped_bringup.scenario import load_scenario
-    from biped_bringup.summary import summarize, summary_json
+    from biped_bringup.main_job import run_main_job
 
-    # Refused here, before any node starts or any file is written.
-    scenario = load_scenario(args.scenario)
-    check_options(scenario, args.duration, args.realtime, args.compose,
-                  args.viz_port if args.viz else -1)
-    # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
-    # plant finalize its recording.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _interrupt)
-    signal.signal(signal.SIGHUP, _interrupt)
-    if args.out:
-        out = Path(args.out)
-    else:
-        out = Path("runs") / time.strftime("%Y%m%d-%H%M%S")
-        latest = Path("runs") / "latest"
-        out.mkdir(parents=True, exist_ok=True)
-        if latest.is_symlink() or not latest.exists():
-            latest.unlink(missing_ok=True)
-            latest.symlink_to(out.name)
-    duration = args.duration or scenario.duration
-    print(f"biped run: scenario {scenario.name!r}, {duration:.1f} s at "
-          f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 "
-          f"{'nodes of one process' if args.compose else 'processes'} (localhost only)"
-          f"{', paced to the wall clock' if args.realtime else ''}, "
-          f"recording to {out / 'run'}", file=sys.stderr)
-    if scenario.leader.source == "cmd_vel":
-        print(f"biped run: steer it from another terminal: biped teleop {out}",
-              file=sys.stderr)
-    if args.viz:
-        print(f"biped run: live 3D view for Foxglove on ws://127.0.0.1:{args.viz_port} "
-              "(open it in Foxglove: Open connection, Foxglove WebSocket; the layout is "
-              "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)", file=sys.stderr)
-    result = run_scenario(scenario, out, duration=args.duration, progress=True,
-                          realtime=args.realtime, compose=args.compose,
-                          viz_port=args.viz_port if args.viz else -1)
-    if result.recovered:
-        print(f"biped run: {result.recovered}", file=sys.stderr)
-    from biped_bringup.plots import make_figures, read_recording
-    from biped_bringup.records import RecordError
-    try:
-        summary = summarize(result, scenario)
-    except RecordError as err:
-        summary = unreadable_record_summary(result, scenario, err)
-    (out / "summary.json").write_text(summary_json(summary))
-    if summary["record"]["intact"] is None:
-        print(f"biped run: {summary['record']['problem']}; no figures", file=sys.stderr)
-    else:
-        recording = read_recording(result.bag)
-        if recording.note:
-            print(f"biped run: {recording.note}", file=sys.stderr)
-        figures = make_figures(result.bag, out, recording)
-        print(f"biped run: figures {', '.join(f.name for f in figures)}", file=sys.stderr)
-    rtf = summary["real_time_factor"]
-    print(f"biped run: {summary['outcome']}; {summary['steps']} steps, "
-          f"{summary['sim_time']:.2f} s sim in {summary['wall_time']:.1f} s wall "
-          f"(real-time factor {rtf if rtf is None else format(rtf, '.2f')}); wrote {out}",
-          file=sys.stderr)
-    if summary["realtime"] is not None:
-        late = summary["realtime"]
-        print(f"biped run: paced to the wall clock; {late['overruns']} of {late['ticks']} "
-              f"ticks ended late, the worst by {1e3 * late['worst_lateness']:.2f} ms",
-              file=sys.stderr)
-    return 0 if summary["completed"] else 1
-
-
-def unreadable_record_summary(result, scenario, error) -> dict:
-    """The summary of a run whose record cannot be read at all: what the exit codes say."""
-    from biped_bringup.summary import outcome
-
-    return {"scenario": scenario.name, "outcome": outcome(result.plant_code),
-            "completed": False, "failure": {"state": "aborted", "reason": "record_unreadable",
-                                            "time": None, "message": str(error)},
-            "steps": 0, "sim_time": 0.0, "wall_time": result.wall_time,
-            "real_time_factor": None, "realtime": None, "domain_id": result.domain_id,
-            "exit_codes": result.codes,
-            "record": {"intact": None, "problem": str(error), "recovered": result.recovered}}
+    return run_main_job(args.scenario, args.out, duration=args.duration,
+                        realtime=args.realtime, compose=args.compose,
+                        viz_port=args.viz_port if args.viz else -1)
 
 
 def plot(args) -> int:
@@ -138,90 +60,40 @@ def recover_run(args) -> int:
 
 
 def play_run(args) -> int:
-    from biped_bringup.play import DELIVERY_TIMEOUT, play
-    from biped_bringup.records import open_record
-    from biped_bringup.runner import DomainReservation, localhost_environment
+    from biped_bringup.play import play_on_domain
 
-    record = open_record(args.run)   # refused here, before any node starts
-    domain_id = args.domain_id
-    if domain_id is None and os.environ.get("ROS_DOMAIN_ID", "").isdigit():
-        domain_id = int(os.environ["ROS_DOMAIN_ID"])
-    reservation = None
-    if domain_id is None:
-        reservation = DomainReservation()
-        domain_id = reservation.domain_id
-    os.environ.update(localhost_environment(domain_id))
-    print(f"biped play: on ROS_DOMAIN_ID={domain_id}, localhost only", file=sys.stderr)
-    try:
-        played = play(record, rate=args.rate, topics=args.topics,
-                      wait_subscribers=args.wait_subscribers)
-    finally:
-        if reservation is not None:
-            reservation.release()
-    if played.skipped:
-        print(f"biped play: not published, no Python type here: "
-              + ", ".join(f"{topic} ({kind})" for topic, kind in played.skipped.items())
-              + " (a ROS install has them)", file=sys.stderr)
-    if played.unconfirmed:
-        print(f"biped play: published {played.published} messages; the subscribers did not "
-              f"confirm delivery within {DELIVERY_TIMEOUT:.0f} s on "
-              + ", ".join(f"{topic} (up to {count} messages)"
-                          for topic, count in sorted(played.unconfirmed.items())),
-              file=sys.stderr)
-        return 1
-    print(f"biped play: published {played.published} messages, every one delivered to the "
-          f"subscribers that matched", file=sys.stderr)
-    return 0
+    return play_on_domain(args.run, rate=args.rate, topics=args.topics,
+                          wait_subscribers=args.wait_subscribers, domain_id=args.domain_id)
 
 
 def teleop_run(args) -> int:
-    from biped_bringup.teleop import run_settings, teleop
-    from biped_lockstep.network import localhost_environment
+    from biped_bringup.teleop import steer
 
-    from leader_node.parameters import LEADER_PARAMETERS
-
-    # A run's leader has these unless its parameters say otherwise.
-    defaults = LEADER_PARAMETERS.defaults()
-    settings = {"topic": defaults["command_topic"], "speed": defaults["fallback_speed"],
-                "max_speed": defaults["max_speed"], "max_turn_rate": defaults["max_turn_rate"]}
-    if args.domain_id is not None:
-        settings["domain_id"] = args.domain_id
-    else:
-        settings.update(run_settings(Path(args.run)))
-    for name in ("topic", "speed", "max_speed", "max_turn_rate"):
-        if getattr(args, name) is not None:
-            settings[name] = getattr(args, name)
-    os.environ.update(localhost_environment(settings.pop("domain_id")))
-    sent = teleop(rate=args.rate, **settings)
-    print(f"biped teleop: sent {sent} commands on {settings['topic']}", file=sys.stderr)
+    sent, topic = steer(args.run, domain_id=args.domain_id, rate=args.rate, topic=args.topic,
+                        speed=args.speed, max_speed=args.max_speed,
+                        max_turn_rate=args.max_turn_rate)
+    print(f"biped teleop: sent {sent} commands on {topic}", file=sys.stderr)
     return 0
 
 
 def walk(args) -> int:
-    from biped_controller.gait_file import load_gait
-    from biped_gait.closed_loop import walk as walk_loop
-    from biped_gait.gaits import default_gait_path
-
-    force = np.asarray(args.force, dtype=float)
-    if not np.all(np.isfinite(force)):
-        print(f"biped walk: --force must be finite, got {args.force}", file=sys.stderr)
-        return 2
     if args.scenario:
-        from biped_bringup.in_process import walk_scenario
+        from biped_bringup.in_process import refuse_walk_options, walk_scenario
         from biped_bringup.scenario import load_scenario
 
-        if (np.any(force) or args.gait or args.robot or args.dt != 1e-3
-                or args.eps_l != Gains.eps_l or args.steps != 20):
-            print("biped walk: --scenario sets the gait, the robot, the force (its leader's), "
-                  "the rate and the duration; --gait, --robot, --force, --dt, --eps-l and "
-                  "--steps do not apply", file=sys.stderr)
-            return 2
+        refuse_walk_options({name: getattr(args, name) for name in
+                             ("gait", "robot", "force", "dt", "eps_l", "steps")})
         result, _ = walk_scenario(load_scenario(args.scenario), record=False,
                                   progress=not args.json)
     else:
-        gait = load_gait(args.gait or default_gait_path())
-        result = walk_loop(load_biped(args.robot), gait, args.steps, dt=args.dt,
-                           gains=Gains(eps_l=args.eps_l),
+        from biped_controller.gait_file import load_gait
+        from biped_gait.closed_loop import walk as walk_loop
+        from biped_gait.gaits import default_gait_path
+
+        force = np.asarray(args.force or (0.0, 0.0, 0.0))
+        result = walk_loop(load_biped(args.robot), load_gait(args.gait or default_gait_path()),
+                           args.steps or WALK_STEPS, dt=args.dt or WALK_PERIOD,
+                           gains=Gains(eps_l=args.eps_l or Gains.eps_l),
                            force=(lambda t, state: force) if np.any(force) else None,
                            progress=not args.json)
     if args.json:
@@ -412,15 +284,16 @@ def build_parser() -> argparse.ArgumentParser:
     walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
                              "instead (the numbers of `biped run` without the middleware)")
-    walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)), default=20,
-                             help="steps to walk")
+    walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
+                             help=f"steps to walk (default {WALK_STEPS})")
     walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")
-    walk_parser.add_argument("--force", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    walk_parser.add_argument("--force", type=finite, nargs=3,
                              metavar=("FX", "FY", "FZ"),
                              help="constant hand force [N] in odom (default 0)")
-    walk_parser.add_argument("--dt", type=positive, default=1e-3, help="control period [s]")
-    walk_parser.add_argument("--eps-l", type=positive, default=Gains.eps_l,
-                             help="locomotion gain parameter eps_l of (14) [-]")
+    walk_parser.add_argument("--dt", type=positive,
+                             help=f"control period [s] (default {WALK_PERIOD:g})")
+    walk_parser.add_argument("--eps-l", type=positive, help="locomotion gain parameter eps_l "
+                             f"of (14) [-] (default {Gains.eps_l:g})")
     walk_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     walk_parser.set_defaults(handler=walk)
 
@@ -480,6 +353,13 @@ def port(text: str) -> int:
     value = int(text)
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"must be a TCP port, 1 to 65535, got {text}")
+    return value
+
+
+def finite(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
     return value
 
 

@@ -19,6 +19,18 @@ def scenario_leader(scenario: Scenario) -> Leader:
     return Leader(leader.path, leader.speed, LeaderImpedance(leader.stiffness, leader.damping))
 
 
+def refuse_walk_options(options: dict) -> None:
+    """A scenario sets the gait, the robot, the force (its leader's), the control rate and
+    the duration: ValueError names the ``biped walk`` options given (not None) that a
+    scenario walk cannot take."""
+    given = [f"--{name.replace('_', '-')}" for name, value in options.items()
+             if value is not None]
+    if given:
+        raise ValueError("--scenario sets the gait, the robot, the force (its leader's), the "
+                         f"rate and the duration; {' and '.join(given)} "
+                         f"{'does' if len(given) == 1 else 'do'} not apply")
+
+
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
                   progress: bool = False, leader=None) -> tuple[WalkResult, Leader]:
     """Walk the scenario for its duration (or until a failure); return the walk and the

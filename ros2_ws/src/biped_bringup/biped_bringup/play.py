@@ -8,6 +8,7 @@ confirm.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -106,3 +107,44 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
         node.destroy_node()
         rclpy.shutdown()
     return PlayResult(count, unconfirmed, record.note(), skipped)
+
+
+def _say(text: str) -> None:
+    print(f"biped play: {text}", file=sys.stderr)
+
+
+def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
+                   domain_id: int | None = None) -> int:
+    """``biped play``: replay ``run`` on ``domain_id`` (default: the environment's
+    ROS_DOMAIN_ID, else a free one reserved for the replay), localhost only; the exit code
+    is 0 when every message was confirmed delivered."""
+    from biped_bringup.runner import DomainReservation
+    from biped_lockstep.network import localhost_environment
+
+    record = open_record(run)   # refused here, before any node starts
+    if domain_id is None and os.environ.get("ROS_DOMAIN_ID", "").isdigit():
+        domain_id = int(os.environ["ROS_DOMAIN_ID"])
+    reservation = None
+    if domain_id is None:
+        reservation = DomainReservation()
+        domain_id = reservation.domain_id
+    os.environ.update(localhost_environment(domain_id))
+    _say(f"on ROS_DOMAIN_ID={domain_id}, localhost only")
+    try:
+        played = play(record, rate=rate, topics=topics, wait_subscribers=wait_subscribers)
+    finally:
+        if reservation is not None:
+            reservation.release()
+    if played.skipped:
+        _say("not published, no Python type here: "
+             + ", ".join(f"{topic} ({kind})" for topic, kind in played.skipped.items())
+             + " (a ROS install has them)")
+    if played.unconfirmed:
+        _say(f"published {played.published} messages; the subscribers did not confirm "
+             f"delivery within {DELIVERY_TIMEOUT:.0f} s on "
+             + ", ".join(f"{topic} (up to {count} messages)"
+                         for topic, count in sorted(played.unconfirmed.items())))
+        return 1
+    _say(f"published {played.published} messages, every one delivered to the subscribers "
+         "that matched")
+    return 0

@@ -172,3 +172,14 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         "record": {"intact": record.intact, "problem": record.problem,
                    "recovered": result.recovered},
     }
+
+
+def unreadable_record_summary(result, scenario, error) -> dict:
+    """The summary of a run whose record cannot be read at all: what the exit codes say."""
+    return {"scenario": scenario.name, "outcome": outcome(result.plant_code),
+            "completed": False, "failure": {"state": "aborted", "reason": "record_unreadable",
+                                            "time": None, "message": str(error)},
+            "steps": 0, "sim_time": 0.0, "wall_time": result.wall_time,
+            "real_time_factor": None, "realtime": None, "domain_id": result.domain_id,
+            "exit_codes": result.codes,
+            "record": {"intact": None, "problem": str(error), "recovered": result.recovered}}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import curses
 import math
+import os
 import time
 from pathlib import Path
 
@@ -145,6 +146,28 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
         node.destroy_node()
         rclpy.try_shutdown()
     return sent
+
+
+def steer(run: str | Path, domain_id: int | None = None, rate: float = 20.0,
+          **overrides) -> tuple[int, str]:
+    """``biped teleop``: steer the live leader of the run in directory ``run`` (its domain
+    id and limits), or of any run on ``domain_id`` (with the leader's default limits);
+    ``overrides`` (topic, speed [m/s], max_speed [m/s], max_turn_rate [rad/s]) replace
+    those that are not None. Returns the number of Twists sent and their topic."""
+    from biped_lockstep.network import localhost_environment
+    from leader_node.parameters import LEADER_PARAMETERS
+
+    # A run's leader has these unless its parameters say otherwise.
+    defaults = LEADER_PARAMETERS.defaults()
+    settings = {"topic": defaults["command_topic"], "speed": defaults["fallback_speed"],
+                "max_speed": defaults["max_speed"], "max_turn_rate": defaults["max_turn_rate"]}
+    if domain_id is not None:
+        settings["domain_id"] = domain_id
+    else:
+        settings.update(run_settings(Path(run)))
+    settings.update({name: value for name, value in overrides.items() if value is not None})
+    os.environ.update(localhost_environment(settings.pop("domain_id")))
+    return teleop(rate=rate, **settings), settings["topic"]
 
 
 def run_settings(run: Path, wait: float = 30.0) -> dict:

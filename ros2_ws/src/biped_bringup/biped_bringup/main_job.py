@@ -1,0 +1,96 @@
+"""The main job, ``biped run``: a scenario's nodes over DDS, then its summary and figures.
+
+Everything it writes goes to one run directory: the record (``run/``), the nodes' logs and
+parameter files, ``summary.json`` (from the record alone) and the figures.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+
+from biped_bringup.runner import check_options, run_scenario
+from biped_bringup.scenario import load_scenario
+
+#: Where a run goes without --out: a directory named by the date and time, linked from
+#: ``runs/latest``.
+RUNS = Path("runs")
+
+
+def _say(text: str) -> None:
+    print(f"biped run: {text}", file=sys.stderr)
+
+
+def _interrupt(*_):
+    raise KeyboardInterrupt
+
+
+def default_run_directory() -> Path:
+    """A new ``runs/<date-time>``, linked from ``runs/latest`` unless that is not a link."""
+    out = RUNS / time.strftime("%Y%m%d-%H%M%S")
+    latest = RUNS / "latest"
+    out.mkdir(parents=True, exist_ok=True)
+    if latest.is_symlink() or not latest.exists():
+        latest.unlink(missing_ok=True)
+        latest.symlink_to(out.name)
+    return out
+
+
+def run_main_job(scenario_file: str | None, out: str | None, duration: float | None = None,
+                 realtime: bool = False, compose: bool = False, viz_port: int = -1) -> int:
+    """Run the scenario (default: the steering experiment) into ``out`` and summarize it;
+    the exit code is 0 when the run completed.
+
+    duration [s] of sim time (default: the scenario's); realtime, compose, viz_port:
+    ``run_scenario``'s. A malformed scenario or options the nodes cannot run with are
+    refused (ValueError) before any node starts or any file is written.
+    """
+    from biped_bringup.summary import summarize, summary_json, unreadable_record_summary
+
+    scenario = load_scenario(scenario_file)
+    check_options(scenario, duration, realtime, compose, viz_port)
+    # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
+    # plant finalize its recording.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGHUP, _interrupt)
+    out = Path(out) if out else default_run_directory()
+    _say(f"scenario {scenario.name!r}, {duration or scenario.duration:.1f} s at "
+         f"{scenario.control_rate:.0f} Hz: plant, controller and leader as ROS 2 "
+         f"{'nodes of one process' if compose else 'processes'} (localhost only)"
+         f"{', paced to the wall clock' if realtime else ''}, recording to {out / 'run'}")
+    if scenario.leader.source == "cmd_vel":
+        _say(f"steer it from another terminal: biped teleop {out}")
+    if viz_port >= 0:
+        _say(f"live 3D view for Foxglove on ws://127.0.0.1:{viz_port} (open it in Foxglove: "
+             "Open connection, Foxglove WebSocket; the layout is "
+             "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)")
+    result = run_scenario(scenario, out, duration=duration, progress=True, realtime=realtime,
+                          compose=compose, viz_port=viz_port)
+    if result.recovered:
+        _say(result.recovered)
+    from biped_bringup.plots import make_figures, read_recording
+    from biped_bringup.records import RecordError
+    try:
+        summary = summarize(result, scenario)
+    except RecordError as err:
+        summary = unreadable_record_summary(result, scenario, err)
+    (out / "summary.json").write_text(summary_json(summary))
+    if summary["record"]["intact"] is None:
+        _say(f"{summary['record']['problem']}; no figures")
+    else:
+        recording = read_recording(result.bag)
+        if recording.note:
+            _say(recording.note)
+        figures = make_figures(result.bag, out, recording)
+        _say(f"figures {', '.join(f.name for f in figures)}")
+    rtf = summary["real_time_factor"]
+    _say(f"{summary['outcome']}; {summary['steps']} steps, {summary['sim_time']:.2f} s sim "
+         f"in {summary['wall_time']:.1f} s wall (real-time factor "
+         f"{rtf if rtf is None else format(rtf, '.2f')}); wrote {out}")
+    if summary["realtime"] is not None:
+        late = summary["realtime"]
+        _say(f"paced to the wall clock; {late['overruns']} of {late['ticks']} ticks ended "
+             f"late, the worst by {1e3 * late['worst_lateness']:.2f} ms")
+    return 0 if summary["completed"] else 1
