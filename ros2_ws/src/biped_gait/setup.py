@@ -18,6 +18,7 @@ setup(
         "setuptools",
         "numpy",
         "scipy",
+        "pin",
         "biped_description",
         "biped_sim",
         "biped_controller",

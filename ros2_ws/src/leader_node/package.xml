@@ -10,6 +10,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>biped_description</exec_depend>
   <exec_depend>biped_lockstep</exec_depend>
   <test_depend>python3-pytest</test_depend>
