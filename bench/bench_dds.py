@@ -1,4 +1,5 @@
-"""Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
+"""
+Real-time factor of the three-process run at 1 kHz, and where each tick's time goes.
 
 Run: .venv/bin/python bench/bench_dds.py [--duration S] [--repeat N] [--realtime]
                                          [--compose] [--viz]
@@ -12,10 +13,10 @@ figures of every run are printed, then their medians.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import re
 import statistics
 import tempfile
-from pathlib import Path
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
@@ -24,7 +25,7 @@ FIELDS = ("wall", "compute", "messages", "waiting")
 
 
 def timing(log: Path, node: str) -> dict:
-    """The per-tick figures [us] of a node's last ``timing:`` line in a log."""
+    """Return the per-tick figures [us] of a node's last ``timing:`` line in a log."""
     lines = [line for line in log.read_text().splitlines() if f"[{node}]: timing:" in line]
     if not lines:
         raise SystemExit(f"{log}: no timing line of {node} (did the run end early?)")
@@ -63,7 +64,7 @@ def report(f: dict, duration: float) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="sim time [s]")
     parser.add_argument("--repeat", type=int, default=1, help="runs, one after the other")
     parser.add_argument("--realtime", action="store_true", help="pace to the wall clock")
@@ -93,7 +94,7 @@ def main() -> None:
 
 
 def compare_viz(args) -> None:
-    """Runs without and with the live view, alternating, and their medians."""
+    """Run without and with the live view, alternating, and return their medians."""
     runs = {False: [], True: []}
     for i in range(max(args.repeat, 1)):
         for viz in (False, True):

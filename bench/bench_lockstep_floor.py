@@ -1,5 +1,8 @@
-"""The floor of the lock-step layer: the three-process exchange with no physics, law or
-impedance, only the messages, so that what remains of a tick is ROS and the machine.
+"""
+The floor of the lock-step layer.
+
+The three-process exchange with no physics, law or impedance, only the messages, so that what
+remains of a tick is ROS and the machine.
 
 Run: .venv/bin/python bench/bench_lockstep_floor.py [--ticks N] [--record]
 Starts a time owner (the plant's ``TickExchange``), a leader and a controller (the
@@ -9,22 +12,25 @@ answer with fixed bytes, the owner publishes fixed sensors. Prints microseconds 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
 
 def peer(role: str) -> None:
-    from biped_lockstep import messages, peer as peer_module, protocol
+    from biped_lockstep import messages
+    from biped_lockstep import peer as peer_module
+    from biped_lockstep import protocol
     from biped_lockstep import topics as t
 
     reply = protocol.LEADER if role == "leader" else protocol.CONTROLLER
 
     class Fixed(peer_module.ReplyingNode):
+
         def __init__(self):
             super().__init__(reply)
 
@@ -38,15 +44,14 @@ def peer(role: str) -> None:
 
 
 def owner(ticks: int, record: str) -> None:
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from rclpy.node import Node
-
     from biped_description.sensors import Sensors
     from biped_lockstep import messages
     from biped_lockstep import topics as t
     from biped_lockstep.exchange import TickExchange
     from biped_lockstep.recorder import Recorder
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
 
     rclpy.init()
     node = Node("biped_sim")
@@ -76,7 +81,7 @@ def owner(ticks: int, record: str) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--ticks", type=int, default=5000)
     parser.add_argument("--record", action="store_true", help="record as the plant does")
     parser.add_argument("--role", help=argparse.SUPPRESS)

@@ -1,4 +1,5 @@
-"""Cost of the plant's pieces: one swing-dynamics evaluation, one control tick, one step.
+"""
+Cost of the plant's pieces: one swing-dynamics evaluation, one control tick, one step.
 
 Run: .venv/bin/python bench/bench_plant.py [--repeat N]
 Prints medians over repeats (this machine is shared: compare figures from one run only).
@@ -9,15 +10,14 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-
-from biped_bringup.demo import SwingPD, initial_state
+from biped_bringup.demo import initial_state, SwingPD
 from biped_description import dynamics
 from biped_description.joints import chart_inputs
 from biped_description.model import load_biped
 from biped_sim.core.flow import state_derivative
 from biped_sim.core.impact import impact_map
 from biped_sim.core.integrator import HybridPlant, PlantState, simulate_step
+import numpy as np
 
 
 def median_time(function, repeat: int, number: int) -> float:
@@ -32,7 +32,7 @@ def median_time(function, repeat: int, number: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
     biped = load_biped()

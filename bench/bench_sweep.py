@@ -1,4 +1,5 @@
-"""Throughput of `biped sweep` on a local Dask cluster: cases per minute for 1 and 2 workers.
+"""
+Throughput of `biped sweep` on a local Dask cluster: cases per minute for 1 and 2 workers.
 
 Run: .venv/bin/python bench/bench_sweep.py [--cases N] [--duration S] [--rounds R]
 Runs the same N straight-walking cases (all complete, so all cost the same) on an embedded
@@ -11,13 +12,12 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 import tempfile
 import time
-from pathlib import Path
-
-import yaml
 
 from biped_bringup import sweep
+import yaml
 
 
 def bench_spec(folder: Path, cases: int, duration: float) -> sweep.SweepSpec:
@@ -47,7 +47,7 @@ def one_run(spec, workers: int, out: Path) -> tuple:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--cases", type=int, default=8)
     parser.add_argument("--duration", type=float, default=4.0, help="sim time per case [s]")
     parser.add_argument("--rounds", type=int, default=1)

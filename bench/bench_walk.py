@@ -1,4 +1,5 @@
-"""Speed of the in-process closed loop: simulated seconds per wall second at 1 kHz.
+"""
+Speed of the in-process closed loop: simulated seconds per wall second at 1 kHz.
 
 Run: .venv/bin/python bench/bench_walk.py [--steps N] [--repeat N] [--profile]
 Walks the shipped gait unforced and with a constant hand force, reports the real-time
@@ -13,12 +14,11 @@ import io
 import pstats
 import time
 
-import numpy as np
-
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.closed_loop import start_state, walk
 from biped_gait.gaits import default_gait_path
+import numpy as np
 
 
 def per_tick_costs(biped, gait, force, ticks: int = 2000) -> tuple:
@@ -43,14 +43,16 @@ def per_tick_costs(biped, gait, force, ticks: int = 2000) -> tuple:
 
 
 def pinocchio_floor(biped, gait, force, repeat: int = 2000) -> float:
-    """Median cost [us] of the Pinocchio calls one tick makes, alone: the plant's four RK4
-    stages and end-of-tick acceleration (hand Jacobian + ABA each), its ground reaction
-    (RNEA on the extended model) and frame placements; the law's D^-1, C dq + G and hand
-    Jacobian. No numpy, no glue: what Python bindings cost per tick at the least."""
-    import pinocchio as pin
+    """
+    Return the median cost [us] of the Pinocchio calls one tick makes, alone.
 
+    The plant's four RK4 stages and end-of-tick acceleration (hand Jacobian + ABA each), its ground
+    reaction (RNEA on the extended model) and frame placements; the law's D^-1, C dq + G and hand
+    Jacobian. No numpy, no glue: what Python bindings cost per tick at the least.
+    """
     from biped_description.kinematics import LWA
     from biped_sim.core.impact import extended
+    import pinocchio as pin
 
     state = start_state(gait)
     chart = biped[state.stance]
@@ -75,7 +77,7 @@ def pinocchio_floor(biped, gait, force, repeat: int = 2000) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--profile", action="store_true")

@@ -1,17 +1,19 @@
-"""A stand-in for a leader outside the project (a haptic device's driver), written from
-docs/interfaces.md, "An external leader", alone: it answers every /hand/odom with a
-/leader/wrench of the same stamp, the force of a leader walking straight along +x of odom
-at ``SPEED`` from where the hand is at tick 0, through the impedance K (p_L - p) + N (v_L - v).
+"""
+A stand-in for a leader outside the project (a haptic device's driver).
+
+Written from docs/interfaces.md, "An external leader", alone: it answers every /hand/odom with a
+/leader/wrench of the same stamp, the force of a leader walking straight along +x of odom at
+``SPEED`` from where the hand is at tick 0, through the impedance K (p_L - p) + N (v_L - v).
 
 ``python external_leader.py SPEED``; ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE from the
 environment.
 """
 import sys
 
-import numpy as np
-import rclpy
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -20,7 +22,7 @@ STIFFNESS, DAMPING = 10.0, 2.0
 
 
 def rotate(q, v):
-    """v rotated by the unit quaternion q = (x, y, z, w)."""
+    """Return v rotated by the unit quaternion q = (x, y, z, w)."""
     u, w = np.array(q[:3]), q[3]
     return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
 

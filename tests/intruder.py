@@ -1,4 +1,5 @@
-"""A process on a run's domain that is not part of the run and tries to steer it.
+"""
+A process on a run's domain that is not part of the run and tries to steer it.
 
 ``python intruder.py MODE [MODE ...]`` (ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE from
 the environment, no run key) follows the run's ticks on /clock and, until killed:
@@ -16,14 +17,13 @@ import struct
 import sys
 import time
 
-import rclpy
+from biped_description.joints import PHYSICAL_JOINTS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
+import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-
-from biped_description.joints import PHYSICAL_JOINTS
 
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 PERIOD_NS = 1_000_000

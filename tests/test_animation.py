@@ -1,23 +1,25 @@
-"""walk.gif from a short real record: its frames, its size, and that the robot it draws is
-where the recorded odometry says it is."""
-from __future__ import annotations
+"""
+Test walk.gif from a short real record.
 
-import numpy as np
-import pytest
-from PIL import Image
+Its frames, its size, and that the robot it draws is where the recorded odometry says it is.
+"""
+from __future__ import annotations
 
 from biped_bringup import animation, cli
 from biped_bringup.plots import read_recording
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_description.model import load_biped
+import numpy as np
+from PIL import Image
+import pytest
 
 DURATION = 1.5
 
 
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
-    """A real record of 1.5 s (the three nodes in one process), about three steps."""
+    """Record a real run of 1.5 s (the three nodes in one process), about three steps."""
     out = tmp_path_factory.mktemp("walk")
     result = run_scenario(load_scenario(), out, duration=DURATION, compose=True)
     assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
@@ -56,9 +58,12 @@ def test_the_frames_are_the_ticks_at_the_frame_rate(recording):
 
 
 def test_the_drawn_links_agree_with_the_recorded_odometry_at_every_tick(recording):
-    """q is relative to the stance foot in odom's axes: placed by the recorded base, the
-    model's hand must be the recorded /hand/odom, and the stance foot must sit on the ground
-    at the last recorded footstep."""
+    """
+    Check that q is relative to the stance foot in odom's axes.
+
+    Placed by the recorded base, the model's hand must be the recorded /hand/odom, and the stance
+    foot must sit on the ground at the last recorded footstep.
+    """
     biped = load_biped()
     data = {side: biped[side].model.createData() for side in ("left", "right")}
     worst = {"base": 0.0, "hand": 0.0, "sole height": 0.0, "sole at footstep": 0.0}

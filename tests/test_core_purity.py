@@ -1,9 +1,12 @@
-"""Every core/ module imports only the standard library, numpy, scipy, pinocchio and the
-robot description; none can reach rclpy or ROS message packages even indirectly."""
+"""
+Every core/ module imports only the standard library, numpy, scipy, pinocchio and the description.
+
+None can reach rclpy or ROS message packages even indirectly.
+"""
 import ast
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 CORES = ("biped_sim", "biped_controller", "leader_node")

@@ -1,28 +1,30 @@
-"""A person as the leader: velocity commands steer the biped in a paced run; the keyboard
-teleop sends what its keys say; when the commands stop the leader holds, then walks on
-straight at the gait's speed, and the status says the input is stale.
+"""
+A person as the leader.
+
+Velocity commands steer the biped in a paced run; the keyboard teleop sends what its keys say; when
+the commands stop the leader holds, then walks on straight at the gait's speed, and the status says
+the input is stale.
 
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its test's
 own (the run's, reserved by the runner).
 """
 import math
 import os
+from pathlib import Path
 import re
 import shutil
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
-
-import numpy as np
-import pytest
-import yaml
-from mcap_ros2.reader import read_ros2_messages
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_lockstep.network import localhost_environment
+from mcap_ros2.reader import read_ros2_messages
+import numpy as np
+import pytest
+import yaml
 
 TWIST_SCRIPT = Path(__file__).with_name("twist_script.py")
 

@@ -1,5 +1,8 @@
-"""The live 3D view: a WebSocket client speaking Foxglove's protocol subscribes to a run's
-channels and receives the robot's transforms, the URDF and the markers while it walks.
+"""
+The live 3D view.
+
+A WebSocket client speaking Foxglove's protocol subscribes to a run's channels and receives the
+robot's transforms, the URDF and the markers while it walks.
 
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its own
 (the runner reserves one); the view serves 127.0.0.1 only.
@@ -11,12 +14,11 @@ import threading
 import time
 import xml.etree.ElementTree as ElementTree
 
-from rosbags.typesys import Stores, get_typestore
-from websockets.exceptions import ConnectionClosed
-from websockets.sync.client import connect
-
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
+from rosbags.typesys import get_typestore, Stores
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
 
 MESSAGE_DATA = 0x01
 WANTED = ("/tf", "/robot_description", "/markers", "/leader/wrench")

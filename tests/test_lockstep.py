@@ -1,18 +1,21 @@
-"""The lock-step layer: where the imports may go, the protocol as declared, nodes built in
-a test process with parameter overrides, and pacing to the wall clock."""
+"""
+The lock-step layer.
+
+Where the imports may go, the protocol as declared, nodes built in a test process with parameter
+overrides, and pacing to the wall clock.
+"""
 import re
 import time
-
-import pytest
 
 from biped_lockstep import protocol
 from biped_lockstep import topics as t
 from biped_lockstep.pacing import Pacer
-from test_core_purity import SRC, imported_roots
+import pytest
+from test_core_purity import imported_roots, SRC
 
 
 def imported_packages(package: str) -> dict:
-    """module path -> the top-level packages it imports (anywhere in the file)."""
+    """Map a module path to the top-level packages it imports (anywhere in the file)."""
     return {path.relative_to(SRC): imported_roots(path)
             for path in sorted((SRC / package / package).rglob("*.py"))}
 
@@ -79,8 +82,8 @@ def test_pacing_holds_each_tick_to_the_wall_clock_and_counts_late_ones():
 
 @pytest.fixture()
 def rclpy_context():
-    from test_ros_system import local_ros_domain
     import rclpy
+    from test_ros_system import local_ros_domain
     with local_ros_domain():
         rclpy.init()
         try:
@@ -91,12 +94,11 @@ def rclpy_context():
 
 def test_every_node_is_built_in_a_test_process_with_parameter_overrides(rclpy_context,
                                                                         tmp_path):
-    from rclpy.parameter import Parameter
-
     from biped_controller.gait_file import default_gait_file
     from biped_controller.node import ControllerNode
     from biped_sim.node import PlantNode
     from leader_node.node import LeaderNode
+    from rclpy.parameter import Parameter
 
     gait = str(default_gait_file())
     plant = PlantNode(parameter_overrides=[
@@ -122,14 +124,16 @@ def test_every_node_is_built_in_a_test_process_with_parameter_overrides(rclpy_co
     (float("nan"), float("nan"), "leader"), (5000.0, 2e4, "leader"),
     (1.0, float("nan"), "biped_controller"), (1.0, 2e4, "biped_controller")])
 def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, blamed):
-    """The controller's torques follow from the leader's force: when both are bad, the
-    force is to blame."""
-    import numpy as np
-    from rclpy.parameter import Parameter
+    """
+    The controller's torques follow from the leader's force.
 
+    When both are bad, the force is to blame.
+    """
     from biped_controller.gait_file import default_gait_file
     from biped_lockstep import messages
     from biped_sim.node import PlantNode, RunEnded
+    import numpy as np
+    from rclpy.parameter import Parameter
 
     plant = PlantNode(parameter_overrides=[
         Parameter("start_state", value=str(default_gait_file()))])

@@ -20,10 +20,10 @@ Imports are read with ``ast`` (module-level and function-level, ``import x`` and
 test directory's own helper modules are left out.
 """
 import ast
+from pathlib import Path
 import re
 import sys
 import xml.etree.ElementTree as ElementTree
-from pathlib import Path
 
 import pytest
 
@@ -90,18 +90,18 @@ def third_party_imports(files, own: set) -> dict:
 
 
 def declared_keys(package: Path, tags) -> set:
-    """The rosdep keys that package.xml declares under ``tags``."""
+    """Return the rosdep keys that package.xml declares under ``tags``."""
     root = ElementTree.parse(package / "package.xml").getroot()
     return {element.text.strip() for tag in tags for element in root.iter(tag)}
 
 
 def normalized(distribution: str) -> str:
-    """A PyPI name as PEP 503 compares them."""
+    """Return a PyPI name as PEP 503 compares them."""
     return re.sub(r"[-_.]+", "-", distribution).lower()
 
 
 def install_requires(package: Path) -> set:
-    """The distributions that setup.py's ``setup(install_requires=[...])`` names."""
+    """Return the distributions that setup.py's ``setup(install_requires=[...])`` names."""
     for node in ast.walk(ast.parse((package / "setup.py").read_text())):
         if isinstance(node, ast.keyword) and node.arg == "install_requires":
             return {normalized(re.split(r"[<>=!~;\[ ]", item.value)[0])
@@ -110,7 +110,7 @@ def install_requires(package: Path) -> set:
 
 
 def dependents(package: str, workspace: Path) -> set:
-    """The packages in ``workspace`` that depend on ``package``, directly or not."""
+    """Return the packages in ``workspace`` that depend on ``package``, directly or not."""
     runs_on = {path.parent.name: declared_keys(path.parent, RUN_TAGS)
                for path in workspace.glob("*/package.xml")}
     found, grown = set(), True

@@ -1,11 +1,14 @@
-"""The record as a file: CRCs, one checked reader with one-line refusals, recovery after a
-killed plant or a full disk, strict JSON, and a replay that delivers everything.
+"""
+The record as a file.
+
+CRCs, one checked reader with one-line refusals, recovery after a killed plant or a full disk,
+strict JSON, and a replay that delivers everything.
 
 Every process that starts ROS nodes runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
 domain id of its test's own.
 """
 import json
-import os
+from pathlib import Path
 import resource
 import shutil
 import signal
@@ -13,21 +16,18 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
-from types import SimpleNamespace
-
-import numpy as np
-import pytest
-from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 
 from biped_bringup import cli, runner
 from biped_bringup.records import KEPT_SUFFIX, open_record
-from biped_bringup.runner import DomainReservation, RunResult, run_scenario
+from biped_bringup.runner import DomainReservation, run_scenario, RunResult
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize, summary_json
 from biped_lockstep import messages as codec
-from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder, RecordWriteError
+from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+import numpy as np
+import pytest
 
 #: Ticks a SIGKILL may lose: those of the flush interval in progress (1 kHz).
 LOSS_BOUND_TICKS = FLUSH_INTERVAL_NS // 1_000_000
@@ -40,7 +40,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def small_run(scenario, tmp_path_factory):
-    """A real record of 0.3 s (the three nodes in one process)."""
+    """Record a real run of 0.3 s (the three nodes in one process)."""
     out = tmp_path_factory.mktemp("small")
     result = run_scenario(scenario, out, duration=0.3, compose=True)
     assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
@@ -48,7 +48,7 @@ def small_run(scenario, tmp_path_factory):
 
 
 def clock_ticks(path) -> list:
-    """The ticks [ms] of the /clock messages of an intact record, read with CRC checks."""
+    """Return the ticks [ms] of the /clock messages of an intact record, read with CRC checks."""
     with open(path, "rb") as stream:
         reader = make_reader(stream, validate_crcs=True)
         return [message.log_time // 1_000_000 for _, _, message
@@ -71,7 +71,7 @@ def test_every_crc_is_written_and_checks_out(small_run):
 
 
 def damaged_copies(source: Path, where: Path) -> dict:
-    """name -> path of a damaged copy of ``source`` (or of a file that is no record)."""
+    """Map names to paths of damaged copies of ``source`` (or of a file that is no record)."""
     data = source.read_bytes()
     middle = len(data) // 2
 
@@ -210,9 +210,12 @@ print("finalized" if recorder.close() else "not finalized")
 
 @pytest.mark.slow
 def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_path,
-                                                                monkeypatch):
-    """The controller is stopped first, so the plant waits at a known tick (its last
-    /clock, seen by a listener here) when it is killed."""
+                                                               monkeypatch):
+    """
+    The controller is stopped first, so the plant waits at a known tick when it is killed.
+
+    That tick is its last /clock, seen by a listener here.
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy

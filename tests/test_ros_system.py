@@ -1,5 +1,8 @@
-"""The three nodes as separate processes over DDS, launch-free: a complete, deterministic,
-lossless record; a clean abort when a peer dies; replay of every message in order.
+"""
+The three nodes as separate processes over DDS, launch-free.
+
+A complete, deterministic, lossless record; a clean abort when a peer dies; replay of every message
+in order.
 
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a domain id of its
 test's own.
@@ -13,19 +16,18 @@ import sys
 import threading
 import time
 
-import numpy as np
-import pytest
-from mcap_ros2.reader import read_ros2_messages
-
 from biped_bringup.in_process import scenario_leader
 from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
-from biped_lockstep.topics import TYPES
 from biped_controller.gait_file import load_gait
-from biped_description.resources import share_path
 from biped_description.model import load_biped
+from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
+from biped_lockstep.topics import TYPES
+from mcap_ros2.reader import read_ros2_messages
+import numpy as np
+import pytest
 
 DURATION = 5.0
 TICKS = 5000
@@ -68,8 +70,11 @@ def once_running(log_dir, action):
 
 @contextlib.contextmanager
 def local_ros_domain():
-    """A reserved domain for this test process's own rclpy (and its children): yields the
-    environment to give them; restores ours after."""
+    """
+    Reserve a domain for this test process's own rclpy (and its children).
+
+    Yields the environment to give them; restores ours after.
+    """
     reservation = DomainReservation()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                ROS_DOMAIN_ID=str(reservation.domain_id))
@@ -96,7 +101,7 @@ def messages(bag, topics=None):
 
 
 def raw_messages(bag) -> dict:
-    """topic -> [(log time, serialized bytes)] as recorded."""
+    """Return topic -> [(log time, serialized bytes)] as recorded."""
     from mcap.reader import make_reader
     by_topic = {}
     with open(sorted(bag.glob("*.mcap"))[0], "rb") as stream:
@@ -237,12 +242,15 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
 
 
 def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
-    """Replayed 20 times faster than recorded, the last messages used to be dropped when the
-    player's writers were destroyed before the subscriber had them all."""
+    """
+    Replayed 20 times faster than recorded, the last messages are still delivered.
+
+    They used to be dropped when the player's writers were destroyed before the subscriber had them
+    all.
+    """
+    from biped_lockstep.topics import message_class
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    from biped_lockstep.topics import message_class
 
     def importable(topic):
         try:
@@ -252,7 +260,7 @@ def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
     recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()
                 if importable(topic)}
     assert "/joint_states" in recorded and "/markers" in recorded
-    received = {topic: 0 for topic in recorded}
+    received = dict.fromkeys(recorded, 0)
 
     def count(topic, _message):
         received[topic] += 1
@@ -334,8 +342,8 @@ def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path, sign
 
 def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
     """Started by hand (ros2 run), the leader must not spin forever without its plant."""
-    import rclpy
     from nav_msgs.msg import Odometry
+    import rclpy
 
     with local_ros_domain() as env:
         leader = subprocess.Popen([sys.executable, "-m", "leader_node.node", "--ros-args",
@@ -367,8 +375,12 @@ def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
                                           ("sharp_turn", "torque_limit")])
 def test_a_slow_leader_or_a_sharp_turn_ends_the_run_with_the_predicted_failure(
         tmp_path, name, reason):
-    """Paper V-B: the force's moment about the stance ankle either keeps the step from
-    ending (a slow leader) or exceeds what the actuators can hold (our sharp turn)."""
+    """
+    Paper V-B: the force's moment about the stance ankle can stop a step.
+
+    It either keeps the step from ending (a slow leader) or exceeds what the actuators can hold
+    (our sharp turn).
+    """
     scenario = load_scenario(share_path("biped_bringup", f"config/scenarios/{name}.yaml"))
     result = run_scenario(scenario, tmp_path)
     assert result.plant_code == 2

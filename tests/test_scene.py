@@ -1,7 +1,9 @@
-"""What a 3D view draws, from the record alone: the transform tree agrees with the recorded
-odometry, every URDF link has a transform, the wrenches are stamped in frames of the tree,
-the markers and impulses say what they should, and the shipped Foxglove layout asks only
-for topics a record has.
+"""
+What a 3D view draws, from the record alone.
+
+The transform tree agrees with the recorded odometry, every URDF link has a transform, the wrenches
+are stamped in frames of the tree, the markers and impulses say what they should, and the shipped
+Foxglove layout asks only for topics a record has.
 
 Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its own
 (the runner reserves one).
@@ -9,17 +11,16 @@ Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of i
 import json
 import xml.etree.ElementTree as ElementTree
 
-import numpy as np
-import pinocchio as pin
-import pytest
-from mcap_ros2.reader import read_ros2_messages
-
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_description.urdf import generate_urdf
 from biped_lockstep import scene
+from mcap_ros2.reader import read_ros2_messages
+import numpy as np
+import pinocchio as pin
+import pytest
 
 DURATION = 2.5
 
@@ -46,7 +47,7 @@ def placement(transform) -> pin.SE3:
 
 
 def tree_at(tf_message, static) -> dict:
-    """child -> (parent, placement) of one /tf message and /tf_static."""
+    """Return child -> (parent, placement) of one /tf message and /tf_static."""
     return {t.child_frame_id: (t.header.frame_id, placement(t.transform))
             for t in (*static.transforms, *tf_message.transforms)}
 
@@ -125,9 +126,12 @@ def test_the_markers_draw_obstacles_footsteps_the_leader_and_the_hand_force(reco
 
 
 def test_impulses_balance_the_vertical_momentum_with_the_sole_forces(record):
-    """Over a whole stride, the ground's vertical forces (each sole wrench over its tick)
-    and the impact impulses carry the weight (the hand force's part is small and counted);
-    without the impulses the sole forces alone fall short by several percent."""
+    """
+    Over a whole stride, the ground's vertical forces and the impact impulses carry the weight.
+
+    The vertical forces are each sole wrench over its tick; the hand force's part is small and
+    counted. Without the impulses the sole forces alone fall short by several percent.
+    """
     by_topic, _, _ = record
     params = load_params()
     weight = params.total_mass * params.gravity

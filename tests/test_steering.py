@@ -1,4 +1,5 @@
-"""The steering experiment (paper V-B, Fig. 2) on the default scenario, in one process.
+"""
+The steering experiment (paper V-B, Fig. 2) on the default scenario, in one process.
 
 The in-process run equals the three-process DDS run to the last bit
 (``test_ros_system.py``), so its behaviour is the main job's. The slow test at the end runs
@@ -12,10 +13,6 @@ import os
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-from mcap_ros2.reader import read_ros2_messages
-
 from biped_bringup.in_process import walk_scenario
 from biped_bringup.scenario import load_scenario, scenario_from_dict
 from biped_bringup.workspace import clearance
@@ -26,6 +23,9 @@ from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_gait.gaits import default_gait_path
+from mcap_ros2.reader import read_ros2_messages
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def _leader_heading_rate(leader, t):
 
 
 def _reduced(record):
-    """The pre-impact state without the yaw q1 (the map is yaw-equivariant)."""
+    """Return the pre-impact state without the yaw q1 (the map is yaw-equivariant)."""
     return np.r_[record.q_minus[1:], record.dq_minus]
 
 
@@ -145,8 +145,11 @@ def test_after_the_passage_the_biped_settles_near_the_unforced_cycle_and_keeps_i
 
 
 def test_the_heading_the_leader_sets_is_kept_once_the_force_is_near_zero(biped):
-    """Paper IV-B: a force can turn the biped, and none is needed to keep the new heading.
-    The leader turns left by 0.3 rad and walks on at the gait's speed."""
+    """
+    Paper IV-B: a force can turn the biped, and none is needed to keep the new heading.
+
+    The leader turns left by 0.3 rad and walks on at the gait's speed.
+    """
     scenario = scenario_from_dict({
         "scenario": "turn_and_hold", "duration": 20.0, "control_rate": 1000.0,
         "leader": {"stiffness": 10.0, "damping": 2.0, "speed": [[0.0, 0.577]],

@@ -1,17 +1,20 @@
-"""``biped sweep``: the spec is checked before any case runs, the cases give the same rows
-serially and on a local Dask cluster, a killed worker loses no case, an interrupted sweep
-resumes where it stopped, and an unreachable scheduler fails at once."""
+"""
+Test ``biped sweep``.
+
+The spec is checked before any case runs, the cases give the same rows serially and on a local Dask
+cluster, a killed worker loses no case, an interrupted sweep resumes where it stopped, and an
+unreachable scheduler fails at once.
+"""
 import math
 import os
 import signal
 import socket
 import time
 
-import pytest
-import yaml
-
 from biped_bringup import sweep
 from biped_bringup.cli import main
+import pytest
+import yaml
 
 #: Short cases that end in each way: followed, not following (a sharp turn still under
 #: way), a torque-limit failure (a 90 degree turn on 0.3 m) and a push.
@@ -21,7 +24,7 @@ SMALL = {
     "base": {"speed_change_start": 0.2, "speed_change_duration": 0.5, "turn_start": 0.4,
              "turn_radius": 0.3},
     "grids": [{"name": "turns", "grid": {"speed_ratio": [1.0, 1.5],
-                                          "turn_angle": [0.0, 90.0]}},
+                                         "turn_angle": [0.0, 90.0]}},
               {"name": "push", "grid": {"push_y": [0.0, 3.0]}}],
 }
 #: Three cases of half a second, for the journal's tests.
@@ -157,6 +160,7 @@ def test_the_turn_is_an_arc_of_the_asked_radius_and_angle():
 
 def test_a_push_is_added_to_the_leaders_force():
     class Still:
+
         def force(self, t, position, velocity):
             return [0.5, -0.25, 0.125]
 
@@ -279,9 +283,8 @@ def test_a_case_that_raises_is_recorded_as_crashed(tiny, tmp_path, monkeypatch):
 
 
 def test_the_figures_and_the_parquet_table(tiny, tmp_path):
-    import pyarrow.parquet as pq
-
     from biped_bringup.sweep_figures import make_sweep_figures
+    import pyarrow.parquet as pq
 
     spec, rows = tiny
     paths = make_sweep_figures(spec, rows, tmp_path)

@@ -1,30 +1,32 @@
-"""Only the run's own nodes are heard: a process on the run's domain that is not part of the
-run (a second set of the nodes, an injector of torques, wrenches, statuses, sensors, or a
-flood of them) changes nothing the plant records, and is counted; DDS listens on loopback
-only; the nodes hold the domain's lock and die with ``biped run``.
+"""
+Only the run's own nodes are heard.
+
+A process on the run's domain that is not part of the run (a second set of the nodes, an injector
+of torques, wrenches, statuses, sensors, or a flood of them) changes nothing the plant records, and
+is counted; DDS listens on loopback only; the nodes hold the domain's lock and die with ``biped
+run``.
 
 Every process here runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of its
 test's own.
 """
 import os
+from pathlib import Path
 import re
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-import pytest
-import yaml
-from mcap.reader import make_reader
-from rclpy.serialization import deserialize_message
-
-from biped_bringup.runner import (LOCK_DIRECTORY, NODES, DomainReservation, node_parameters,
+from biped_bringup.runner import (DomainReservation, LOCK_DIRECTORY, node_parameters, NODES,
                                   run_scenario)
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.trust import KEY_VARIABLE
+from mcap.reader import make_reader
+import pytest
+from rclpy.serialization import deserialize_message
+import yaml
 
 DURATION = 2.0
 INTRUDER = Path(__file__).with_name("intruder.py")
@@ -55,8 +57,11 @@ def outsider_environment(domain_id: int) -> dict:
 
 
 def record(bag: Path) -> dict:
-    """topic -> [(log time, bytes)], with /biped/status as its decoded values less the
-    count of refused messages."""
+    """
+    Return topic -> [(log time, bytes)] as recorded.
+
+    /biped/status is given as its decoded values less the count of refused messages.
+    """
     from diagnostic_msgs.msg import DiagnosticArray
     by_topic = {}
     with open(sorted(bag.glob("*.mcap"))[0], "rb") as stream:
@@ -79,7 +84,7 @@ def last_status(bag: Path) -> dict:
 
 
 def second_node_set(scenario, domain_id: int, out: Path) -> list:
-    """The three nodes of another run, without a key, on the same domain."""
+    """Start the three nodes of another run, without a key, on the same domain."""
     out.mkdir()
     parameters = node_parameters(scenario, out / "run", 30.0)
     processes = []
@@ -182,8 +187,11 @@ def udp_sockets(pid: int) -> list:
 
 
 def rtps_ports(domain_id: int, participants: int = 10) -> set:
-    """The RTPS well-known ports of a domain (discovery and user traffic, unicast and
-    multicast): what DDS receives on."""
+    """
+    Return the RTPS well-known ports of a domain: what DDS receives on.
+
+    Discovery and user traffic, unicast and multicast.
+    """
     base = 7400 + 250 * domain_id
     return {base, base + 1} | {base + offset + 2 * i for offset in (10, 11)
                                for i in range(participants)}
@@ -208,12 +216,12 @@ def test_dds_listens_on_loopback_only(scenario, tmp_path):
         # rmw_fastrtps 8.4's own UDP transport keeps two send-only sockets (biped_lockstep.
         # network); nothing else is bound off loopback.
         elsewhere = [s for s in sockets if s[0] != "127.0.0.1"]
-        assert len(elsewhere) <= 2 and not set(p for _, p in elsewhere) & ports, sockets
+        assert len(elsewhere) <= 2 and not {p for _, p in elsewhere} & ports, sockets
 
 
 # -- the nodes live and die with biped run ---------------------------------------------------
 def node_processes(out: Path) -> dict:
-    """name -> pid of the nodes whose parameters are under ``out``."""
+    """Return name -> pid of the nodes whose parameters are under ``out``."""
     found = {}
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
@@ -227,7 +235,7 @@ def node_processes(out: Path) -> dict:
 
 
 def lock_holders(domain_id: int) -> list:
-    """The processes that hold a domain's lock file open."""
+    """Return the processes that hold a domain's lock file open."""
     lock = str(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock")
     holders = []
     for pid in filter(str.isdigit, os.listdir("/proc")):
@@ -255,8 +263,8 @@ def start_biped_run(out: Path) -> subprocess.Popen:
                               stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 60
     log = out / "logs" / "biped_sim.log"
-    while time.monotonic() < deadline and not (log.exists() and "t =   1.00 s"
-                                                 in log.read_text()):
+    while time.monotonic() < deadline and not (
+            log.exists() and "t =   1.00 s" in log.read_text()):
         time.sleep(0.1)
     return runner
 

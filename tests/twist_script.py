@@ -1,13 +1,16 @@
-"""A scripted leader at a keyboard: ``python twist_script.py T0:V:W T1:V:W ...`` publishes
-geometry_msgs/Twist on /cmd_vel at 20 Hz, linear.x = V [m/s] and angular.z = W [rad/s]
-from sim time T [s] on (read from the run's /clock), until killed.
+"""
+A scripted leader at a keyboard.
+
+``python twist_script.py T0:V:W T1:V:W ...`` publishes geometry_msgs/Twist on /cmd_vel at 20 Hz,
+linear.x = V [m/s] and angular.z = W [rad/s] from sim time T [s] on (read from the run's /clock),
+until killed.
 """
 import struct
 import sys
 import time
 
-import rclpy
 from geometry_msgs.msg import Twist
+import rclpy
 from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 

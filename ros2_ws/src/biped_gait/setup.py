@@ -26,6 +26,7 @@ setup(
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",
-    description="Offline tools for the leader-steered 3D biped: closed loop, Poincare maps, gaits.",
+    description="Offline tools for the leader-steered 3D biped: closed loop, Poincare maps, "
+                "gaits.",
     license="BSD-3-Clause",
 )

@@ -1,4 +1,5 @@
-"""The plant, the controller and the leader as three nodes in one process.
+"""
+The plant, the controller and the leader as three nodes in one process.
 
 As in a ROS 2 component container: the same nodes, parameters, topics and protocol, with
 one executor for the three, so that the messages between them are delivered by DDS within

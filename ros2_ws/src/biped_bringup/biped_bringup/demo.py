@@ -1,4 +1,5 @@
-"""A plant demonstration for before the walking controller exists.
+"""
+A plant demonstration for before the walking controller exists.
 
 The biped starts right after a hand-built foot strike; a joint-space PD (not the paper's
 controller) swings the free leg forward with a knee bend until the next strike, and the
@@ -6,13 +7,12 @@ plant reports that strike's time and impulse and the first check that fails.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from biped_description.joints import joint_torques
 from biped_description.model import Biped
 from biped_description.poses import double_support_pose, strike_state
 from biped_sim.core.impact import impact_map
 from biped_sim.core.integrator import PlantState
+import numpy as np
 
 SWING_DURATION = 0.35   # s, from the strike to the PD's target pose
 PD_STIFFNESS = 300.0    # N m/rad

@@ -1,4 +1,5 @@
-"""Replay a recorded run with its original timing, as ``ros2 bag play`` does.
+"""
+Replay a recorded run with its original timing, as ``ros2 bag play`` does.
 
 Messages are republished as recorded (serialized CDR, no re-encoding) on their topics with
 their recorded types, spaced by their log times divided by ``rate``; the replay ends once
@@ -7,14 +8,13 @@ confirm.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import importlib
 import sys
 import time
-from dataclasses import dataclass
 
+from biped_bringup.records import open_record, RecordFile
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from biped_bringup.records import RecordFile, open_record
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 #: How long the end of a replay waits for the subscribers' acknowledgements [s].
@@ -22,15 +22,19 @@ DELIVERY_TIMEOUT = 30.0
 
 
 def message_class(type_name: str):
-    """The rclpy class of 'pkg/msg/Type'."""
+    """Return the rclpy class of 'pkg/msg/Type'."""
     package, _, name = type_name.split("/")
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
 @dataclass
 class PlayResult:
-    """How many messages were published, and per topic how many the subscribers did not
-    confirm (topic -> count published, for the topics whose delivery was not confirmed)."""
+    """
+    Count the messages published and, per topic, those the subscribers did not confirm.
+
+    Returns (count published, topic -> count not confirmed), the latter for the topics whose
+    delivery was not confirmed.
+    """
 
     published: int
     unconfirmed: dict
@@ -41,9 +45,13 @@ class PlayResult:
 
 def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
          progress: bool = True, delivery_timeout: float = DELIVERY_TIMEOUT) -> PlayResult:
-    """Publish every message of ``run`` (a path, or a record already opened with
-    ``open_record``; optionally only ``topics``), then wait until every matched subscriber
-    has acknowledged them all (reliable QoS), up to ``delivery_timeout`` [s]."""
+    """
+    Publish every message of ``run`` and wait until the subscribers have them all.
+
+    ``run`` is a path, or a record already opened with ``open_record``; optionally only ``topics``
+    are published. Waits until every matched subscriber has acknowledged them all (reliable QoS),
+    up to ``delivery_timeout`` [s].
+    """
     import rclpy
     from rclpy.duration import Duration
 
@@ -71,7 +79,7 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
     wanted = set(classes)
     rclpy.init()
     node = rclpy.create_node("biped_play")
-    count, per_topic = 0, {topic: 0 for topic in wanted}
+    count, per_topic = 0, dict.fromkeys(wanted, 0)
     try:
         publishers = {topic: node.create_publisher(kind, topic, QOS)
                       for topic, kind in classes.items()}

@@ -1,4 +1,5 @@
-"""Open a run's record through one checked reader, and recover a record cut short.
+"""
+Open a run's record through one checked reader, and recover a record cut short.
 
 ``open_record`` reads the whole file once as a stream (the ``mcap`` package's
 ``StreamReader``) and checks what the file claims about itself: the magic at both ends, the
@@ -11,20 +12,20 @@ before the damage are intact, read up to the damage, with a one-line note saying
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import os
+from pathlib import Path
 import shutil
 import struct
 import zlib
-from dataclasses import dataclass, field
-from pathlib import Path
 
-import yaml
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.data_stream import ReadDataStream
-from mcap.stream_reader import (CRCValidationError, StreamReader, breakup_chunk,
-                                 get_chunk_data_stream)
+from mcap.stream_reader import (breakup_chunk, CRCValidationError, get_chunk_data_stream,
+                                StreamReader)
+import yaml
 
 MAGIC = b"\x89MCAP0\r\n"
 CLOCK = "/clock"
@@ -37,7 +38,7 @@ class RecordError(Exception):
 
 
 def bag_file(run) -> Path:
-    """The .mcap file of a run directory, its ``run/`` directory or the file itself."""
+    """Return the .mcap file of a run directory, its ``run/`` directory or the file itself."""
     run = Path(run)
     if run.is_file():
         return run
@@ -52,8 +53,12 @@ def bag_file(run) -> Path:
 
 @dataclass
 class RecordFile:
-    """What the check found: ``problem`` is None for an intact record; otherwise the
-    chunks at ``chunk_offsets`` (those before the damage) are what can be read."""
+    """
+    What the check found.
+
+    ``problem`` is None for an intact record; otherwise the chunks at ``chunk_offsets`` (those
+    before the damage) are what can be read.
+    """
 
     path: Path
     problem: str | None = None
@@ -70,7 +75,7 @@ class RecordFile:
         return self.problem is None
 
     def topic_types(self) -> dict:
-        """topic -> ROS type name of every channel of the readable part."""
+        """Map the topic of every channel of the readable part to its ROS type name."""
         if self.intact:
             with open(self.path, "rb") as stream:
                 summary = make_reader(stream).get_summary()
@@ -81,8 +86,11 @@ class RecordFile:
                 for channel in channels.values() if channel.schema_id in schemas}
 
     def _definitions(self, found=None):
-        """(schemas, channels) by id, from the readable chunks (and their messages into
-        ``found``, a list, if given)."""
+        """
+        Return (schemas, channels) by id, from the readable chunks.
+
+        Their messages go into ``found``, a list, if given.
+        """
         schemas, channels = {}, {}
         with open(self.path, "rb") as stream:
             for offset in self.chunk_offsets:
@@ -105,8 +113,12 @@ class RecordFile:
         return schemas, channels
 
     def messages(self, topics=None, log_time_order: bool = True):
-        """(schema, channel, message) of the readable part, in log-time order (ties in
-        file order) or in file order; chunk CRCs are checked again as chunks are read."""
+        """
+        Yield (schema, channel, message) of the readable part.
+
+        In log-time order (ties in file order) or in file order; chunk CRCs are checked again as
+        chunks are read.
+        """
         wanted = None if topics is None else set(topics)
         if self.intact:
             with open(self.path, "rb") as stream:
@@ -135,8 +147,12 @@ class RecordFile:
 
 
 def _embedded(metadata: dict) -> dict:
-    """The embedded texts (scenario, gait): the rosbag2 custom data of a finalized record,
-    else the metadata record the recorder writes first."""
+    """
+    Return the embedded texts (scenario, gait).
+
+    The rosbag2 custom data of a finalized record, else the metadata record the recorder writes
+    first.
+    """
     from biped_lockstep.recorder import EMBEDDED_METADATA
 
     info = metadata.get("rosbag2", {}).get("serialized_metadata")
@@ -162,8 +178,12 @@ def _check_summary_crc(stream, footer: Footer, footer_end: int) -> str | None:
 
 
 def open_record(run, salvage: bool = True) -> RecordFile:
-    """Check a record and say how it can be read. RecordError (one line) for a missing,
-    empty, non-MCAP or unreadable file, and for a damaged one unless ``salvage``."""
+    """
+    Check a record and say how it can be read.
+
+    RecordError (one line) for a missing, empty, non-MCAP or unreadable file, and for a damaged one
+    unless ``salvage``.
+    """
     path = bag_file(run)
     size = path.stat().st_size
     if size == 0:
@@ -222,9 +242,12 @@ def open_record(run, salvage: bool = True) -> RecordFile:
 
 
 def recover(run) -> str:
-    """Rewrite a record that was not finalized (or is damaged) from what is intact, as a
-    finalized record with summary, index, CRCs and ``metadata.yaml``; the original is kept
-    as ``<file>.before-recover``. Returns one line saying what was done."""
+    """
+    Rewrite a record that was not finalized (or is damaged) from what is intact.
+
+    The result is a finalized record with summary, index, CRCs and ``metadata.yaml``; the original
+    is kept as ``<file>.before-recover``. Returns one line saying what was done.
+    """
     from biped_lockstep.recorder import Recorder
     from biped_lockstep.topics import TYPES
 

@@ -1,4 +1,5 @@
-"""The envelope maps of a sweep: one figure per grid of the spec.
+"""
+The envelope maps of a sweep: one figure per grid of the spec.
 
 A grid over two parameters is drawn as a map of cells, speed ratio across when it is one of
 them: on the left the outcome of each case, coloured by what ended it (the plant's check
@@ -12,9 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from biped_bringup.sweep import outcome_class, PARAMETERS
 import numpy as np
-
-from biped_bringup.sweep import PARAMETERS, outcome_class
 
 #: Outcome classes in legend order, with their colours.
 CLASS_COLOURS = {
@@ -53,8 +53,11 @@ def _axis_label(spec, name: str) -> str:
 
 
 def _position(values: list, value: float) -> float | None:
-    """Where ``value`` falls on a categorical axis of ``values`` (sorted), interpolated
-    between cells; None outside them."""
+    """
+    Return where ``value`` falls on a categorical axis of ``values`` (sorted).
+
+    Interpolated between cells; None outside them.
+    """
     if not values[0] <= value <= values[-1]:
         return None
     return float(np.interp(value, values, np.arange(len(values))))
@@ -77,9 +80,9 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
+    import matplotlib.pyplot as plt
 
     axes = list(grid.axes)
     if "speed_ratio" in axes:
@@ -224,4 +227,3 @@ def make_sweep_figures(spec, rows: list, out: str | Path) -> list:
         elif len(grid.axes) >= 1:
             paths.append(_scatter_figure(spec, grid, rows_by_id, path))
     return paths
-

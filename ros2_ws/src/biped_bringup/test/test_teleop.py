@@ -2,9 +2,8 @@
 import curses
 from types import SimpleNamespace
 
-import pytest
-
 from biped_bringup.teleop import Command, Observer
+import pytest
 
 
 def test_keys_step_the_command_within_its_limits_and_q_quits():

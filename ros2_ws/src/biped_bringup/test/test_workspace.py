@@ -1,7 +1,6 @@
+from biped_bringup.workspace import clearance, obstacle_distance
 import numpy as np
 import pytest
-
-from biped_bringup.workspace import clearance, obstacle_distance
 
 CIRCLE = {"circle": {"center": [1.0, 2.0], "radius": 0.5}}
 BOX = {"box": {"center": [0.0, 0.0], "size": [2.0, 1.0], "yaw": np.pi / 2}}

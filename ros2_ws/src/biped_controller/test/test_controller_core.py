@@ -1,18 +1,21 @@
-"""The controller's pieces: Bezier polynomials, the correction term, the linearizing law
-checked against the real closed-loop flow, state reconstruction and gait files."""
-import numpy as np
-import pytest
+"""
+The controller's pieces.
 
-from biped_controller.core.bezier import Cubic, bezier
+Bezier polynomials, the correction term, the linearizing law checked against the real closed-loop
+flow, state reconstruction and gait files.
+"""
+from biped_controller.core.bezier import bezier, Cubic
 from biped_controller.core.correction import Correction
-from biped_controller.core.gait import Gait, GaitError, gait_from_dict
-from biped_controller.gait_file import load_gait, save_gait
+from biped_controller.core.gait import Gait, gait_from_dict, GaitError
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import chart_state
-from biped_description.joints import PHYSICAL_JOINTS, joint_states, joint_torque_limits
+from biped_controller.gait_file import load_gait, save_gait
+from biped_description.joints import joint_states, joint_torque_limits, PHYSICAL_JOINTS
 from biped_description.kinematics import link_poses, link_velocities
-from biped_description.model import MIRROR_SIGNS, load_biped
+from biped_description.model import load_biped, MIRROR_SIGNS
 from biped_sim.core.flow import acceleration
+import numpy as np
+import pytest
 
 RNG = np.random.default_rng(7)
 
@@ -82,8 +85,11 @@ def closed_loop_flow(biped, controller, side, x, force, h):
 
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_law_makes_leg_outputs_obey_the_feedback_and_the_arm_the_impedance(biped, gait, side):
-    """Second derivatives measured along the real flow: y_l'' = v_l, and
-    M_m y_m'' + N_m/eps_m y_m' + K_m/eps_m^2 y_m equals the force in torso axes."""
+    """
+    Second derivatives measured along the real flow.
+
+    y_l'' = v_l, and M_m y_m'' + N_m/eps_m y_m' + K_m/eps_m^2 y_m equals the force in torso axes.
+    """
     gains = Gains(eps_l=0.1)   # soft enough that finite differences resolve y''
     controller = HZDController(biped, gait, gains)
     chart = biped[side]

@@ -1,4 +1,5 @@
-"""The hand relative to the shoulder, in torso axes, as a function of the arm's q_m alone.
+"""
+The hand relative to the shoulder, in torso axes, as a function of the arm's q_m alone.
 
 This is ``p_E(q_m)`` of the arm outputs (9). Closed form: shoulder yaw ``q10`` about z, then
 shoulder pitch ``q11`` and elbow ``q12`` about y, links along x at zero angles.
@@ -7,13 +8,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from biped_description.params import RobotParams
+import numpy as np
 
 
 def hand_in_shoulder(params: RobotParams, q_m, dq_m=None):
-    """Hand position p [m], Jacobian dp/dq_m (3, 3) and, given dq_m, the drift (dJ/dt) dq_m.
+    """
+    Hand position p [m], Jacobian dp/dq_m (3, 3) and, given dq_m, the drift (dJ/dt) dq_m.
 
     Returns ``(p, jacobian, drift)``; drift is None without dq_m.
     """

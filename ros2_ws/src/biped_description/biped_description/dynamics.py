@@ -1,4 +1,5 @@
-"""Terms of the swing dynamics (3), ``D q'' + C q' + G = B_l u_l + B_m u_m + J_E^T F_e``.
+"""
+Terms of the swing dynamics (3), ``D q'' + C q' + G = B_l u_l + B_m u_m + J_E^T F_e``.
 
 All from Pinocchio on a chart's 12-DOF model. ``u = (u_l, u_m)`` has 10 entries, the
 generalized forces [N m] on q3..q9 (legs) and q10..q12 (arm); ``F_e`` [N] is the force on
@@ -6,10 +7,10 @@ the hand in odom axes.
 """
 from __future__ import annotations
 
+from biped_description.model import Chart
 import numpy as np
 import pinocchio as pin
 
-from biped_description.model import Chart
 
 def mass_matrix(chart: Chart, data: pin.Data, q) -> np.ndarray:
     """D(q) [kg m^2], symmetric, shape (12, 12)."""

@@ -1,4 +1,5 @@
-"""The physical joints (URDF names) and their relation to a chart's coordinates.
+"""
+The physical joints (URDF names) and their relation to a chart's coordinates.
 
 A real robot's encoders and motors speak of physical joints; the charts speak of q1..q12.
 For the stance leg the chart traverses the leg from the foot up, so its knee and hip
@@ -6,12 +7,10 @@ angles are the physical ones negated (hip: in reverse order, see ``model.py``).
 """
 from __future__ import annotations
 
+from biped_description.kinematics import LWA, solve, update_frames, zyx_angles, zyx_rate_matrix
+from biped_description.model import ACTUATED, Chart, check_side, LEFT
 import numpy as np
 import pinocchio as pin
-
-from biped_description.kinematics import (LWA, solve, update_frames, zyx_angles,
-                                          zyx_rate_matrix)
-from biped_description.model import ACTUATED, LEFT, Chart, check_side
 
 PHYSICAL_JOINTS = (
     "l_ankle_roll", "l_hip_roll", "l_hip_pitch", "l_knee",
@@ -30,7 +29,11 @@ def joint_torque_limits(params) -> np.ndarray:
 
 
 def _chart_to_physical_matrix(side: str) -> np.ndarray:
-    """A (10, 11) with ``u = A @ tau``: physical joint torques to chart generalized forces."""
+    """
+    Return the matrix A (10, 11) with ``u = A @ tau``.
+
+    It maps physical joint torques to chart generalized forces.
+    """
     s, w = ("l", "r") if side == LEFT else ("r", "l")
     rows = [(f"{s}_ankle_roll", -1), (f"{s}_knee", -1), (f"{s}_hip_pitch", -1),
             (f"{s}_hip_roll", -1), (f"{w}_hip_roll", 1), (f"{w}_hip_pitch", 1),
@@ -45,7 +48,8 @@ PHYSICAL_TO_CHART = {side: _chart_to_physical_matrix(side) for side in ("left", 
 
 
 def chart_inputs(side: str, joint_torques: np.ndarray) -> np.ndarray:
-    """Chart input u (10,) [N m] from physical joint torques (11,) [N m].
+    """
+    Chart input u (10,) [N m] from physical joint torques (11,) [N m].
 
     The swing foot's roll motor drives a massless foot, so its torque does not enter.
     """
@@ -58,7 +62,8 @@ def joint_torques(side: str, u: np.ndarray) -> np.ndarray:
 
 
 def joint_states(chart: Chart, data: pin.Data, q, dq):
-    """Physical joint positions [rad] and velocities [rad/s], in ``PHYSICAL_JOINTS`` order.
+    """
+    Physical joint positions [rad] and velocities [rad/s], in ``PHYSICAL_JOINTS`` order.
 
     The swing foot is held level in roll, so its ankle angle is minus its shin's roll.
     """

@@ -1,4 +1,5 @@
-"""Kinematics of a chart: theta, swing foot, hand, link poses in odom, relabelling, mirror.
+"""
+Kinematics of a chart: theta, swing foot, hand, link poses in odom, relabelling, mirror.
 
 Functions follow Pinocchio's ``algorithm(chart, data, q, ...)`` style; ``data`` belongs to
 ``chart.model`` and is overwritten. Positions are relative to the stance foot in odom's
@@ -6,11 +7,10 @@ axes unless a ``p_stance`` (the stance foot's position in odom, m) is given.
 """
 from __future__ import annotations
 
+from biped_description.model import Chart, MIRROR_SIGNS, NQ, other_side
 import numpy as np
-import pinocchio as pin
 from numpy.linalg import _umath_linalg
-
-from biped_description.model import MIRROR_SIGNS, NQ, Chart, other_side
+import pinocchio as pin
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: d theta / d q: theta = -q2 - q4/2 (the stance foot-to-hip line, for equal thigh and shin).
@@ -31,9 +31,12 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
 
 
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x with a x = b for one vector b: LAPACK gesv, the routine of np.linalg.solve, without
-    its per-call overhead (a few microseconds, which matter every tick); LinAlgError if a
-    is singular."""
+    """
+    Solve a x = b for one vector b, returning x.
+
+    LAPACK gesv, the routine of np.linalg.solve, without its per-call overhead (a few microseconds,
+    which matter every tick); LinAlgError if a is singular.
+    """
     with np.errstate(invalid="ignore"):
         x = _umath_linalg.solve1(a, b, signature="dd->d")
     if not np.isfinite(x).all():
@@ -42,7 +45,8 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def theta(q: np.ndarray) -> float:
-    """Angle of the stance foot-to-hip line [rad], ``-q2 - q4/2``.
+    """
+    Angle of the stance foot-to-hip line [rad], ``-q2 - q4/2``.
 
     With REP 103 axes it decreases as the hip passes over the stance foot walking forward.
     """
@@ -102,7 +106,11 @@ def zyx_rate_matrix(angles: np.ndarray) -> np.ndarray:
 
 
 def sole_rotation(shin_rotation: np.ndarray) -> np.ndarray:
-    """A point foot's frame: its shin's yaw and pitch, level in roll (the ankle takes the roll)."""
+    """
+    Return a point foot's frame: its shin's yaw and pitch, level in roll.
+
+    The ankle takes the roll.
+    """
     yaw, pitch, _ = zyx_angles(shin_rotation)
     return pin.rpy.rpyToMatrix(0.0, pitch, yaw)
 
@@ -139,7 +147,8 @@ _RELABEL_SIGN = -1.0
 
 
 def relabel(chart_from: Chart, chart_to: Chart, data_from: pin.Data, q, dq, p_stance):
-    """Re-express a state in the other chart, rooted at the current swing foot.
+    """
+    Re-express a state in the other chart, rooted at the current swing foot.
 
     Valid when the swing foot is at rest (right after an impact): then every link's world
     position and velocity are unchanged. Returns ``(q_new, dq_new, p_stance_new)``.

@@ -1,4 +1,5 @@
-"""Pinocchio models of the biped's two single-support charts, rooted at the stance foot.
+"""
+Pinocchio models of the biped's two single-support charts, rooted at the stance foot.
 
 In single support on the ``left`` leg the configuration is the paper's ``q = (q1 .. q12)``:
 
@@ -31,10 +32,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from biped_description.params import Link, load_params, RobotParams
 import numpy as np
 import pinocchio as pin
-
-from biped_description.params import Link, RobotParams, load_params
 
 LEFT = "left"
 RIGHT = "right"
@@ -73,7 +73,8 @@ def _translation(x: float, y: float, z: float) -> pin.SE3:
 
 
 def _link_inertia(link: Link, axis: str, direction: float) -> pin.Inertia:
-    """Inertia of ``link`` lying along its joint frame's ``axis`` (``'z'`` or ``'x'``).
+    """
+    Inertia of ``link`` lying along its joint frame's ``axis`` (``'z'`` or ``'x'``).
 
     ``direction`` is +1 if the link extends along +axis from its proximal joint, -1 if
     along -axis.
@@ -163,7 +164,8 @@ def _build(params: RobotParams, side: str, extended: bool) -> pin.Model:
 
 @dataclass
 class Chart:
-    """One single-support chart: the 12-DOF model and its 15-DOF extended twin.
+    """
+    One single-support chart: the 12-DOF model and its 15-DOF extended twin.
 
     Each user makes its own ``pin.Data`` (``chart.model.createData()``).
     """

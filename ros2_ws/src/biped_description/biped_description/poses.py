@@ -1,15 +1,15 @@
-"""Hand-built reference states: a double-support pose and a plausible foot strike.
+"""
+Hand-built reference states: a double-support pose and a plausible foot strike.
 
 Used by tests, benchmarks and the plant demo before optimized gaits exist. Angles in rad,
 lengths in m, rates in rad/s.
 """
 from __future__ import annotations
 
+from biped_description.kinematics import swing_foot, update_frames
+from biped_description.model import Chart, check_side, LEFT, NQ
 import numpy as np
 from scipy.optimize import fsolve
-
-from biped_description.kinematics import swing_foot, update_frames
-from biped_description.model import LEFT, NQ, Chart, check_side
 
 #: Arm holding the hand about 0.35 m ahead of and 0.15 m below the shoulder, elbow down.
 ARM_POSE = np.array([0.0, 1.29, -1.77])
@@ -17,7 +17,8 @@ ARM_POSE = np.array([0.0, 1.29, -1.77])
 
 def double_support_pose(chart: Chart, step_length: float = 0.35, stance_knee: float = 0.15,
                         swing_knee: float = 0.05) -> np.ndarray:
-    """q with both feet on the ground, the swing foot ``step_length`` ahead at hip width.
+    """
+    Return q with both feet on the ground, the swing foot ``step_length`` ahead at hip width.
 
     The torso is upright, hips do not roll, knees are flexed by the given angles.
     """
@@ -48,7 +49,8 @@ def double_support_pose(chart: Chart, step_length: float = 0.35, stance_knee: fl
 
 
 def strike_state(chart: Chart, hip_speed: float = 0.8, **pose_kwargs):
-    """A foot strike: the double-support pose with the stance leg rotating forward.
+    """
+    Return a foot strike: the double-support pose with the stance leg rotating forward.
 
     The torso does not rotate, the hip moves forward at ``hip_speed`` [m/s] on its arc
     about the stance foot, and the swing leg swings back so the swing foot does not move

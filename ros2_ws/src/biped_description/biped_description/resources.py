@@ -1,13 +1,14 @@
 """Find a package's shared files in a source tree, a pip install or a colcon install."""
 from __future__ import annotations
 
-import sys
 from importlib.util import find_spec
 from pathlib import Path
+import sys
 
 
 def share_path(package: str, relative: str) -> Path:
-    """Path of ``relative`` (e.g. ``config/robot.yaml``) in ``package``'s share directory.
+    """
+    Path of ``relative`` (e.g. ``config/robot.yaml``) in ``package``'s share directory.
 
     Looks beside the Python package first (source tree and editable installs), then in
     ``<prefix>/share/<package>`` (pip and colcon installs).

@@ -1,4 +1,5 @@
-"""What the robot's sensors report at one control tick, as plain arrays.
+"""
+What the robot's sensors report at one control tick, as plain arrays.
 
 The plant fills it (``biped_sim.core.sensors.measure``), the ROS nodes carry it in standard
 messages, and the controller rebuilds its chart state from it. Keeping one representation
@@ -14,7 +15,8 @@ import pinocchio as pin
 
 @dataclass(frozen=True)
 class Sensors:
-    """One tick's measurements.
+    """
+    One tick's measurements.
 
     t [s]; joint_positions [rad], joint_velocities [rad/s] (11, ``PHYSICAL_JOINTS`` order);
     base_position [m] and base_orientation (quaternion x, y, z, w) of base_link in odom;
@@ -47,7 +49,7 @@ class Sensors:
         return rotation(self.hand_orientation)
 
     def hand_velocity_odom(self) -> np.ndarray:
-        """The hand's linear velocity [m/s] in odom axes."""
+        """Return the hand's linear velocity [m/s] in odom axes."""
         return self.hand_rotation @ self.hand_linear_velocity
 
 

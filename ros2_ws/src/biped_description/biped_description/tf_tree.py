@@ -1,4 +1,5 @@
-"""The URDF's transform tree from the robot's state, as robot_state_publisher computes it.
+"""
+The URDF's transform tree from the robot's state, as robot_state_publisher computes it.
 
 Each URDF joint places its child link in its parent's frame: its origin (xyz, rpy), then,
 for a revolute joint, a rotation by the joint's position about its axis. Fixed joints
@@ -10,13 +11,12 @@ are in odom axes): ``l_sole_contact`` and ``r_sole_contact`` at the soles and
 """
 from __future__ import annotations
 
-import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
-
-import numpy as np
-import pinocchio as pin
+import xml.etree.ElementTree as ElementTree
 
 from biped_description.sensors import quaternion
+import numpy as np
+import pinocchio as pin
 
 ODOM = "odom"
 BASE = "base_link"
@@ -86,9 +86,12 @@ class TransformTree:
         return tuple(j.name for j in self.moving)
 
     def transforms(self, base_position, base_orientation, joint_positions: dict) -> list:
-        """``odom -> base_link``, every moving joint's transform and the contact frames,
-        for the base's position [m] and orientation (x, y, z, w) in odom and the joints'
-        positions [rad] by name."""
+        """
+        Return ``odom -> base_link``, every moving joint's transform and the contact frames.
+
+        For the base's position [m] and orientation (x, y, z, w) in odom and the joints' positions
+        [rad] by name.
+        """
         x, y, z, w = (float(v) for v in base_orientation)
         base = pin.SE3(pin.Quaternion(w, x, y, z).normalized().toRotationMatrix(),
                        np.asarray(base_position, dtype=float))

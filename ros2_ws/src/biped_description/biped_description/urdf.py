@@ -1,4 +1,5 @@
-"""Generate the URDF of the physical (floating-base) robot from the parameter file.
+"""
+Generate the URDF of the physical (floating-base) robot from the parameter file.
 
 ``urdf/biped.urdf`` is committed for viewers; a test keeps it equal to what this produces.
 Regenerate with ``biped-urdf --out ros2_ws/src/biped_description/urdf/biped.urdf``.
@@ -8,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from biped_description.params import Link, RobotParams, load_params
+from biped_description.params import Link, load_params, RobotParams
 
 JOINT_VELOCITY_LIMIT = 20.0  # rad/s, for viewers and ros2_control; the model does not use it
 JOINT_ANGLE_LIMIT = 3.14     # rad

@@ -1,5 +1,9 @@
-"""A second, Pinocchio-free kinematics of the left-stance chart, written from the paper's
-coordinate definitions with plain rotation matrices. Tests compare the model against it."""
+"""
+A second, Pinocchio-free kinematics of the left-stance chart.
+
+Written from the paper's coordinate definitions with plain rotation matrices. Tests compare the
+model against it.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +19,11 @@ def rot(axis: str, angle: float) -> np.ndarray:
 
 
 def bodies(params, q):
-    """[(mass, com position, rotation, inertia about the COM in the body frame)] for the
-    left-stance chart, positions relative to the stance foot."""
+    """
+    Return [(mass, com position, rotation, inertia)] of the bodies of the left-stance chart.
+
+    The inertia is about the COM in the body frame; positions are relative to the stance foot.
+    """
     th, sh, ua, fa = params.thigh, params.shin, params.upper_arm, params.forearm
     half = params.hip_width / 2
     out = []
@@ -42,7 +49,8 @@ def bodies(params, q):
                 r_swing_shin, np.diag(sh.inertia)))
     shoulder = middle + r_torso @ np.asarray(params.shoulder_position)
     r_upper = r_torso @ rot("z", q[9]) @ rot("y", q[10])
-    arm_inertia = lambda link: np.diag([link.inertia[2], link.inertia[1], link.inertia[0]])  # noqa: E731
+    arm_inertia = lambda link: np.diag(  # noqa: E731
+        [link.inertia[2], link.inertia[1], link.inertia[0]])
     out.append((ua.mass, shoulder + r_upper @ [ua.com_from_proximal, 0, 0], r_upper,
                 arm_inertia(ua)))
     elbow = shoulder + r_upper @ [ua.length, 0, 0]

@@ -1,20 +1,23 @@
-"""The robot model against independent computations: its own numpy kinematics, the URDF
-(a floating-base tree rooted at the pelvis) and the laws of mechanics."""
+"""
+The robot model against independent computations.
+
+Its own numpy kinematics, the URDF (a floating-base tree rooted at the pelvis) and the laws of
+mechanics.
+"""
 from pathlib import Path
 
-import numpy as np
-import pinocchio as pin
-import pytest
-
-import independent_kinematics as ik
 from biped_description import dynamics
 from biped_description.arm import hand_in_shoulder
-from biped_description.joints import PHYSICAL_JOINTS, chart_inputs, joint_states, joint_torques
+from biped_description.joints import chart_inputs, joint_states, joint_torques, PHYSICAL_JOINTS
 from biped_description.kinematics import (hand_jacobian, link_poses, link_velocities, mirror,
                                           mirror_vector, relabel, swing_foot)
 from biped_description.model import LINK_FRAMES, load_biped
 from biped_description.params import load_params
 from biped_description.urdf import generate_urdf
+import independent_kinematics as ik
+import numpy as np
+import pinocchio as pin
+import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1]
 
@@ -52,8 +55,8 @@ def test_mass_matrix_is_the_hessian_of_an_independent_kinetic_energy(biped):
         eye = np.eye(12)
         energy = {(i, j): ik.kinetic_energy(params, q, eye[i] + eye[j])
                   for i in range(12) for j in range(i, 12)}
-        # T is quadratic in dq, so polarization gives its Hessian exactly: with E_ab = T(e_a + e_b),
-        # D_aa = E_aa / 2 and D_ab = E_ab - (E_aa + E_bb) / 4.
+        # T is quadratic in dq, so polarization gives its Hessian exactly: with
+        # E_ab = T(e_a + e_b), D_aa = E_aa / 2 and D_ab = E_ab - (E_aa + E_bb) / 4.
         hessian = np.empty((12, 12))
         for i in range(12):
             for j in range(12):
@@ -70,8 +73,10 @@ def test_gravity_is_the_gradient_of_an_independent_potential(biped):
     h = 1e-3
     for q, _ in random_states(3, seed=2):
         gradient = np.array([
-            (-ik.potential_energy(params, q + 2 * h * e) + 8 * ik.potential_energy(params, q + h * e)
-             - 8 * ik.potential_energy(params, q - h * e) + ik.potential_energy(params, q - 2 * h * e))
+            (-ik.potential_energy(params, q + 2 * h * e)
+             + 8 * ik.potential_energy(params, q + h * e)
+             - 8 * ik.potential_energy(params, q - h * e)
+             + ik.potential_energy(params, q - 2 * h * e))
             / (12 * h) for e in np.eye(12)])
         np.testing.assert_allclose(dynamics.gravity_vector(chart, data, q), gradient, atol=1e-8)
         assert dynamics.potential_energy(chart, data, q) == pytest.approx(
@@ -117,7 +122,7 @@ def test_hand_jacobian_gives_the_virtual_work_of_a_hand_force(biped):
 
 
 def urdf_state(urdf_model, chart, data, q, dq):
-    """Configuration and velocity of the URDF (floating-base) model for a chart state."""
+    """Return the URDF (floating-base) model's configuration and velocity for a chart state."""
     poses = link_poses(chart, data, q, np.zeros(3))
     twists = link_velocities(chart, data, q, dq)
     base = poses["base_link"]

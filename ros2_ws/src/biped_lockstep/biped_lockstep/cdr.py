@@ -1,4 +1,5 @@
-"""Fixed-layout CDR codecs for the messages exchanged every tick.
+"""
+Fixed-layout CDR codecs for the messages exchanged every tick.
 
 The joint names and frame ids of a run never change, so each per-tick message has one CDR
 layout (little-endian XCDR1, as Fast DDS writes it): a template with the constant bytes
@@ -13,6 +14,7 @@ A test checks every codec byte for byte against ``rclpy.serialization.serialize_
 from __future__ import annotations
 
 import struct
+
 import numpy as np
 
 _ENCAPSULATION = b"\x00\x01\x00\x00"   # CDR, little endian, no options
@@ -71,7 +73,8 @@ class _Layout:
 
 
 class FixedLayout:
-    """A message type with one layout: ``encode(ns, *fields)`` and ``decode(data)``.
+    """
+    A message type with one layout: ``encode(ns, *fields)`` and ``decode(data)``.
 
     fields: float64 arrays in the order the layout declares them. ``decode`` returns
     ``(ns, fields)``, or None when ``data`` has another layout. The template covers the
@@ -131,8 +134,12 @@ def clock_layout() -> FixedLayout:
 
 
 def joint_state_layout(names, position: bool, velocity: bool, effort: bool) -> FixedLayout:
-    """sensor_msgs/JointState over ``names``; fields: the sequences that are filled, in the
-    order position, velocity, effort (the others are empty)."""
+    """
+    Return the layout of a sensor_msgs/JointState over ``names``.
+
+    Fields: the sequences that are filled, in the order position, velocity, effort (the others are
+    empty).
+    """
     layout = _Layout()
     layout.header("")
     layout.uint32(len(names))
@@ -144,8 +151,12 @@ def joint_state_layout(names, position: bool, velocity: bool, effort: bool) -> F
 
 
 def odometry_layout(frame_id: str, child_frame_id: str) -> FixedLayout:
-    """nav_msgs/Odometry; fields: position (3), orientation (x, y, z, w), linear and
-    angular velocity (3 each); the covariances are zero."""
+    """
+    Return the layout of a nav_msgs/Odometry.
+
+    Fields: position (3), orientation (x, y, z, w), linear and angular velocity (3 each); the
+    covariances are zero.
+    """
     layout = _Layout()
     layout.header(frame_id)
     layout.string(child_frame_id)
@@ -177,11 +188,14 @@ def pose_layout(frame_id: str) -> FixedLayout:
 
 
 class SampledLayout:
-    """A fixed-layout codec for a message too long to lay out by hand (a TFMessage, a
-    MarkerArray), found from one sample: ``build(ns, values)`` serializes the message with
-    ``values`` (float64, in a fixed order) and the stamp ``ns`` in every header; building it
-    once with distinct sentinel values shows where each value and stamp lies. Encoding then
-    copies the sample and writes the values (one vectorized store) and the stamps."""
+    """
+    A fixed-layout codec for a message too long to lay out by hand (a TFMessage, a MarkerArray).
+
+    It is found from one sample: ``build(ns, values)`` serializes the message with ``values``
+    (float64, in a fixed order) and the stamp ``ns`` in every header; building it once with
+    distinct sentinel values shows where each value and stamp lies. Encoding then copies the sample
+    and writes the values (one vectorized store) and the stamps.
+    """
 
     _SENTINEL_NS = 0x5EEDBEEF * _NS_PER_S + 0x1234567
 

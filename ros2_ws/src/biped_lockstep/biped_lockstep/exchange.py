@@ -1,4 +1,5 @@
-"""The time owner's side of the lock-step protocol (the plant node uses it).
+"""
+The time owner's side of the lock-step protocol (the plant node uses it).
 
 ``handshake`` repeats the probe until every peer has answered on every output; then each
 ``exchange(ns, sensors)`` publishes one tick's sensors, waits for the awaited replies,
@@ -11,14 +12,13 @@ writes what is still queued at the end of a run.
 """
 from __future__ import annotations
 
-import time
 from functools import partial
+import time
 
 from biped_lockstep import topics as t
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import PEERS, silent_peers
 from biped_lockstep.trust import Trust
-
 
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
 #: ``max_retries``: 30 s at the default reply timeout.
@@ -36,14 +36,20 @@ class PeerSilent(Exception):
 
 
 class TickExchange:
-    """Publishers of the sensors, ``/footstep`` and ``/biped/status``; raw subscriptions to
-    every peer's outputs. What it publishes is signed, and it hears only what is signed,
-    with the run's key (``trust``; see ``biped_lockstep.trust``)."""
+    """
+    Publishers of the sensors, ``/footstep`` and ``/biped/status``; raw subscriptions to the peers.
+
+    The subscriptions take every peer's outputs. What it publishes is signed, and it hears only
+    what is signed, with the run's key (``trust``; see ``biped_lockstep.trust``).
+    """
 
     def __init__(self, node, executor, recorder=None, reply_timeout: float = 0.25,
                  max_retries: int = 8, peers=PEERS, stop=None, trust: Trust | None = None):
-        """stop: called between two spins of every wait, to end a run at a safe point
-        (it raises)."""
+        """
+        Make the publishers and subscriptions of a run on ``node``.
+
+        stop: called between two spins of every wait, to end a run at a safe point (it raises).
+        """
         self.executor, self.recorder = executor, recorder
         self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
@@ -62,7 +68,7 @@ class TickExchange:
                               if topic not in peer.awaited)
         self._replies = {topic: {} for topic in self.awaited}
         self._last_arrived = {topic: t.PROBE_NS - 1 for topic in self.arriving}
-        self.arrived = {topic: 0 for topic in self.arriving}
+        self.arrived = dict.fromkeys(self.arriving, 0)
         #: topic -> the latest reply of a tick (ns >= 0) the plant does not wait for.
         self.latest = {}
         #: on_arrival(topic, data, ns): called with each of those replies as it comes.
@@ -122,8 +128,11 @@ class TickExchange:
 
     # -- publishing ------------------------------------------------------------------------
     def publish(self, topic: str, data: bytes, ns: int) -> None:
-        """Publish (where the topic's type imports) and, for a tick of the run (ns >= 0),
-        record."""
+        """
+        Publish a message and, for a tick of the run (ns >= 0), record it.
+
+        It is published where the topic's type imports.
+        """
         publisher = self._publishers.get(topic)
         if publisher is not None:
             publisher.publish(self.trust.sign(topic, data))
@@ -138,8 +147,11 @@ class TickExchange:
         self._unrecorded.clear()
 
     def handshake(self, probe: dict, timeout: float) -> list:
-        """Repeat the probe's sensors every 50 ms until every peer answered every output;
-        the silent peers ([] when done)."""
+        """
+        Repeat the probe's sensors every 50 ms until every peer answered every output.
+
+        Returns the silent peers ([] when done).
+        """
         self._replies = {topic: {} for topic in self.awaited}
         everything = (*self.awaited, *self.arriving)
         signed = {topic: self.trust.sign(topic, data) for topic, data in probe.items()}
@@ -155,8 +167,11 @@ class TickExchange:
             self.wait_time = 0.0            # the ticks' waiting, not the handshake's
 
     def exchange(self, ns: int, sensors: dict) -> dict:
-        """Publish (and record) one tick's sensors; the awaited replies (topic -> bytes).
-        Raises PeerSilent when they do not come after ``max_retries`` re-requests."""
+        """
+        Publish (and record) one tick's sensors; return the awaited replies (topic -> bytes).
+
+        Raises PeerSilent when they do not come after ``max_retries`` re-requests.
+        """
         self.current_ns = ns
         for box in self._replies.values():
             for old in [n for n in box if n < ns]:
@@ -195,8 +210,11 @@ class TickExchange:
         return replies
 
     def drain(self, timeout: float) -> list:
-        """Wait up to ``timeout`` [s] for the unawaited replies of every completed tick;
-        the topics whose last replies never came (``arrived`` counts what did)."""
+        """
+        Wait up to ``timeout`` [s] for the unawaited replies of every completed tick.
+
+        Returns the topics whose last replies never came (``arrived`` counts what did).
+        """
         self.record_queued()
         if self.completed_ns < 0:
             return []

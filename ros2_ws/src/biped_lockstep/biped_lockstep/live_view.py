@@ -1,4 +1,5 @@
-"""A live 3D view: what the plant records, streamed to Foxglove over its WebSocket protocol.
+"""
+A live 3D view: what the plant records, streamed to Foxglove over its WebSocket protocol.
 
 The plant hands every message it records to :meth:`LiveView.log`; the view serves them on
 ``ws://127.0.0.1:PORT`` (``foxglove-sdk``), each topic a channel of ROS 2 CDR with its
@@ -24,7 +25,7 @@ class LiveView:
 
     def __init__(self, port: int, every_ns: int):
         import foxglove
-        from rosbags.typesys import Stores, get_typestore
+        from rosbags.typesys import get_typestore, Stores
 
         store = get_typestore(Stores.ROS2_JAZZY)
         self.context = foxglove.Context()

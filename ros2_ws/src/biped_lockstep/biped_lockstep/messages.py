@@ -1,4 +1,5 @@
-"""The per-tick messages as serialized bytes, to and from the cores' types.
+"""
+The per-tick messages as serialized bytes, to and from the cores' types.
 
 Every node publishes and subscribes raw CDR: the plant writes its sensors once, and the
 same bytes go on the wire and into the record. Messages in the project's own layout are
@@ -15,12 +16,11 @@ from __future__ import annotations
 import functools
 import struct
 
-import numpy as np
-
 from biped_description.joints import PHYSICAL_JOINTS
-from biped_description.sensors import Sensors, rotation
+from biped_description.sensors import rotation, Sensors
 from biped_lockstep import cdr
 from biped_lockstep import topics as t
+import numpy as np
 
 CLOCK = cdr.clock_layout()
 JOINT_STATES = cdr.joint_state_layout(PHYSICAL_JOINTS, position=True, velocity=True,
@@ -42,8 +42,11 @@ _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def stamp_of(data: bytes) -> int:
-    """The stamp [ns] of a serialized message whose first field is a stamp or a header
-    (every per-tick message of the run)."""
+    """
+    Return the stamp [ns] of a serialized message whose first field is a stamp or a header.
+
+    Every per-tick message of the run has one.
+    """
     sec, nanosec = _STAMP.unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
 
@@ -63,7 +66,11 @@ def _quaternion(o) -> np.ndarray:
 
 # -- the plant's sensors -------------------------------------------------------------------------
 def sensor_messages(sensors: Sensors, ns: int) -> dict:
-    """topic -> bytes of the sensors the plant publishes each tick (``topics.SENSOR_TOPICS``)."""
+    """
+    Return topic -> bytes of the sensors the plant publishes each tick.
+
+    The topics are ``topics.SENSOR_TOPICS``.
+    """
     # In the order the peers need them: the leader's input first, /clock (no peer's) last.
     return {
         t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
@@ -114,8 +121,11 @@ def read_wrench(data: bytes):
 
 
 def robot_sensors(inputs: dict) -> Sensors:
-    """The robot's own sensors (encoders, base odometry, foot forces) from one tick's
-    messages (topic -> bytes); the hand's entries are left at rest."""
+    """
+    Return the robot's own sensors (encoders, base odometry, foot forces) from one tick's messages.
+
+    The messages are topic -> bytes; the hand's entries are left at rest.
+    """
     ns, names, positions, velocities = read_joint_states(inputs[t.JOINT_STATES])
     if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (len(PHYSICAL_JOINTS),)
             or velocities.shape != positions.shape):
@@ -156,7 +166,7 @@ def read_command(data: bytes):
 
 
 def wrench_message(ns: int, force, topic: str = t.LEADER_WRENCH) -> bytes:
-    """A force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
+    """Encode a force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
     return WRENCHES[topic].encode(ns, force, _ZERO3)
 
 
@@ -171,15 +181,19 @@ def read_pose(data: bytes):
 
 
 def pose_message(ns: int, position, heading: float) -> bytes:
-    """A position [m] in odom and a heading [rad] about z."""
+    """Encode a position [m] in odom and a heading [rad] about z."""
     return POSE.encode(ns, position, (0.0, 0.0, np.sin(heading / 2), np.cos(heading / 2)))
 
 
 # -- the plant's status and footsteps -----------------------------------------------------------
 def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
-    """``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values`` (key ->
-    str); ERROR level when ``error``. Serialized by rosbags, whose padding is zero (rclpy
-    leaves it uninitialized), so equal runs give equal bytes on this topic too."""
+    """
+    Encode ``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values``.
+
+    ``values`` maps key -> str; the level is ERROR when ``error``. Serialized by rosbags, whose
+    padding is zero (rclpy leaves it uninitialized), so equal runs give equal bytes on this topic
+    too.
+    """
     types = _typestore().types
     status = types["diagnostic_msgs/msg/DiagnosticStatus"]
     key_value = types["diagnostic_msgs/msg/KeyValue"]
@@ -197,5 +211,5 @@ def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
 
 @functools.cache
 def _typestore():
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
     return get_typestore(Stores.ROS2_JAZZY)

@@ -1,4 +1,5 @@
-"""The environment of every process a run starts: DDS on this machine only.
+"""
+The environment of every process a run starts: DDS on this machine only.
 
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` keeps discovery on the machine, but Fast DDS
 still listens on every interface; the loopback profile (``loopback_fastdds.xml``) makes it
@@ -17,9 +18,13 @@ LOOPBACK_PROFILE = Path(__file__).with_name("loopback_fastdds.xml")
 
 
 def localhost_environment(domain_id: int, environ=os.environ) -> dict:
-    """``environ`` for a process of a run on ``domain_id``: localhost discovery, loopback
-    transports, and Fast DDS publishing from the publishing thread (``SYNCHRONOUS``, one
-    thread hop less per message, measured faster: README, "Speed") unless set already."""
+    """
+    Return ``environ`` for a process of a run on ``domain_id``.
+
+    Localhost discovery, loopback transports, and Fast DDS publishing from the publishing thread
+    (``SYNCHRONOUS``, one thread hop less per message, measured faster: README, "Speed") unless set
+    already.
+    """
     env = dict(environ)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

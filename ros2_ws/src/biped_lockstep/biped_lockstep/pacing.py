@@ -5,9 +5,12 @@ import time
 
 
 class Pacer:
-    """Holds tick k until ``k * period`` [s] of wall time after ``start``; counts the ticks
-    that end after their deadline ``(k + 1) * period`` and the worst lateness [s]. Without
-    ``realtime`` it never waits but still counts nothing."""
+    """
+    Holds tick k until ``k * period`` [s] of wall time after ``start``.
+
+    Counts the ticks that end after their deadline ``(k + 1) * period`` and the worst lateness [s].
+    Without ``realtime`` it never waits but still counts nothing.
+    """
 
     def __init__(self, period: float, realtime: bool):
         self.period, self.realtime = period, realtime

@@ -1,4 +1,5 @@
-"""The reply protocol, declared as data: who answers what, and what the plant waits for.
+"""
+The reply protocol, declared as data: who answers what, and what the plant waits for.
 
 At tick k the plant publishes ``topics.SENSOR_TOPICS`` stamped t_k. Each peer, once it
 holds every one of its ``inputs`` stamped t_k, publishes its ``outputs`` stamped t_k; a
@@ -49,8 +50,11 @@ EXTERNAL_PEERS = (EXTERNAL_LEADER, CONTROLLER)
 
 
 def silent_peers(missing_topics, peers=PEERS) -> list:
-    """The peers to blame for replies that did not come: the first in the flow whose
-    outputs are missing (the later ones may only be waiting for it)."""
+    """
+    Return the peers to blame for replies that did not come.
+
+    The first in the flow whose outputs are missing (the later ones may only be waiting for it).
+    """
     missing = set(missing_topics)
     for peer in peers:
         if missing & set(peer.outputs):

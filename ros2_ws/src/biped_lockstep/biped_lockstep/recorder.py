@@ -1,4 +1,5 @@
-"""Record a run to MCAP in the rosbag2 layout (``ros2 bag play`` takes the directory).
+"""
+Record a run to MCAP in the rosbag2 layout (``ros2 bag play`` takes the directory).
 
 Messages are written as the serialized bytes the plant publishes or accepts, with log time
 = sim time, so the record is lossless and deterministic. ``close`` finalizes the file and
@@ -23,21 +24,18 @@ and the gait are also written in a metadata record at the start of the file
 """
 from __future__ import annotations
 
-import errno
 from contextlib import contextmanager
+import errno
 from pathlib import Path
 
+from biped_lockstep.topics import LATCHED, TYPES
 import mcap
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapFileWriter
-from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.interfaces import (MessageDefinitionFormat, Qos, QosDurability, QosHistory,
+                                QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
-
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
-                                QosReliability, QosTime)
-
-from biped_lockstep.topics import LATCHED, TYPES
+from rosbags.typesys import get_typestore, Stores
 
 #: The QoS of a transient-local topic (/tf_static, /robot_description) in the record, so
 #: that a replay latches them as robot_state_publisher does.
@@ -55,8 +53,11 @@ EMBEDDED_METADATA = "biped_custom_data"
 
 
 class RecordWriteError(Exception):
-    """The record could not be written (disk full, file size limit, I/O error); what was
-    flushed before stays readable and recoverable. ``errno``: the operating system's."""
+    """
+    The record could not be written (disk full, file size limit, I/O error).
+
+    What was flushed before stays readable and recoverable. ``errno``: the operating system's.
+    """
 
     def __init__(self, text: str, errno_value: int | None = None):
         super().__init__(text)
@@ -106,7 +107,8 @@ class _CheckedWriter(Writer):
 
 
 class Recorder:
-    """A rosbag2 (MCAP storage) directory at ``path``, which must not exist yet.
+    """
+    A rosbag2 (MCAP storage) directory at ``path``, which must not exist yet.
 
     After a failed write (:class:`RecordWriteError`, raised once) the recorder drops every
     further message: the run can still end cleanly and say why.
@@ -114,9 +116,13 @@ class Recorder:
 
     def __init__(self, path: str | Path, embed: dict | None = None,
                  texts: dict | None = None):
-        """``embed``: name -> file whose text goes into the bag's custom data (the scenario
-        and the gait), so the recording alone describes the run; ``texts``: name -> text,
-        the same for texts already read (``biped recover`` passes those of the original)."""
+        """
+        Open the record, embedding the scenario and the gait.
+
+        ``embed``: name -> file whose text goes into the bag's custom data (the scenario and the
+        gait), so the recording alone describes the run; ``texts``: name -> text, the same for
+        texts already read (``biped recover`` passes those of the original).
+        """
         self.path = Path(path)
         custom = {name: Path(file).read_text() for name, file in (embed or {}).items()}
         custom.update(texts or {})
@@ -136,7 +142,7 @@ class Recorder:
                 offered_qos_profiles=LATCHED_QOS if topic in LATCHED else ())
                 for topic, kind in TYPES.items()}
             self._storage.writer.flush()
-        self.counts = {topic: 0 for topic in TYPES}
+        self.counts = dict.fromkeys(TYPES, 0)
         self._flush_at = 0
         #: mirror(topic, data, ns): also given every message written (a live view).
         self.mirror = None
@@ -175,8 +181,11 @@ class Recorder:
             self.mirror(topic, data, int(time_ns))
 
     def close(self) -> bool:
-        """Finalize the file (summary, index, CRCs) and write ``metadata.yaml``; False if
-        the record could not be finalized (``failure`` says why)."""
+        """
+        Finalize the file (summary, index, CRCs) and write ``metadata.yaml``.
+
+        False if the record could not be finalized (``failure`` says why).
+        """
         if self._open:
             self._open = False
             try:

@@ -1,4 +1,5 @@
-"""What a 3D view draws of a run: the transform tree, the robot's URDF, and markers.
+"""
+What a 3D view draws of a run: the transform tree, the robot's URDF, and markers.
 
 The messages are serialized by rosbags' typestore, whose padding is zero (equal runs give
 equal bytes) and which has ``tf2_msgs`` (the rclpy wheels do not): the plant records them
@@ -15,10 +16,9 @@ from __future__ import annotations
 import functools
 import math
 
-import numpy as np
-
 from biped_description.tf_tree import Transform
 from biped_lockstep import cdr
+import numpy as np
 
 #: Length of the hand-force arrow [m] per newton.
 FORCE_SCALE = 0.02
@@ -27,7 +27,7 @@ OBSTACLE_HEIGHT = 0.5
 
 @functools.cache
 def _types():
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
     store = get_typestore(Stores.ROS2_JAZZY)
     return store, store.types
 
@@ -71,8 +71,11 @@ def string_message(text: str) -> bytes:
 
 
 def impulse_message(ns: int, impulse, frame: str) -> bytes:
-    """``geometry_msgs/Vector3Stamped``: an impulse [N s] in odom axes at the exact time
-    ``ns`` it acts, stamped in the frame where it acts."""
+    """
+    Encode a ``geometry_msgs/Vector3Stamped``: an impulse [N s] in odom axes.
+
+    It is stamped with the exact time ``ns`` it acts, in the frame where it acts.
+    """
     types = _types()[1]
     return _serialize(types["geometry_msgs/msg/Vector3Stamped"](
         header=_header(ns, frame), vector=_vector("geometry_msgs/msg/Vector3", impulse)),
@@ -102,7 +105,7 @@ def _marker(ns: int, namespace: str, ident: int, kind: str, position, scale, col
             header=_header(0, ""), format="", data=np.zeros(0, np.uint8)),
         uv_coordinates=[], text="", mesh_resource="",
         mesh_file=types["visualization_msgs/msg/MeshFile"](filename="",
-                                                            data=np.zeros(0, np.uint8)),
+                                                           data=np.zeros(0, np.uint8)),
         mesh_use_embedded_materials=False)
 
 
@@ -113,7 +116,11 @@ def _array(markers) -> bytes:
 
 
 def obstacle_markers(ns: int, obstacles) -> bytes:
-    """The scenario's obstacles ({circle: {center, radius}} or {box: {center, size, yaw}})."""
+    """
+    Encode the scenario's obstacles as markers.
+
+    Each is {circle: {center, radius}} or {box: {center, size, yaw}}.
+    """
     markers = []
     for i, obstacle in enumerate(obstacles):
         kind, body = next(iter(obstacle.items()))
@@ -142,7 +149,7 @@ def _leader_markers(ns: int, values) -> bytes:
 
 
 def path_marker(ns: int, points) -> bytes:
-    """The leader's intended path so far, as a line through ``points`` [m]."""
+    """Encode the leader's intended path so far, as a line through ``points`` [m]."""
     return _array([_marker(ns, "leader_path", 0, "LINE_STRIP", (0, 0, 0), (0.01, 0.0, 0.0),
                            (0.1, 0.4, 1.0, 0.6), points=points)])
 
@@ -154,9 +161,11 @@ def footstep_marker(ns: int, step: int, position) -> bytes:
 
 
 class SceneCodec:
-    """The per-tick scene messages of one robot, encoded from templates
-    (``biped_lockstep.cdr.SampledLayout``: the same bytes as rosbags writes, 60 to 100
-    times faster)."""
+    """
+    The per-tick scene messages of one robot, encoded from templates.
+
+    ``biped_lockstep.cdr.SampledLayout``: the same bytes as rosbags writes, 60 to 100 times faster.
+    """
 
     def __init__(self, tree):
         self.tree = tree
@@ -179,7 +188,11 @@ class SceneCodec:
         return self._tf.encode(ns, values)
 
     def leader(self, ns: int, intended, hand, force) -> bytes:
-        """The leader's intended hand position [m] and the hand force [N] at the hand [m]."""
+        """
+        Encode the leader's intended hand position and the hand force at the hand.
+
+        Positions [m], force [N].
+        """
         values = np.empty((3, 3))
         values[0], values[1] = intended, hand
         values[2] = values[1] + FORCE_SCALE * np.asarray(force, float)

@@ -1,4 +1,5 @@
-"""Every topic of a run, its message type, the QoS, and the stamps of the lock-step protocol.
+"""
+Every topic of a run, its message type, the QoS, and the stamps of the lock-step protocol.
 
 Stamps are sim time ``t_k = k * control_period`` in integer nanoseconds; the probe that
 precedes tick 0 is stamped ``PROBE_NS`` (-1 s).
@@ -64,6 +65,7 @@ def __getattr__(name: str):
     # QOS is made on first use, so that reading recordings needs no rclpy.
     if name == "QOS":
         from rclpy.qos import QoSProfile, ReliabilityPolicy
+
         #: Reliable, keep last 50, volatile: the protocol never has more than one tick in
         #: flight.
         return QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -75,17 +77,17 @@ def __getattr__(name: str):
 
 
 def message_class(topic: str):
-    """The Python message class of a topic of the run."""
+    """Return the Python message class of a topic of the run."""
     package, _, name = TYPES[topic].split("/")
     module = __import__(f"{package}.msg", fromlist=[name])
     return getattr(module, name)
 
 
 def tick_ns(k: int, period_ns: int) -> int:
-    """The stamp [ns] of tick k."""
+    """Return the stamp [ns] of tick k."""
     return k * period_ns
 
 
 def stamp_ns(stamp) -> int:
-    """A builtin_interfaces/Time as integer nanoseconds."""
+    """Return a builtin_interfaces/Time as integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec

@@ -1,4 +1,5 @@
-"""Who is heard: the messages of a run carry a tag keyed by the run's own secret.
+"""
+Who is heard: the messages of a run carry a tag keyed by the run's own secret.
 
 DDS hears every process on a domain, and without its security plugins it cannot say who
 sent a message. So the nodes of one run share a secret key (32 random bytes that
@@ -7,10 +8,11 @@ in hex; never sent over DDS, never written to a file). Every message a node publ
 carries a trailer after its CDR payload: zeros up to a multiple of 4 bytes, a 15-byte keyed
 BLAKE2b tag of (topic, payload), and the count of those zeros (Fast DDS pads some payloads
 to a multiple of 4, which would hide a tag at the very end). A CDR reader stops at the end
-of the message, so any ROS subscriber reads a signed message as usual. A node accepts a message only if its tag verifies, strips the tag, and counts the
-others as refused. The topic is in the tag, so that a message of this run cannot be
-replayed on another topic of the same type (``/joint_states`` as ``/joint_commands``); a
-replay on the same topic is a repeat, which the stamps already make harmless.
+of the message, so any ROS subscriber reads a signed message as usual. A node accepts a
+message only if its tag verifies, strips the tag, and counts the others as refused. The
+topic is in the tag, so that a message of this run cannot be replayed on another topic of
+the same type (``/joint_states`` as ``/joint_commands``); a replay on the same topic is a
+repeat, which the stamps already make harmless.
 
 ``/clock`` is not signed: its type has a fixed size, so Fast DDS refuses longer payloads,
 and no node of the run acts on it.
@@ -40,7 +42,7 @@ UNSIGNED = frozenset({"/clock"})
 
 
 def new_key() -> str:
-    """A fresh run key, hex."""
+    """Return a fresh run key, hex."""
     return secrets.token_hex(KEY_BYTES)
 
 
@@ -49,12 +51,19 @@ class RunKeyError(ValueError):
 
 
 class Trust:
-    """Signs what a node publishes and checks what it hears under one run key (or, with
-    no key, neither)."""
+    """
+    Signs what a node publishes and checks what it hears under one run key.
+
+    With no key, it does neither.
+    """
 
     def __init__(self, key: bytes | None, on_first_refusal=None, open_topics=()):
-        """on_first_refusal(topic): called when a topic's first message is refused;
-        open_topics: heard unsigned."""
+        """
+        Use ``key`` (None: sign and check nothing).
+
+        on_first_refusal(topic): called when a topic's first message is refused; open_topics: heard
+        unsigned.
+        """
         self.key = key
         self.open_topics = frozenset(open_topics)
         self.on_first_refusal = on_first_refusal or (lambda topic: None)
@@ -92,15 +101,18 @@ class Trust:
         return digest.digest()
 
     def sign(self, topic: str, payload: bytes) -> bytes:
-        """The bytes to publish for ``payload`` on ``topic``."""
+        """Return the bytes to publish for ``payload`` on ``topic``."""
         if self.key is None or topic in UNSIGNED:
             return payload
         pad = -len(payload) % 4
         return payload + bytes(pad) + self._tag(topic, payload) + bytes((pad,))
 
     def accept(self, topic: str, data: bytes) -> bytes | None:
-        """The payload of a message heard on ``topic``, or None (counted) if it is not
-        signed with this run's key."""
+        """
+        Return the payload of a message heard on ``topic``.
+
+        None (counted) if it is not signed with this run's key.
+        """
         if self.key is None or topic in UNSIGNED or topic in self.open_topics:
             return data
         if len(data) >= TRAILER_BYTES + 4 and data[-1] < 4:

@@ -1,17 +1,20 @@
-"""The fixed-layout codecs against rclpy's own serializer: the same bytes where rclpy
-writes data, zero where it leaves alignment padding, and every value read back."""
-import numpy as np
-import pytest
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, WrenchStamped
-from nav_msgs.msg import Odometry
-from rclpy.serialization import deserialize_message, serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+"""
+The fixed-layout codecs against rclpy's own serializer.
 
+The same bytes where rclpy writes data, zero where it leaves alignment padding, and every value
+read back.
+"""
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_lockstep import messages
 from biped_lockstep.topics import PROBE_NS
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 RNG = np.random.default_rng(7)
 STAMPS = (0, 1_000_000, 29_999_000_000, PROBE_NS)
@@ -79,7 +82,7 @@ def cases():
 
 
 def _padding(layout):
-    """A mask of the alignment bytes of a layout (rclpy leaves them uninitialized)."""
+    """Return a mask of the alignment bytes of a layout (rclpy leaves them uninitialized)."""
     mask = np.zeros(len(layout.template), bool)
     for offset, size in layout.padding:
         mask[offset:offset + size] = True
@@ -89,7 +92,7 @@ def _padding(layout):
 @pytest.mark.parametrize("name, layout, ns, fields, message",
                          list(cases()), ids=lambda v: v if isinstance(v, str) else None)
 def test_a_codec_writes_what_rclpy_writes_and_reads_what_rclpy_wrote(name, layout, ns,
-                                                                    fields, message):
+                                                                     fields, message):
     ours, theirs = layout.encode(ns, *fields), serialize_message(message)
     data = ~_padding(layout)
     # rclpy may leave up to 8 bytes of slack after the last field.

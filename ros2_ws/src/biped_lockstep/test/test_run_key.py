@@ -1,7 +1,6 @@
 """Run keys: what one run signs, only that run accepts, on that topic, unaltered."""
+from biped_lockstep.trust import KEY_VARIABLE, new_key, RunKeyError, TRAILER_BYTES, Trust
 import pytest
-
-from biped_lockstep.trust import KEY_VARIABLE, TRAILER_BYTES, RunKeyError, Trust, new_key
 
 PAYLOAD = bytes(range(7)) * 40
 

@@ -1,12 +1,14 @@
-"""The commanded leader: a unicycle within its limits, smooth, robust to bad and stopped
-commands."""
-import math
+"""
+The commanded leader.
 
-import numpy as np
-import pytest
+A unicycle within its limits, smooth, robust to bad and stopped commands.
+"""
+import math
 
 from leader_node.core.commanded import CommandedLeader, CommandLimits
 from leader_node.core.impedance import LeaderImpedance
+import numpy as np
+import pytest
 
 DT = 1e-3
 LIMITS = CommandLimits(max_speed=1.0, max_turn_rate=0.6, max_acceleration=0.5,
@@ -18,7 +20,7 @@ def leader(limits=LIMITS):
 
 
 def drive(lead, start, seconds, command=None, hand=(0.0, 0.0, 0.9)):
-    """Samples every tick from ``start`` for ``seconds``, commanding each tick."""
+    """Sample every tick from ``start`` for ``seconds``, commanding each tick."""
     samples = []
     for k in range(round(seconds / DT)):
         t = start + k * DT
@@ -56,8 +58,7 @@ def test_a_constant_command_walks_a_circle_of_radius_v_over_w():
 def test_commands_are_clipped_and_followed_at_the_acceleration_limits():
     lead = leader()
     samples = drive(lead, 0.0, 4.0, (5.0, -3.0))
-    speeds = np.array([lead_speed for lead_speed in
-                       (np.linalg.norm(s.velocity) for _, s in samples)])
+    speeds = np.array([np.linalg.norm(s.velocity) for _, s in samples])
     assert speeds.max() == pytest.approx(1.0)             # max_speed
     assert np.abs(np.diff(speeds)).max() <= 0.5 * DT * (1 + 1e-9)
     assert lead.turn_rate == pytest.approx(-0.6)          # max_turn_rate
@@ -98,4 +99,3 @@ def test_limits_are_checked():
         CommandLimits(hold=0.0)
     with pytest.raises(ValueError, match="max_turn_rate"):
         CommandLimits(max_turn_rate=float("nan"))
-

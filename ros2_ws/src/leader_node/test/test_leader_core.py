@@ -1,10 +1,9 @@
 """The leader's intended trajectory and impedance."""
-import numpy as np
-import pytest
-
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
 from leader_node.core.trajectory import IntendedTrajectory, TrajectoryError
+import numpy as np
+import pytest
 
 WAYPOINTS = [[0, 0], [2, 0], [3, 1], [4, 3]]
 PROFILE = [[0, 0.6], [2, 0.9], [4, 0.6]]

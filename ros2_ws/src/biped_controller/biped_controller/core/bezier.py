@@ -1,4 +1,5 @@
-"""Bezier polynomials in s in [0, 1] and their first two derivatives.
+"""
+Bezier polynomials in s in [0, 1] and their first two derivatives.
 
 ``h(s) = sum_k alpha_k C(M, k) s^k (1 - s)^(M - k)``; coefficients are stored one row per
 output, ``alpha`` of shape (n_outputs, M + 1).
@@ -27,8 +28,11 @@ def bezier(alpha: np.ndarray, s: float):
 
 
 class Cubic:
-    """Degree-3 Bezier polynomials with their derivative coefficients computed once, for
-    evaluation every control tick."""
+    """
+    Degree-3 Bezier polynomials with their derivative coefficients computed once.
+
+    The coefficients are computed once for evaluation every control tick.
+    """
 
     def __init__(self, alpha: np.ndarray):
         if alpha.shape[1] != 4:

@@ -1,4 +1,5 @@
-"""The correction term h_c(theta, beta) of (8).
+"""
+The correction term h_c(theta, beta) of (8).
 
 ``h_c = (a + b (theta - theta_s)) (1 - sigma)^4`` for ``0 <= sigma < 1`` and 0 after, with
 ``sigma = (theta - theta_s) / (theta_mid - theta_s)``: three times continuously
@@ -25,7 +26,7 @@ class Correction:
 
     @classmethod
     def cancelling(cls, theta_start: float, theta_mid: float, error, error_slope) -> Correction:
-        """The correction that cancels ``error`` and its theta-derivative at theta_start."""
+        """Return the correction that cancels ``error`` and its theta-derivative at theta_start."""
         span = theta_mid - theta_start
         if span == 0.0 or not np.isfinite(span):
             raise ValueError(f"correction: theta_mid - theta_start = {span} must be nonzero")

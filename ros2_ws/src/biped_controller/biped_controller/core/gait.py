@@ -1,4 +1,5 @@
-"""Gaits: Bezier coefficients of the virtual constraints, and the layout of their files.
+"""
+Gaits: Bezier coefficients of the virtual constraints, and the layout of their files.
 
 Reading and writing the files is ``biped_controller.gait_file``. A gait file (YAML) has an
 explicit coefficient layout, one entry per output, each the four
@@ -36,9 +37,9 @@ and right steps mirror each other.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import numpy as np
 
-from biped_description.model import LEFT, MIRROR_SIGNS, check_side
+from biped_description.model import check_side, LEFT, MIRROR_SIGNS
+import numpy as np
 
 FORMAT = "biped-gait/1"
 LEG_OUTPUTS = ("stance_roll", "stance_knee", "stance_hip_pitch", "stance_hip_roll",
@@ -54,7 +55,8 @@ class GaitError(ValueError):
 
 @dataclass(frozen=True)
 class Gait:
-    """Virtual constraints of one gait, for left stance (right stance mirrors them).
+    """
+    Virtual constraints of one gait, for left stance (right stance mirrors them).
 
     leg: (7, 4) Bezier coefficients of q3..q9 [rad]; arm: (3, 4) of the hand relative to the
     shoulder in torso axes [m]; theta_plus, theta_minus [rad]; correction_blend [-].
@@ -84,7 +86,7 @@ class Gait:
         return self.theta_plus + self.correction_blend * (self.theta_minus - self.theta_plus)
 
     def phase(self, theta: float) -> float:
-        """s = (theta - theta_plus) / (theta_minus - theta_plus)."""
+        """Return s = (theta - theta_plus) / (theta_minus - theta_plus)."""
         return (theta - self.theta_plus) / (self.theta_minus - self.theta_plus)
 
     def leg_alpha(self, side: str) -> np.ndarray:

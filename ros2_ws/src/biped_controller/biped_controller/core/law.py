@@ -1,4 +1,5 @@
-"""The input-output linearizing law (12) with locomotion feedback (14) and arm impedance (15).
+"""
+The input-output linearizing law (12) with locomotion feedback (14) and arm impedance (15).
 
 Outputs (8) and (9), stacked: ``y = (y_l, y_m)``,
 
@@ -19,26 +20,27 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-import pinocchio as pin
-
 from biped_controller.core.bezier import Cubic
 from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_description.arm import hand_in_shoulder
-from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits, joint_torques
-from biped_description.kinematics import (LWA, THETA_GRADIENT, as_vector, solve, theta,
-                                          theta_rate)
-from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped, check_side
+from biped_description.joints import joint_torque_limits, joint_torques, PHYSICAL_JOINTS
+from biped_description.kinematics import as_vector, LWA, solve, theta, THETA_GRADIENT, theta_rate
+from biped_description.model import ARM, Biped, check_side, LEG_ACTUATED, NQ
+import numpy as np
+import pinocchio as pin
 
 
 @dataclass(frozen=True)
 class Gains:
-    """eps_l [-], K_l [-], N_l [-] of (14); M_m [kg], K_m [N/m], N_m [N s/m], eps_m [-] of
-    (10). Defaults: the paper's arm impedance, and locomotion gains giving a critically
-    damped 143 rad/s output error: stiff enough that holding the torques over a 1 ms tick
-    leaves the leg outputs below 1e-4 rad in the second half of a step (eps_l = 0.1 leaves
-    about 3e-3 rad)."""
+    """
+    The gains of the law: eps_l, K_l, N_l of (14) and M_m, K_m, N_m, eps_m of (10).
+
+    Units: eps_l [-], K_l [-], N_l [-]; M_m [kg], K_m [N/m], N_m [N s/m], eps_m [-]. Defaults: the
+    paper's arm impedance, and locomotion gains giving a critically damped 143 rad/s output error:
+    stiff enough that holding the torques over a 1 ms tick leaves the leg outputs below 1e-4 rad in
+    the second half of a step (eps_l = 0.1 leaves about 3e-3 rad).
+    """
 
     eps_l: float = 0.007
     K_l: float = 1.0
@@ -56,7 +58,8 @@ class Gains:
 
 @dataclass(frozen=True)
 class Command:
-    """One evaluation of the law.
+    """
+    One evaluation of the law.
 
     u (10,) [N m]: chart generalized forces on q3..q12; joint_torques (11,) [N m] in
     ``PHYSICAL_JOINTS`` order; y, dy (10,): outputs [rad, m] and rates; theta [rad], s [-];
@@ -77,10 +80,13 @@ class Command:
 
 @dataclass(frozen=True)
 class Prepared:
-    """The force-free part of one evaluation of the law (:meth:`HZDController.prepare`):
-    outputs and rates, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of
-    the hand force into generalized forces, the torso's rotation in odom, J_h D^-1 and its
-    actuated columns (the decoupling matrix), and the force-free terms of v."""
+    """
+    The force-free part of one evaluation of the law (:meth:`HZDController.prepare`).
+
+    Outputs and rates, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of the hand
+    force into generalized forces, the torso's rotation in odom, J_h D^-1 and its actuated columns
+    (the decoupling matrix), and the force-free terms of v.
+    """
 
     side: str
     y: np.ndarray
@@ -100,7 +106,8 @@ class Prepared:
 
 
 class HZDController:
-    """HZD on the legs and impedance on the arm, fused in one linearizing law (12).
+    """
+    HZD on the legs and impedance on the arm, fused in one linearizing law (12).
 
     Call it each control tick with the stance side, the chart state and the measured hand
     force [N, odom axes]. When the stance side changes (a new step), the correction term's
@@ -146,13 +153,20 @@ class HZDController:
         return self.correction
 
     def __call__(self, side: str, q, dq, force) -> Command:
-        """The law at the chart state (q, dq) of ``side`` with the measured hand force [N,
-        odom axes]."""
+        """
+        Evaluate the law at the chart state (q, dq) of ``side``.
+
+        With the measured hand force [N, odom axes].
+        """
         return self.finish(self.prepare(side, q, dq), force)
 
     def prepare(self, side: str, q, dq) -> Prepared:
-        """Everything of the law that does not depend on the hand force (nearly all of its
-        cost), so that a node can evaluate it while the force is still on its way."""
+        """
+        Compute everything of the law that does not depend on the hand force.
+
+        That is nearly all of its cost, so that a node can evaluate it while the force is still on
+        its way.
+        """
         q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
         if side != self.side:
             self.start_step(side, q, dq)
@@ -198,7 +212,7 @@ class HZDController:
             arm_stiffness=(gains.K_m / gains.eps_m ** 2) * y[7:], condition=self._condition)
 
     def finish(self, prepared: Prepared, force) -> Command:
-        """The law's torques once the hand force [N, odom axes] is known."""
+        """Return the law's torques once the hand force [N, odom axes] is known."""
         force = as_vector("force", force, 3)
         p = prepared
         bias = p.bias - p.hand_force_map @ force

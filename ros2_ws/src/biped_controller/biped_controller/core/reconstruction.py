@@ -1,4 +1,5 @@
-"""The stance-chart state from what a real robot measures.
+"""
+The stance-chart state from what a real robot measures.
 
 Measured: physical joint angles and rates (encoders, ``PHYSICAL_JOINTS`` order), the
 floating base's pose and twist in odom (``base_link``; linear and angular velocity in odom
@@ -6,12 +7,11 @@ axes), and which foot is in contact (from the foot force sensors).
 """
 from __future__ import annotations
 
+from biped_description.joints import PHYSICAL_TO_CHART
+from biped_description.kinematics import as_vector, LWA, solve, update_frames, zyx_angles
+from biped_description.model import Chart, NQ
 import numpy as np
 import pinocchio as pin
-
-from biped_description.joints import PHYSICAL_TO_CHART
-from biped_description.kinematics import LWA, as_vector, solve, update_frames, zyx_angles
-from biped_description.model import NQ, Chart
 
 
 def _rotation(axis: str, angle: float) -> np.ndarray:
@@ -24,8 +24,10 @@ def _rotation(axis: str, angle: float) -> np.ndarray:
 def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
                 base_position, base_rotation, base_linear_velocity, base_angular_velocity,
                 with_position: bool = True):
-    """(q, dq, p_stance) in the chart of the foot in contact (``chart.side``); p_stance is
-    None unless ``with_position``.
+    """
+    Return (q, dq, p_stance) in the chart of the foot in contact (``chart.side``).
+
+    p_stance is None unless ``with_position``.
 
     Valid while that foot is at rest on the ground; the base's linear velocity is then
     implied by the rest, and is not used.
@@ -55,15 +57,17 @@ def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
 
 
 def contact_side(left_normal_force: float, right_normal_force: float) -> str:
-    """The foot in contact: the one whose sole pushes harder on the ground [N]."""
+    """Return the foot in contact: the one whose sole pushes harder on the ground [N]."""
     return "left" if left_normal_force >= right_normal_force else "right"
 
 
-
-
 def state_from_sensors(biped, data: dict, sensors):
-    """(stance side, q, dq) from one tick's ``Sensors``; ``data`` maps each side to a
-    ``pin.Data`` of its chart. The stance foot is the one the ground pushes harder."""
+    """
+    Return (stance side, q, dq) from one tick's ``Sensors``.
+
+    ``data`` maps each side to a ``pin.Data`` of its chart. The stance foot is the one the ground
+    pushes harder.
+    """
     side = contact_side(float(np.linalg.norm(sensors.left_sole_force)),
                         float(np.linalg.norm(sensors.right_sole_force)))
     rotation = sensors.base_rotation

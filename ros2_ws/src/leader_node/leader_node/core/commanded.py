@@ -1,5 +1,8 @@
-"""A leader steered live: its intended hand position p_L(t) is a unicycle driven by velocity
-commands (a person at a keyboard or a joystick, as ``geometry_msgs/Twist`` on ``/cmd_vel``).
+"""
+A leader steered live.
+
+Its intended hand position p_L(t) is a unicycle driven by velocity commands (a person at a keyboard
+or a joystick, as ``geometry_msgs/Twist`` on ``/cmd_vel``).
 
 The unicycle's speed and turn rate follow the commands within limits on their size and on
 their rate of change, so p_L stays smooth (twice differentiable) whatever is sent. A
@@ -10,14 +13,13 @@ the leader keeps walking and the biped keeps following.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-
-import numpy as np
+import math
 
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import ImpedanceLeader
 from leader_node.core.trajectory import Sample
+import numpy as np
 
 #: Commands beyond these are refused as bad input, not clipped: |v| [m/s], |w| [rad/s].
 ABSURD = (10.0, 10.0)
@@ -25,7 +27,8 @@ ABSURD = (10.0, 10.0)
 
 @dataclass(frozen=True)
 class CommandLimits:
-    """How fast the leader may walk and turn, and how fast it may change either.
+    """
+    How fast the leader may walk and turn, and how fast it may change either.
 
     max_speed [m/s] (no walking backwards: speeds are clipped to [0, max_speed]);
     max_turn_rate [rad/s]; max_acceleration [m/s^2]; max_angular_acceleration [rad/s^2];
@@ -57,8 +60,10 @@ def _toward(value: float, target: float, step: float) -> float:
 
 
 class CommandedLeader(ImpedanceLeader):
-    """Replies to the hand's position and velocity at time t with the force on the hand,
-    like :class:`~leader_node.core.leader.Leader`, but with p_L from velocity commands.
+    """
+    Replies to the hand's position and velocity at time t with the force on the hand.
+
+    Like :class:`~leader_node.core.leader.Leader`, but with p_L from velocity commands.
 
     p_L starts at the hand, walking along +x of odom at ``limits.fallback_speed`` (the gait's
     speed, so that the biped is not pulled to a stop); ``command(t, v, w)`` sets the

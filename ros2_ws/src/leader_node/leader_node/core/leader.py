@@ -1,15 +1,17 @@
 """The leader: its intended trajectory, anchored at the hand's start, and its impedance."""
 from __future__ import annotations
 
-import numpy as np
-
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.trajectory import IntendedTrajectory, Sample
+import numpy as np
 
 
 class ImpedanceLeader:
-    """A leader that pulls the hand toward its intended sample through its impedance (2);
-    a subclass says where the intended sample comes from (``intended``)."""
+    """
+    A leader that pulls the hand toward its intended sample through its impedance (2).
+
+    A subclass says where the intended sample comes from (``intended``).
+    """
 
     impedance: LeaderImpedance
 
@@ -17,8 +19,11 @@ class ImpedanceLeader:
         raise NotImplementedError
 
     def respond(self, t: float, hand_position, hand_velocity):
-        """(F_e [N] in odom, the intended sample) at time t [s] for the hand's position [m]
-        and velocity [m/s]."""
+        """
+        Return (F_e [N] in odom, the intended sample) at time t [s].
+
+        For the hand's position [m] and velocity [m/s].
+        """
         sample = self.intended(t, hand_position)
         return self.impedance.force(sample.position, sample.velocity, hand_position,
                                     hand_velocity), sample
@@ -29,7 +34,8 @@ class ImpedanceLeader:
 
 
 class Leader(ImpedanceLeader):
-    """Replies to the hand's position and velocity at time t with the force on the hand.
+    """
+    Replies to the hand's position and velocity at time t with the force on the hand.
 
     The path is translated so that it starts where the hand is at the first reply, and its
     height is the hand's height then: the leader takes the object where the biped holds it.

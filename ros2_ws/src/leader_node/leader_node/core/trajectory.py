@@ -1,4 +1,5 @@
-"""The leader's intended trajectory p_L(t): a smooth path and a speed profile along it.
+"""
+The leader's intended trajectory p_L(t): a smooth path and a speed profile along it.
 
 The path is a C2 cubic spline through the waypoints (parametrized by chord length) and the
 speed a monotone C1 interpolation of the profile (which starts at t = 0 and holds its last
@@ -30,8 +31,11 @@ class Sample:
 
 
 class IntendedTrajectory:
-    """p_L(t) in odom from waypoints [[x, y], ...] [m], a speed profile [[t, v], ...]
-    [s, m/s] and a constant height [m]."""
+    """
+    p_L(t) in odom from waypoints, a speed profile and a constant height.
+
+    The waypoints are [[x, y], ...] [m], the speed profile [[t, v], ...] [s, m/s], the height [m].
+    """
 
     def __init__(self, waypoints, speed_profile, height: float):
         points = np.asarray(waypoints, dtype=float)
@@ -101,4 +105,3 @@ class IntendedTrajectory:
         velocity = np.r_[unit * v, 0.0]
         acceleration = np.r_[unit * dv + curvature * v * v, 0.0]
         return Sample(position, velocity, acceleration, float(np.arctan2(unit[1], unit[0])))
-
