@@ -1,0 +1,64 @@
+"""
+Shared by the lint tests of every package and of tests/ and bench/.
+
+``lint_pending`` is the one list of files that the ament linters leave out for now: files
+with findings that are being restructured in parallel. Fix a file's findings, then delete
+its line here; when the list is empty, delete the fixture and the ``--exclude`` arguments
+that pass it.
+"""
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent
+#: Files with ament_flake8 or ament_pep257 findings still to fix (relative to the root).
+LINT_PENDING = (
+    "bench/bench_fhzd.py",
+    "bench/bench_optimize.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/animation.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/cli.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/in_process.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/plots.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/runner.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/scenario.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/summary.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/sweep.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/teleop.py",
+    "ros2_ws/src/biped_bringup/biped_bringup/workspace.py",
+    "ros2_ws/src/biped_bringup/test/test_bringup_scenario.py",
+    "ros2_ws/src/biped_sim/test/test_sim_plant.py",
+    "ros2_ws/src/biped_controller/biped_controller/gait_file.py",
+    "ros2_ws/src/biped_controller/biped_controller/node.py",
+    "ros2_ws/src/biped_description/biped_description/params.py",
+    "ros2_ws/src/biped_gait/biped_gait/closed_loop.py",
+    "ros2_ws/src/biped_gait/biped_gait/design.py",
+    "ros2_ws/src/biped_gait/biped_gait/fhzd.py",
+    "ros2_ws/src/biped_gait/biped_gait/gaits.py",
+    "ros2_ws/src/biped_gait/biped_gait/optimize.py",
+    "ros2_ws/src/biped_gait/biped_gait/poincare.py",
+    "ros2_ws/src/biped_lockstep/biped_lockstep/peer.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/__init__.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/checks.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/flow.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/ground.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/guard.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/impact.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/integrator.py",
+    "ros2_ws/src/biped_sim/biped_sim/core/sensors.py",
+    "ros2_ws/src/biped_sim/biped_sim/node.py",
+    "ros2_ws/src/biped_sim/biped_sim/ranges.py",
+    "ros2_ws/src/leader_node/leader_node/node.py",
+    "ros2_ws/src/leader_node/leader_node/ranges.py",
+    "tests/test_closed_loop.py",
+    "tests/test_fhzd.py",
+    "tests/test_gait_recipe.py",
+    "tests/test_optimize.py",
+    "tests/test_plant_strike.py",
+    "tests/test_poincare.py",
+)
+
+
+@pytest.fixture
+def lint_pending() -> list:
+    """Return the absolute paths of ``LINT_PENDING``, as the linters' ``--exclude`` takes them."""
+    return [str(ROOT / path) for path in LINT_PENDING]
