@@ -162,6 +162,65 @@ def test_recover_rewrites_a_truncated_record_readable_by_an_independent_reader(
         assert messages == first[topic][:len(messages)], topic
 
 
+#: Imports the summary and the figures' reader where no ROS package can be imported, runs
+#: them on a record (argv: the run result as JSON, a copy of its record) and prints what
+#: they found.
+WITHOUT_ROS = """
+import importlib.abc, json, sys
+from types import SimpleNamespace
+
+
+class NoRos(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        root = name.split(".")[0]
+        if root in ("rclpy", "rosidl_runtime_py") or root.endswith(("_msgs", "_interfaces")):
+            raise ImportError(f"no ROS here: {name}")
+
+
+sys.meta_path.insert(0, NoRos())
+import numpy as np
+from biped_bringup.plots import read_recording
+from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize, summary_json
+
+result = SimpleNamespace(**json.loads(sys.argv[1]))
+original, copy = read_recording(result.bag), read_recording(sys.argv[2])
+print(json.dumps({"summary": summary_json(summarize(result, load_scenario())),
+                  "ticks": len(original.t),
+                  "same_forces": bool(np.array_equal(original.force, copy.force))}))
+"""
+
+
+def test_the_summary_and_the_figures_read_a_record_without_ros(small_run, scenario, tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+
+    # A copy whose leader wrenches another publisher wrote: stamped in another frame, so
+    # that no fixed layout reads them.
+    record = open_record(small_run.bag)
+    recorder = Recorder(tmp_path / "copy", texts=record.embedded)
+    for _, channel, message in record.messages():
+        data = message.data
+        if channel.topic == "/leader/wrench":
+            ns, force = codec.read_wrench(data)
+            wrench = WrenchStamped()
+            wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            wrench.header.frame_id = "haptic_device"
+            wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = force
+            data = serialize_message(wrench)
+        recorder.write_serialized(channel.topic, data, message.log_time)
+    assert recorder.close()
+    result = {"bag": str(small_run.bag), "codes": small_run.codes, "wall_time":
+              small_run.wall_time, "domain_id": small_run.domain_id, "recovered": None,
+              "plant_code": small_run.plant_code}
+    done = subprocess.run([sys.executable, "-c", WITHOUT_ROS, json.dumps(result),
+                           str(tmp_path / "copy")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout)
+    assert found["summary"] == summary_json(summarize(small_run, scenario))
+    assert found["ticks"] >= 290 and found["same_forces"]
+
+
 def test_the_summary_is_strict_json_where_values_would_be_nan(tmp_path, scenario):
     bag = tmp_path / "run"
     recorder = Recorder(bag)

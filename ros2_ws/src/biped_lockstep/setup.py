@@ -17,6 +17,7 @@ setup(
         "numpy",
         "rosbags",
         "mcap",
+        "mcap-ros2-support",
         "foxglove-sdk",
         "biped_description",
     ],

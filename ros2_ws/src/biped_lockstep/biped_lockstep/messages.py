@@ -4,7 +4,8 @@ The per-tick messages as serialized bytes, to and from the cores' types.
 Every node publishes and subscribes raw CDR: the plant writes its sensors once, and the
 same bytes go on the wire and into the record. Messages in the project's own layout are
 read at fixed offsets (:mod:`biped_lockstep.cdr`); any other valid message of the type is
-read through rclpy.
+read through the type's definition (``mcap_ros2``'s decoder, the one reading records), so
+that reading a record needs no ROS installation.
 
 Frames: the odometry is ``odom`` -> ``base_link`` and ``odom`` -> ``hand``, twists in the
 child frame (nav_msgs/Odometry); poses are in ``odom``; wrenches are in ``odom`` axes,
@@ -51,9 +52,30 @@ def stamp_of(data: bytes) -> int:
     return sec * 1_000_000_000 + nanosec
 
 
+class UnreadableMessage(RuntimeError):
+    """
+    Bytes that are no serialized message of their topic's type.
+
+    A RuntimeError, as rclpy's deserializer raises, so that the nodes treat such bytes as
+    they did when rclpy read them.
+    """
+
+
 def _deserialize(topic: str, data: bytes):
-    from rclpy.serialization import deserialize_message
-    return deserialize_message(data, t.message_class(topic))
+    try:
+        return _decoder(t.TYPES[topic])(data)
+    except Exception as err:  # noqa: BLE001 - whatever the decoder trips on, the bytes are bad
+        raise UnreadableMessage(f"{topic}: not a {t.TYPES[topic]}: {err}") from err
+
+
+@functools.cache
+def _decoder(type_name: str):
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    definition, _ = _typestore().generate_msgdef(type_name, ros_version=2)
+    schema = Schema(id=0, name=type_name, encoding="ros2msg", data=definition.encode())
+    return DecoderFactory().decoder_for("cdr", schema)
 
 
 def _vector(v) -> np.ndarray:

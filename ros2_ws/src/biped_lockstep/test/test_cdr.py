@@ -120,7 +120,7 @@ def test_our_padding_is_zero_so_equal_runs_give_equal_bytes():
     assert padded > 0
 
 
-def test_messages_of_another_layout_are_read_through_rclpy():
+def test_messages_of_another_layout_are_read_through_their_definition():
     # Another frame id, names in another order, a sequence left empty: all valid messages.
     force = np.array([1.0, -2.0, 3.5])
     foreign = _wrench(5_000_000, force, "hand")
@@ -132,6 +132,15 @@ def test_messages_of_another_layout_are_read_through_rclpy():
     command = _joint_state(7_000_000, effort=np.arange(11.0), names=names)
     ns, got_names, effort = messages.read_command(serialize_message(command))
     assert ns == 7_000_000 and got_names == names and np.array_equal(effort, np.arange(11.0))
+    p, o, v, w = RNG.normal(size=3), [0.0, 0.6, 0.0, 0.8], RNG.normal(size=3), RNG.normal(size=3)
+    odometry = serialize_message(_odometry(9_000_000, "pelvis", p, o, v, w))
+    assert messages.BASE_ODOM.decode(odometry) is None
+    ns, *got = messages.read_odometry(odometry)
+    assert ns == 9_000_000 and all(map(np.array_equal, got, (p, o, v, w)))
+    pose = _pose(11_000_000, p, o)
+    pose.header.frame_id = "map"
+    ns, got_p, got_o = messages.read_pose(serialize_message(pose))
+    assert ns == 11_000_000 and np.array_equal(got_p, p) and np.array_equal(got_o, o)
     with pytest.raises(ValueError, match="expected positions and velocities"):
         wire = {"/joint_states": serialize_message(_joint_state(0, position=np.zeros(11))),
                 "/odom": messages.BASE_ODOM.encode(0, np.zeros(3), [0, 0, 0, 1.0],
@@ -139,6 +148,16 @@ def test_messages_of_another_layout_are_read_through_rclpy():
                 "/l_sole/wrench": messages.wrench_message(0, np.zeros(3)),
                 "/r_sole/wrench": messages.wrench_message(0, np.zeros(3))}
         messages.robot_sensors(wire)
+
+
+def test_bytes_that_are_no_message_of_the_type_raise_a_runtime_error_as_rclpy_does():
+    truncated = serialize_message(_wrench(5_000_000, np.zeros(3), "hand"))[:30]
+    for data in (b"", truncated):
+        with pytest.raises(RuntimeError):
+            deserialize_message(data, WrenchStamped)
+        with pytest.raises(messages.UnreadableMessage, match="/leader/wrench") as raised:
+            messages.read_wrench(data)
+        assert isinstance(raised.value, RuntimeError)
 
 
 def test_every_per_tick_message_carries_its_stamp_where_stamp_of_reads_it():
