@@ -17,7 +17,7 @@ import struct
 import sys
 import time
 
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import NJ, PHYSICAL_JOINTS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import rclpy
@@ -60,7 +60,7 @@ def main(modes) -> None:
             at = ns + k * PERIOD_NS
             if "zero-torque" in modes or "flood" in modes:
                 publishers["/joint_commands"].publish(stamp(JointState(
-                    name=list(PHYSICAL_JOINTS), effort=[0.0] * len(PHYSICAL_JOINTS)), at))
+                    name=list(PHYSICAL_JOINTS), effort=[0.0] * NJ), at))
             if "huge-wrench" in modes or "flood" in modes:
                 wrench = stamp(WrenchStamped(), at)
                 wrench.header.frame_id = "hand_contact"

@@ -130,6 +130,7 @@ def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, b
     When both are bad, the force is to blame.
     """
     from biped_controller.gait_file import default_gait_file
+    from biped_description.joints import NJ
     from biped_lockstep import messages
     from biped_sim.node import PlantNode, RunEnded
     import numpy as np
@@ -138,7 +139,7 @@ def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, b
     plant = PlantNode(parameter_overrides=[
         Parameter("start_state", value=str(default_gait_file()))])
     try:
-        replies = {t.JOINT_COMMANDS: messages.command_message(0, np.full(11, torque)),
+        replies = {t.JOINT_COMMANDS: messages.command_message(0, np.full(NJ, torque)),
                    t.LEADER_WRENCH: messages.wrench_message(0, np.array([force, 0.0, 0.0]))}
         with pytest.raises(RunEnded, match=f"from {blamed}:") as end:
             plant._inputs(0, 0, replies)

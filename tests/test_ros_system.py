@@ -21,6 +21,7 @@ from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize
 from biped_controller.gait_file import load_gait
+from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
@@ -131,7 +132,7 @@ def test_the_dds_run_is_the_in_process_closed_loop(dds_run, in_process):
     recorded = messages(dds_run.bag, ["/joint_states", "/odom"])
     dds = np.array([m.ros_msg.position for m in recorded["/joint_states"]])
     local = np.array(in_process.series["joint_positions"])
-    assert dds.shape == local.shape == (TICKS, 11)
+    assert dds.shape == local.shape == (TICKS, NJ)
     # The same arithmetic on the same doubles: equal, not merely close.
     np.testing.assert_array_equal(dds, local)
     base = np.array([[m.ros_msg.pose.pose.position.x, m.ros_msg.pose.pose.position.y,

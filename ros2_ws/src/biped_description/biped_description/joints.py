@@ -17,6 +17,9 @@ PHYSICAL_JOINTS = (
     "r_ankle_roll", "r_hip_roll", "r_hip_pitch", "r_knee",
     "shoulder_yaw", "shoulder_pitch", "elbow",
 )
+#: The number of physical joints: the length of every joint-space vector a motor or an
+#: encoder speaks in (joint positions, velocities, torques).
+NJ = len(PHYSICAL_JOINTS)
 _INDEX = {name: i for i, name in enumerate(PHYSICAL_JOINTS)}
 
 
@@ -38,7 +41,7 @@ def _chart_to_physical_matrix(side: str) -> np.ndarray:
     rows = [(f"{s}_ankle_roll", -1), (f"{s}_knee", -1), (f"{s}_hip_pitch", -1),
             (f"{s}_hip_roll", -1), (f"{w}_hip_roll", 1), (f"{w}_hip_pitch", 1),
             (f"{w}_knee", 1), ("shoulder_yaw", 1), ("shoulder_pitch", 1), ("elbow", 1)]
-    matrix = np.zeros((len(ACTUATED), len(PHYSICAL_JOINTS)))
+    matrix = np.zeros((len(ACTUATED), NJ))
     for row, (name, sign) in enumerate(rows):
         matrix[row, _INDEX[name]] = sign
     return matrix

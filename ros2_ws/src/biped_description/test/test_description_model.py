@@ -8,7 +8,8 @@ from pathlib import Path
 
 from biped_description import dynamics
 from biped_description.arm import hand_in_shoulder
-from biped_description.joints import chart_inputs, joint_states, joint_torques, PHYSICAL_JOINTS
+from biped_description.joints import (chart_inputs, joint_states, joint_torques, NJ,
+                                      PHYSICAL_JOINTS)
 from biped_description.kinematics import (hand_jacobian, link_poses, link_velocities, mirror,
                                           mirror_vector, relabel, swing_foot)
 from biped_description.model import LINK_FRAMES, load_biped
@@ -224,7 +225,7 @@ def test_physical_torques_map_to_chart_inputs_and_back():
     for side in ("left", "right"):
         u = rng.uniform(-50, 50, 10)
         np.testing.assert_array_equal(chart_inputs(side, joint_torques(side, u)), u)
-    tau = np.zeros(11)
+    tau = np.zeros(NJ)
     tau[PHYSICAL_JOINTS.index("r_ankle_roll")] = 5.0  # the swing foot's roll motor, left stance
     assert not np.any(chart_inputs("left", tau))
     assert chart_inputs("right", tau)[0] == -5.0

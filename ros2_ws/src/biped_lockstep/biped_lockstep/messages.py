@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import struct
 
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.sensors import rotation, Sensors
 from biped_lockstep import cdr
 from biped_lockstep import topics as t
@@ -149,7 +149,7 @@ def robot_sensors(inputs: dict) -> Sensors:
     The messages are topic -> bytes; the hand's entries are left at rest.
     """
     ns, names, positions, velocities = read_joint_states(inputs[t.JOINT_STATES])
-    if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (len(PHYSICAL_JOINTS),)
+    if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (NJ,)
             or velocities.shape != positions.shape):
         raise ValueError(f"{t.JOINT_STATES}: expected positions and velocities of "
                          f"{PHYSICAL_JOINTS}, got {len(positions)} and {len(velocities)} "

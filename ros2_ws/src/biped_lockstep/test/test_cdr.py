@@ -4,7 +4,7 @@ The fixed-layout codecs against rclpy's own serializer.
 The same bytes where rclpy writes data, zero where it leaves alignment padding, and every value
 read back.
 """
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_lockstep import messages
 from biped_lockstep.topics import PROBE_NS
 from builtin_interfaces.msg import Time
@@ -61,7 +61,7 @@ def _pose(ns, p, o):
 def cases():
     """(name, layout, fields, the same message built field by field)."""
     for ns in STAMPS:
-        q, dq, tau = (RNG.normal(size=11) for _ in range(3))
+        q, dq, tau = (RNG.normal(size=NJ) for _ in range(3))
         p, v, w, f = (RNG.normal(size=3) for _ in range(4))
         o = RNG.normal(size=4)
         clock = Clock()
@@ -129,9 +129,9 @@ def test_messages_of_another_layout_are_read_through_their_definition():
     ns, got = messages.read_wrench(serialize_message(foreign))
     assert ns == 5_000_000 and np.array_equal(got, force)
     names = tuple(reversed(PHYSICAL_JOINTS))
-    command = _joint_state(7_000_000, effort=np.arange(11.0), names=names)
+    command = _joint_state(7_000_000, effort=np.arange(float(NJ)), names=names)
     ns, got_names, effort = messages.read_command(serialize_message(command))
-    assert ns == 7_000_000 and got_names == names and np.array_equal(effort, np.arange(11.0))
+    assert ns == 7_000_000 and got_names == names and np.array_equal(effort, np.arange(float(NJ)))
     p, o, v, w = RNG.normal(size=3), [0.0, 0.6, 0.0, 0.8], RNG.normal(size=3), RNG.normal(size=3)
     odometry = serialize_message(_odometry(9_000_000, "pelvis", p, o, v, w))
     assert messages.BASE_ODOM.decode(odometry) is None
@@ -142,7 +142,7 @@ def test_messages_of_another_layout_are_read_through_their_definition():
     ns, got_p, got_o = messages.read_pose(serialize_message(pose))
     assert ns == 11_000_000 and np.array_equal(got_p, p) and np.array_equal(got_o, o)
     with pytest.raises(ValueError, match="expected positions and velocities"):
-        wire = {"/joint_states": serialize_message(_joint_state(0, position=np.zeros(11))),
+        wire = {"/joint_states": serialize_message(_joint_state(0, position=np.zeros(NJ))),
                 "/odom": messages.BASE_ODOM.encode(0, np.zeros(3), [0, 0, 0, 1.0],
                                                    np.zeros(3), np.zeros(3)),
                 "/l_sole/wrench": messages.wrench_message(0, np.zeros(3)),

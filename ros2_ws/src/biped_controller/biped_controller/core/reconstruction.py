@@ -7,7 +7,7 @@ axes), and which foot is in contact (from the foot force sensors).
 """
 from __future__ import annotations
 
-from biped_description.joints import PHYSICAL_TO_CHART
+from biped_description.joints import NJ, PHYSICAL_TO_CHART
 from biped_description.kinematics import as_vector, LWA, solve, update_frames, zyx_angles
 from biped_description.model import Chart, NQ
 import numpy as np
@@ -32,8 +32,8 @@ def chart_state(chart: Chart, data: pin.Data, joint_positions, joint_velocities,
     Valid while that foot is at rest on the ground; the base's linear velocity is then
     implied by the rest, and is not used.
     """
-    positions = as_vector("joint_positions", joint_positions, 11)
-    velocities = as_vector("joint_velocities", joint_velocities, 11)
+    positions = as_vector("joint_positions", joint_positions, NJ)
+    velocities = as_vector("joint_velocities", joint_velocities, NJ)
     base_position = as_vector("base_position", base_position, 3)
     omega = as_vector("base_angular_velocity", base_angular_velocity, 3)
     as_vector("base_linear_velocity", base_linear_velocity, 3)
