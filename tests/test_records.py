@@ -1,11 +1,14 @@
-"""The record as a file: CRCs, one checked reader with one-line refusals, recovery after a
-killed plant or a full disk, strict JSON, and a replay that delivers everything.
+"""
+The record as a file.
+
+CRCs, one checked reader with one-line refusals, recovery after a killed plant or a full disk,
+strict JSON, and a replay that delivers everything.
 
 Every process that starts ROS nodes runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
 domain id of its test's own.
 """
 import json
-import os
+from pathlib import Path
 import resource
 import shutil
 import signal
@@ -13,21 +16,18 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
-from types import SimpleNamespace
-
-import numpy as np
-import pytest
-from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 
 from biped_bringup import cli, runner
 from biped_bringup.records import KEPT_SUFFIX, open_record
-from biped_bringup.runner import DomainReservation, RunResult, run_scenario
+from biped_bringup.runner import DomainReservation, run_scenario, RunResult
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize, summary_json
 from biped_lockstep import messages as codec
-from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder, RecordWriteError
+from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+import numpy as np
+import pytest
 
 #: Ticks a SIGKILL may lose: those of the flush interval in progress (1 kHz).
 LOSS_BOUND_TICKS = FLUSH_INTERVAL_NS // 1_000_000
@@ -40,7 +40,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def small_run(scenario, tmp_path_factory):
-    """A real record of 0.3 s (the three nodes in one process)."""
+    """Record a real run of 0.3 s (the three nodes in one process)."""
     out = tmp_path_factory.mktemp("small")
     result = run_scenario(scenario, out, duration=0.3, compose=True)
     assert result.plant_code == 0, (out / "logs" / "biped_sim.log").read_text()
@@ -48,7 +48,7 @@ def small_run(scenario, tmp_path_factory):
 
 
 def clock_ticks(path) -> list:
-    """The ticks [ms] of the /clock messages of an intact record, read with CRC checks."""
+    """Return the ticks [ms] of the /clock messages of an intact record, read with CRC checks."""
     with open(path, "rb") as stream:
         reader = make_reader(stream, validate_crcs=True)
         return [message.log_time // 1_000_000 for _, _, message
@@ -71,7 +71,7 @@ def test_every_crc_is_written_and_checks_out(small_run):
 
 
 def damaged_copies(source: Path, where: Path) -> dict:
-    """name -> path of a damaged copy of ``source`` (or of a file that is no record)."""
+    """Map names to paths of damaged copies of ``source`` (or of a file that is no record)."""
     data = source.read_bytes()
     middle = len(data) // 2
 
@@ -162,6 +162,65 @@ def test_recover_rewrites_a_truncated_record_readable_by_an_independent_reader(
         assert messages == first[topic][:len(messages)], topic
 
 
+#: Imports the summary and the figures' reader where no ROS package can be imported, runs
+#: them on a record (argv: the run result as JSON, a copy of its record) and prints what
+#: they found.
+WITHOUT_ROS = """
+import importlib.abc, json, sys
+from types import SimpleNamespace
+
+
+class NoRos(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        root = name.split(".")[0]
+        if root in ("rclpy", "rosidl_runtime_py") or root.endswith(("_msgs", "_interfaces")):
+            raise ImportError(f"no ROS here: {name}")
+
+
+sys.meta_path.insert(0, NoRos())
+import numpy as np
+from biped_bringup.plots import read_recording
+from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize, summary_json
+
+result = SimpleNamespace(**json.loads(sys.argv[1]))
+original, copy = read_recording(result.bag), read_recording(sys.argv[2])
+print(json.dumps({"summary": summary_json(summarize(result, load_scenario())),
+                  "ticks": len(original.t),
+                  "same_forces": bool(np.array_equal(original.force, copy.force))}))
+"""
+
+
+def test_the_summary_and_the_figures_read_a_record_without_ros(small_run, scenario, tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+
+    # A copy whose leader wrenches another publisher wrote: stamped in another frame, so
+    # that no fixed layout reads them.
+    record = open_record(small_run.bag)
+    recorder = Recorder(tmp_path / "copy", texts=record.embedded)
+    for _, channel, message in record.messages():
+        data = message.data
+        if channel.topic == "/leader/wrench":
+            ns, force = codec.read_wrench(data)
+            wrench = WrenchStamped()
+            wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            wrench.header.frame_id = "haptic_device"
+            wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = force
+            data = serialize_message(wrench)
+        recorder.write_serialized(channel.topic, data, message.log_time)
+    assert recorder.close()
+    result = {"bag": str(small_run.bag), "codes": small_run.codes, "wall_time":
+              small_run.wall_time, "domain_id": small_run.domain_id, "recovered": None,
+              "plant_code": small_run.plant_code}
+    done = subprocess.run([sys.executable, "-c", WITHOUT_ROS, json.dumps(result),
+                           str(tmp_path / "copy")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout)
+    assert found["summary"] == summary_json(summarize(small_run, scenario))
+    assert found["ticks"] >= 290 and found["same_forces"]
+
+
 def test_the_summary_is_strict_json_where_values_would_be_nan(tmp_path, scenario):
     bag = tmp_path / "run"
     recorder = Recorder(bag)
@@ -210,9 +269,12 @@ print("finalized" if recorder.close() else "not finalized")
 
 @pytest.mark.slow
 def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_path,
-                                                                monkeypatch):
-    """The controller is stopped first, so the plant waits at a known tick (its last
-    /clock, seen by a listener here) when it is killed."""
+                                                               monkeypatch):
+    """
+    The controller is stopped first, so the plant waits at a known tick when it is killed.
+
+    That tick is its last /clock, seen by a listener here.
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy

@@ -18,6 +18,7 @@ setup(
         "setuptools",
         "numpy",
         "scipy",
+        "pin",
         "biped_description",
         "biped_sim",
         "biped_controller",
@@ -25,6 +26,7 @@ setup(
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",
-    description="Offline tools for the leader-steered 3D biped: closed loop, Poincare maps, gaits.",
+    description="Offline tools for the leader-steered 3D biped: closed loop, Poincare maps, "
+                "gaits.",
     license="BSD-3-Clause",
 )

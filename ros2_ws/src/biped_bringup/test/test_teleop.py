@@ -2,10 +2,9 @@
 import curses
 from types import SimpleNamespace
 
+from biped_bringup.teleop import Command, Observer
 import pytest
 import yaml
-
-from biped_bringup.teleop import Command, Observer
 
 
 def test_keys_step_the_command_within_its_limits_and_q_quits():

@@ -1,8 +1,7 @@
-import numpy as np
-import pytest
-
 from biped_bringup.workspace import clearance, obstacle_distance
 from biped_description.obstacles import Box, Circle
+import numpy as np
+import pytest
 
 CIRCLE = Circle(center=(1.0, 2.0), radius=0.5)
 BOX = Box(center=(0.0, 0.0), size=(2.0, 1.0), yaw=np.pi / 2)

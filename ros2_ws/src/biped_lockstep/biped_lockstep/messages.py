@@ -1,9 +1,11 @@
-"""The per-tick messages as serialized bytes, to and from the cores' types.
+"""
+The per-tick messages as serialized bytes, to and from the cores' types.
 
 Every node publishes and subscribes raw CDR: the plant writes its sensors once, and the
 same bytes go on the wire and into the record. Messages in the project's own layout are
 read at fixed offsets (:mod:`biped_lockstep.cdr`); any other valid message of the type is
-read through rclpy.
+read through the type's definition (``mcap_ros2``'s decoder, the one reading records), so
+that reading a record needs no ROS installation.
 
 Frames: the odometry is ``odom`` -> ``base_link`` and ``odom`` -> ``hand``, twists in the
 child frame (nav_msgs/Odometry); poses are in ``odom``; wrenches are in ``odom`` axes,
@@ -15,12 +17,11 @@ from __future__ import annotations
 import functools
 import struct
 
-import numpy as np
-
-from biped_description.joints import PHYSICAL_JOINTS
-from biped_description.sensors import Sensors, rotation
+from biped_description.joints import NJ, PHYSICAL_JOINTS
+from biped_description.sensors import rotation, Sensors
 from biped_lockstep import cdr
 from biped_lockstep import topics as t
+import numpy as np
 
 CLOCK = cdr.clock_layout()
 JOINT_STATES = cdr.joint_state_layout(PHYSICAL_JOINTS, position=True, velocity=True,
@@ -42,15 +43,39 @@ _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def stamp_of(data: bytes) -> int:
-    """The stamp [ns] of a serialized message whose first field is a stamp or a header
-    (every per-tick message of the run)."""
+    """
+    Return the stamp [ns] of a serialized message whose first field is a stamp or a header.
+
+    Every per-tick message of the run has one.
+    """
     sec, nanosec = _STAMP.unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
 
 
+class UnreadableMessage(RuntimeError):
+    """
+    Bytes that are no serialized message of their topic's type.
+
+    A RuntimeError, as rclpy's deserializer raises, so that the nodes treat such bytes as
+    they did when rclpy read them.
+    """
+
+
 def _deserialize(topic: str, data: bytes):
-    from rclpy.serialization import deserialize_message
-    return deserialize_message(data, t.message_class(topic))
+    try:
+        return _decoder(t.TYPES[topic])(data)
+    except Exception as err:  # noqa: BLE001 - whatever the decoder trips on, the bytes are bad
+        raise UnreadableMessage(f"{topic}: not a {t.TYPES[topic]}: {err}") from err
+
+
+@functools.cache
+def _decoder(type_name: str):
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    definition, _ = _typestore().generate_msgdef(type_name, ros_version=2)
+    schema = Schema(id=0, name=type_name, encoding="ros2msg", data=definition.encode())
+    return DecoderFactory().decoder_for("cdr", schema)
 
 
 def _vector(v) -> np.ndarray:
@@ -63,7 +88,11 @@ def _quaternion(o) -> np.ndarray:
 
 # -- the plant's sensors -------------------------------------------------------------------------
 def sensor_messages(sensors: Sensors, ns: int) -> dict:
-    """topic -> bytes of the sensors the plant publishes each tick (``topics.SENSOR_TOPICS``)."""
+    """
+    Return topic -> bytes of the sensors the plant publishes each tick.
+
+    The topics are ``topics.SENSOR_TOPICS``.
+    """
     # In the order the peers need them: the leader's input first, /clock (no peer's) last.
     return {
         t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
@@ -114,10 +143,13 @@ def read_wrench(data: bytes):
 
 
 def robot_sensors(inputs: dict) -> Sensors:
-    """The robot's own sensors (encoders, base odometry, foot forces) from one tick's
-    messages (topic -> bytes); the hand's entries are left at rest."""
+    """
+    Return the robot's own sensors (encoders, base odometry, foot forces) from one tick's messages.
+
+    The messages are topic -> bytes; the hand's entries are left at rest.
+    """
     ns, names, positions, velocities = read_joint_states(inputs[t.JOINT_STATES])
-    if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (len(PHYSICAL_JOINTS),)
+    if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (NJ,)
             or velocities.shape != positions.shape):
         raise ValueError(f"{t.JOINT_STATES}: expected positions and velocities of "
                          f"{PHYSICAL_JOINTS}, got {len(positions)} and {len(velocities)} "
@@ -156,7 +188,7 @@ def read_command(data: bytes):
 
 
 def wrench_message(ns: int, force, topic: str = t.LEADER_WRENCH) -> bytes:
-    """A force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
+    """Encode a force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
     return WRENCHES[topic].encode(ns, force, _ZERO3)
 
 
@@ -171,15 +203,19 @@ def read_pose(data: bytes):
 
 
 def pose_message(ns: int, position, heading: float) -> bytes:
-    """A position [m] in odom and a heading [rad] about z."""
+    """Encode a position [m] in odom and a heading [rad] about z."""
     return POSE.encode(ns, position, (0.0, 0.0, np.sin(heading / 2), np.cos(heading / 2)))
 
 
 # -- the plant's status and footsteps -----------------------------------------------------------
 def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
-    """``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values`` (key ->
-    str); ERROR level when ``error``. Serialized by rosbags, whose padding is zero (rclpy
-    leaves it uninitialized), so equal runs give equal bytes on this topic too."""
+    """
+    Encode ``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values``.
+
+    ``values`` maps key -> str; the level is ERROR when ``error``. Serialized by rosbags, whose
+    padding is zero (rclpy leaves it uninitialized), so equal runs give equal bytes on this topic
+    too.
+    """
     types = _typestore().types
     status = types["diagnostic_msgs/msg/DiagnosticStatus"]
     key_value = types["diagnostic_msgs/msg/KeyValue"]
@@ -197,5 +233,5 @@ def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
 
 @functools.cache
 def _typestore():
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
     return get_typestore(Stores.ROS2_JAZZY)

@@ -1,17 +1,20 @@
-"""The fixed-layout codecs against rclpy's own serializer: the same bytes where rclpy
-writes data, zero where it leaves alignment padding, and every value read back."""
-import numpy as np
-import pytest
+"""
+The fixed-layout codecs against rclpy's own serializer.
+
+The same bytes where rclpy writes data, zero where it leaves alignment padding, and every value
+read back.
+"""
+from biped_description.joints import NJ, PHYSICAL_JOINTS
+from biped_lockstep import messages
+from biped_lockstep.topics import PROBE_NS
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-
-from biped_description.joints import PHYSICAL_JOINTS
-from biped_lockstep import messages
-from biped_lockstep.topics import PROBE_NS
 
 RNG = np.random.default_rng(7)
 STAMPS = (0, 1_000_000, 29_999_000_000, PROBE_NS)
@@ -58,7 +61,7 @@ def _pose(ns, p, o):
 def cases():
     """(name, layout, fields, the same message built field by field)."""
     for ns in STAMPS:
-        q, dq, tau = (RNG.normal(size=11) for _ in range(3))
+        q, dq, tau = (RNG.normal(size=NJ) for _ in range(3))
         p, v, w, f = (RNG.normal(size=3) for _ in range(4))
         o = RNG.normal(size=4)
         clock = Clock()
@@ -79,7 +82,7 @@ def cases():
 
 
 def _padding(layout):
-    """A mask of the alignment bytes of a layout (rclpy leaves them uninitialized)."""
+    """Return a mask of the alignment bytes of a layout (rclpy leaves them uninitialized)."""
     mask = np.zeros(len(layout.template), bool)
     for offset, size in layout.padding:
         mask[offset:offset + size] = True
@@ -89,7 +92,7 @@ def _padding(layout):
 @pytest.mark.parametrize("name, layout, ns, fields, message",
                          list(cases()), ids=lambda v: v if isinstance(v, str) else None)
 def test_a_codec_writes_what_rclpy_writes_and_reads_what_rclpy_wrote(name, layout, ns,
-                                                                    fields, message):
+                                                                     fields, message):
     ours, theirs = layout.encode(ns, *fields), serialize_message(message)
     data = ~_padding(layout)
     # rclpy may leave up to 8 bytes of slack after the last field.
@@ -117,7 +120,7 @@ def test_our_padding_is_zero_so_equal_runs_give_equal_bytes():
     assert padded > 0
 
 
-def test_messages_of_another_layout_are_read_through_rclpy():
+def test_messages_of_another_layout_are_read_through_their_definition():
     # Another frame id, names in another order, a sequence left empty: all valid messages.
     force = np.array([1.0, -2.0, 3.5])
     foreign = _wrench(5_000_000, force, "hand")
@@ -126,16 +129,35 @@ def test_messages_of_another_layout_are_read_through_rclpy():
     ns, got = messages.read_wrench(serialize_message(foreign))
     assert ns == 5_000_000 and np.array_equal(got, force)
     names = tuple(reversed(PHYSICAL_JOINTS))
-    command = _joint_state(7_000_000, effort=np.arange(11.0), names=names)
+    command = _joint_state(7_000_000, effort=np.arange(float(NJ)), names=names)
     ns, got_names, effort = messages.read_command(serialize_message(command))
-    assert ns == 7_000_000 and got_names == names and np.array_equal(effort, np.arange(11.0))
+    assert ns == 7_000_000 and got_names == names and np.array_equal(effort, np.arange(float(NJ)))
+    p, o, v, w = RNG.normal(size=3), [0.0, 0.6, 0.0, 0.8], RNG.normal(size=3), RNG.normal(size=3)
+    odometry = serialize_message(_odometry(9_000_000, "pelvis", p, o, v, w))
+    assert messages.BASE_ODOM.decode(odometry) is None
+    ns, *got = messages.read_odometry(odometry)
+    assert ns == 9_000_000 and all(map(np.array_equal, got, (p, o, v, w)))
+    pose = _pose(11_000_000, p, o)
+    pose.header.frame_id = "map"
+    ns, got_p, got_o = messages.read_pose(serialize_message(pose))
+    assert ns == 11_000_000 and np.array_equal(got_p, p) and np.array_equal(got_o, o)
     with pytest.raises(ValueError, match="expected positions and velocities"):
-        wire = {"/joint_states": serialize_message(_joint_state(0, position=np.zeros(11))),
+        wire = {"/joint_states": serialize_message(_joint_state(0, position=np.zeros(NJ))),
                 "/odom": messages.BASE_ODOM.encode(0, np.zeros(3), [0, 0, 0, 1.0],
                                                    np.zeros(3), np.zeros(3)),
                 "/l_sole/wrench": messages.wrench_message(0, np.zeros(3)),
                 "/r_sole/wrench": messages.wrench_message(0, np.zeros(3))}
         messages.robot_sensors(wire)
+
+
+def test_bytes_that_are_no_message_of_the_type_raise_a_runtime_error_as_rclpy_does():
+    truncated = serialize_message(_wrench(5_000_000, np.zeros(3), "hand"))[:30]
+    for data in (b"", truncated):
+        with pytest.raises(RuntimeError):
+            deserialize_message(data, WrenchStamped)
+        with pytest.raises(messages.UnreadableMessage, match="/leader/wrench") as raised:
+            messages.read_wrench(data)
+        assert isinstance(raised.value, RuntimeError)
 
 
 def test_every_per_tick_message_carries_its_stamp_where_stamp_of_reads_it():
