@@ -1,4 +1,5 @@
-"""``walk.gif``: the robot walking, drawn from its recording alone.
+"""
+``walk.gif``: the robot walking, drawn from its recording alone.
 
 Each frame is one recorded tick, sampled at :data:`FRAME_RATE` frames per second of sim time
 and played back in real time. The camera follows the robot: a square of ground
@@ -26,18 +27,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from biped_description.kinematics import link_poses
+from biped_description.model import load_biped
+from biped_description.obstacles import Circle, Obstacle
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection  # noqa: E402
+import numpy as np  # noqa: E402
 from PIL import GifImagePlugin, Image  # noqa: E402
-
-from biped_description.kinematics import link_poses  # noqa: E402
-from biped_description.model import load_biped  # noqa: E402
-from biped_description.obstacles import Circle, Obstacle  # noqa: E402
 
 #: Frames per second of sim time; the GIF plays at the same rate, so in real time (GIF frame
 #: delays are whole centiseconds: 20 fps is exactly 50 ms).
@@ -65,8 +65,12 @@ GROUND_COLOR, GRID_COLOR, HIP_PATH_COLOR = "#ecebe2", "0.75", "tab:purple"
 
 
 def frame_ticks(t: np.ndarray, rate: float = FRAME_RATE) -> np.ndarray:
-    """Indices of the ticks drawn: the first tick at or after each ``k / rate`` s from the
-    first tick, up to the last tick; ``floor((t[-1] - t[0]) * rate) + 1`` frames."""
+    """
+    Return the indices of the ticks drawn.
+
+    The first tick at or after each ``k / rate`` s from the first tick, up to the last tick;
+    ``floor((t[-1] - t[0]) * rate) + 1`` frames.
+    """
     if len(t) == 0:
         raise ValueError("frame_ticks: no ticks to draw")
     count = int(np.floor((t[-1] - t[0]) * rate + 1e-9)) + 1
@@ -76,8 +80,12 @@ def frame_ticks(t: np.ndarray, rate: float = FRAME_RATE) -> np.ndarray:
 
 
 def force_scale(forces: np.ndarray) -> float:
-    """The hand-force arrow's scale [N per m]: the smallest of 1, 2, 5 x 10^k, and at least
-    1, that draws the largest force no longer than :data:`LONGEST_ARROW`."""
+    """
+    Return the hand-force arrow's scale [N per m].
+
+    It is the smallest of 1, 2, 5 x 10^k, and at least 1, that draws the largest force no
+    longer than :data:`LONGEST_ARROW`.
+    """
     largest = float(np.max(np.linalg.norm(forces, axis=1))) if len(forces) else 0.0
     needed = largest / LONGEST_ARROW
     if needed <= 1.0:
@@ -91,12 +99,13 @@ def force_scale(forces: np.ndarray) -> float:
 
 def link_positions(biped, data: dict, side: str, q: np.ndarray,
                    base_position: np.ndarray) -> dict:
-    """Every named link frame's origin in odom [m] (``name -> xyz``) at one tick, plus
-    ``torso_top`` (the torso's upper end) and ``torso_shoulder_level`` (its axis level with
-    the shoulder).
+    """
+    Return every named link frame's origin in odom [m] (``name -> xyz``) at one tick.
 
-    ``q`` places the links relative to the stance foot (odom's axes); the stance foot is
-    where the recorded base position, less the base's offset from the foot, puts it.
+    Two points are added: ``torso_top`` (the torso's upper end) and ``torso_shoulder_level``
+    (its axis level with the shoulder). ``q`` places the links relative to the stance foot
+    (odom's axes); the stance foot is where the recorded base position, less the base's
+    offset from the foot, puts it.
     """
     from_stance_foot = link_poses(biped[side], data[side], q, np.zeros(3))
     p_stance = (np.asarray(base_position, float)
@@ -113,8 +122,11 @@ def link_positions(biped, data: dict, side: str, q: np.ndarray,
 
 
 def _chains(stance: str) -> list:
-    """(frame names along a chain, colour) of the stick figure; the stance leg's chain
-    starts at its sole, the swing leg's at its hip."""
+    """
+    Return the chains of the stick figure as (frame names along a chain, colour).
+
+    The stance leg's chain starts at its sole, the swing leg's at its hip.
+    """
     swing = "r" if stance == "l" else "l"
     color = {"l": LEFT_COLOR, "r": RIGHT_COLOR}
     return [((f"{stance}_sole", f"{stance}_shin", f"{stance}_thigh"), color[stance]),
@@ -125,8 +137,11 @@ def _chains(stance: str) -> list:
 
 
 def _clip_polygon(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """A polygon (N, 2) cut to the rectangle [low, high] (Sutherland-Hodgman), so that a
-    ground shape partly in view is drawn up to the view's edge, not past it."""
+    """
+    Cut a polygon (N, 2) to the rectangle [low, high] (Sutherland-Hodgman).
+
+    A ground shape partly in view is thus drawn up to the view's edge, not past it.
+    """
     for axis in (0, 1):
         for bound, inside in ((low[axis], np.greater_equal), (high[axis], np.less_equal)):
             if len(points) == 0:
@@ -143,7 +158,7 @@ def _clip_polygon(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.n
 
 
 def _obstacle_outline(obstacle: Obstacle) -> np.ndarray:
-    """The obstacle's boundary in plan (N, 2) [m]."""
+    """Return the obstacle's boundary in plan (N, 2) [m]."""
     if isinstance(obstacle, Circle):
         angle = np.linspace(0, 2 * np.pi, 72, endpoint=False)
         return np.asarray(obstacle.center, float) + float(obstacle.radius) * np.c_[
@@ -156,8 +171,11 @@ def _obstacle_outline(obstacle: Obstacle) -> np.ndarray:
 
 
 def _arrow_segments(start: np.ndarray, vector: np.ndarray) -> list:
-    """A shaft and a two-stroke head, spread horizontally across the vector (along x for
-    a vertical one)."""
+    """
+    Return an arrow's segments: a shaft and a two-stroke head.
+
+    The head spreads horizontally across the vector (along x for a vertical one).
+    """
     length = float(np.linalg.norm(vector))
     if length < 1e-6:
         return []
@@ -235,7 +253,7 @@ class _Scene:
         self.name = recording.scenario_name
 
     def _render_legend(self, scale: float):
-        """The legend is the same in every frame: drawn once, then pasted into each."""
+        """Render the legend once: it is the same in every frame, and is pasted into each."""
         handles = [
             Line2D([], [], color=LEFT_COLOR, lw=5, label="left leg"),
             Line2D([], [], color=RIGHT_COLOR, lw=5, label="right leg"),
@@ -308,7 +326,7 @@ class _Scene:
             *self._in_view(recording.footsteps[:taken, 1:3], low, high).T)
         angle = np.linspace(0, 2 * np.pi, 49)
         self.body_circle.set_data_3d(*_on_ground(hip[0] + self.body_radius * np.cos(angle),
-                                              hip[1] + self.body_radius * np.sin(angle)).T)
+                                                 hip[1] + self.body_radius * np.sin(angle)).T)
 
         swing = "r" if stance == "l" else "l"
         for line, (names, color) in zip(self.links, _chains(stance)):
@@ -361,11 +379,12 @@ def frames(recording, ticks=None):
 
 
 def write_animation(recording, path: Path) -> Path:
-    """Write ``walk.gif`` of ``recording`` to ``path``: :data:`FRAME_SIZE` px, one frame
-    per ``1 / FRAME_RATE`` s of sim time (:func:`frame_ticks`), looping.
+    """
+    Write ``walk.gif`` of ``recording`` to ``path``: :data:`FRAME_SIZE` px, looping.
 
-    Frames go to the file as they are drawn: Pillow's ``save_all`` would hold all of them
-    (some 300 MB for a 30 s run) until the end.
+    One frame per ``1 / FRAME_RATE`` s of sim time (:func:`frame_ticks`). Frames go to the
+    file as they are drawn: Pillow's ``save_all`` would hold all of them (some 300 MB for a
+    30 s run) until the end.
     """
     path = Path(path)
     delay_ms = int(round(1000 / FRAME_RATE))

@@ -1,12 +1,16 @@
-"""A scenario run in one process: the same plant, controller and leader as ``biped run``
-without the middleware. The controller rebuilds its state from the sensors, as the node
-does, so the numbers equal the three-process run's (``tests/test_ros_system.py``)."""
+"""
+A scenario run in one process, without the middleware.
+
+The same plant, controller and leader as ``biped run``. The controller rebuilds its state
+from the sensors, as the node does, so the numbers equal the three-process run's
+(``tests/test_ros_system.py``).
+"""
 from __future__ import annotations
 
 from biped_bringup.scenario import Scenario
 from biped_controller.gait_file import load_gait
 from biped_description.model import Biped, load_biped
-from biped_gait.closed_loop import WalkResult, walk
+from biped_gait.closed_loop import walk, WalkResult
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
 
@@ -20,9 +24,12 @@ def scenario_leader(scenario: Scenario) -> Leader:
 
 
 def refuse_walk_options(options: dict) -> None:
-    """A scenario sets the gait, the robot, the force (its leader's), the control rate and
-    the duration: ValueError names the ``biped walk`` options given (not None) that a
-    scenario walk cannot take."""
+    """
+    Refuse the ``biped walk`` options that a scenario walk cannot take.
+
+    A scenario sets the gait, the robot, the force (its leader's), the control rate and the
+    duration: ValueError names the options given (not None) among them.
+    """
     given = [f"--{name.replace('_', '-')}" for name, value in options.items()
              if value is not None]
     if given:
@@ -33,8 +40,10 @@ def refuse_walk_options(options: dict) -> None:
 
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
                   progress: bool = False, leader=None) -> tuple[WalkResult, Leader]:
-    """Walk the scenario for its duration (or until a failure); return the walk and the
-    leader (whose ``intended(t, None)`` gives ``p_L(t)`` after the first tick).
+    """
+    Walk the scenario for its duration (or until a failure); return the walk and the leader.
+
+    The leader's ``intended(t, None)`` gives ``p_L(t)`` after the first tick.
 
     biped: the scenario's robot, if already loaded (default: loaded from its file).
     leader: instead of the scenario's own leader, one built from it with something added

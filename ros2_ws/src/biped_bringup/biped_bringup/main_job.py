@@ -1,14 +1,15 @@
-"""The main job, ``biped run``: a scenario's nodes over DDS, then its summary and figures.
+"""
+The main job, ``biped run``: a scenario's nodes over DDS, then its summary and figures.
 
 Everything it writes goes to one run directory: the record (``run/``), the nodes' logs and
 parameter files, ``summary.json`` (from the record alone) and the figures.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import signal
 import sys
 import time
-from pathlib import Path
 
 from biped_bringup.runner import check_options, run_scenario
 from biped_bringup.scenario import load_scenario
@@ -27,7 +28,7 @@ def _interrupt(*_):
 
 
 def default_run_directory() -> Path:
-    """A new ``runs/<date-time>``, linked from ``runs/latest`` unless that is not a link."""
+    """Create a new ``runs/<date-time>``, linked from ``runs/latest`` unless that is not a link."""
     out = RUNS / time.strftime("%Y%m%d-%H%M%S")
     latest = RUNS / "latest"
     out.mkdir(parents=True, exist_ok=True)
@@ -39,8 +40,10 @@ def default_run_directory() -> Path:
 
 def run_main_job(scenario_file: str | None, out: str | None, duration: float | None = None,
                  realtime: bool = False, compose: bool = False, viz_port: int = -1) -> int:
-    """Run the scenario (default: the steering experiment) into ``out`` and summarize it;
-    the exit code is 0 when the run completed.
+    """
+    Run the scenario (default: the steering experiment) into ``out`` and summarize it.
+
+    The exit code is 0 when the run completed.
 
     duration [s] of sim time (default: the scenario's); realtime, compose, viz_port:
     ``run_scenario``'s. A malformed scenario or options the nodes cannot run with are

@@ -1,5 +1,7 @@
-"""The files rendered from the nodes' parameter tables (``biped_lockstep.parameters``): each
-node's shipped YAML config and the table of docs/interfaces.md, "Parameters".
+"""
+The files rendered from the nodes' parameter tables (``biped_lockstep.parameters``).
+
+They are each node's shipped YAML config and the table of docs/interfaces.md, "Parameters".
 
 A test keeps the committed files equal to what this renders. Rewrite them with
 ``.venv/bin/python -m biped_bringup.parameter_files`` from the repository root.
@@ -8,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import textwrap
 from pathlib import Path
+import textwrap
 
 from biped_controller.parameters import CONTROLLER_PARAMETERS
-from biped_lockstep.parameters import PEER_PARAMETERS, FloatList, Parameter
+from biped_lockstep.parameters import FloatList, Parameter, PEER_PARAMETERS
 from biped_sim.parameters import PLANT_PARAMETERS
 from leader_node.parameters import LEADER_PARAMETERS
 
@@ -34,14 +36,17 @@ ROS_TYPES = {bool: "bool", int: "integer", float: "double", str: "string",
 
 
 def config_path(node: str) -> Path:
-    """The node's config file, relative to the repository root."""
+    """Return the node's config file, relative to the repository root."""
     package, relative, _ = NODES[node]
     return Path("ros2_ws/src") / package / relative
 
 
 def _yaml_value(value) -> str:
-    """A value as ROS's YAML parameter parser reads it back with the parameter's type:
-    floats keep their point, texts are quoted."""
+    """
+    Render a value as ROS's YAML parameter parser reads it back with the parameter's type.
+
+    Floats keep their point, texts are quoted.
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
@@ -65,7 +70,7 @@ def _meaning(parameter: Parameter) -> str:
 
 
 def render_config(node: str) -> str:
-    """The node's YAML config: every parameter at its default, each with what it means."""
+    """Render the node's YAML config: every parameter at its default, each with what it means."""
     _, _, table = NODES[node]
     lines = [f"# Parameters of the {node} node at their defaults. Generated from its "
              f"parameter table by", f"# `{COMMAND}`: do not edit.",
@@ -86,7 +91,7 @@ def _cell(text: str) -> str:
 
 
 def render_docs_table() -> str:
-    """The Markdown table of every node's parameters, between DOCS_BEGIN and DOCS_END."""
+    """Render the Markdown table of every node's parameters, between DOCS_BEGIN and DOCS_END."""
     rows = [DOCS_BEGIN, "",
             "| node | parameter | type | default | unit | range | meaning |",
             "|---|---|---|---|---|---|---|"]
@@ -101,13 +106,13 @@ def render_docs_table() -> str:
 
 
 def docs_table(text: str) -> str:
-    """The generated part of DOCS's text (from DOCS_BEGIN to DOCS_END)."""
+    """Return the generated part of DOCS's text (from DOCS_BEGIN to DOCS_END)."""
     begin, end = text.index(DOCS_BEGIN), text.index(DOCS_END) + len(DOCS_END)
     return text[begin:end]
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--root", default=".", help="the repository (default: here)")
     root = Path(parser.parse_args(argv).root)
     docs = root / DOCS

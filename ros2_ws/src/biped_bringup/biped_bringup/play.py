@@ -123,9 +123,12 @@ def _say(text: str) -> None:
 
 def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
                    domain_id: int | None = None) -> int:
-    """``biped play``: replay ``run`` on ``domain_id`` (default: the environment's
-    ROS_DOMAIN_ID, else a free one reserved for the replay), localhost only; the exit code
-    is 0 when every message was confirmed delivered."""
+    """
+    Replay ``run`` on ``domain_id``, localhost only (``biped play``).
+
+    ``domain_id`` defaults to the environment's ROS_DOMAIN_ID, else to a free one reserved
+    for the replay. The exit code is 0 when every message was confirmed delivered.
+    """
     from biped_bringup.runner import DomainReservation
     from biped_lockstep.network import localhost_environment
 

@@ -1,4 +1,5 @@
-"""The figures of a run (paper Fig. 2), made from its recording alone.
+"""
+The figures of a run (paper Fig. 2), made from its recording alone.
 
 (a) ``workspace.png``: obstacles, the leader's intended path, the hip's path, footsteps;
 (b) ``force.png``: F_x and F_y of the hand force against time;
@@ -15,35 +16,39 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from biped_bringup.animation import write_animation
+from biped_bringup.records import open_record
+from biped_controller.core.gait import gait_from_dict
+from biped_controller.core.reconstruction import state_from_sensors
+from biped_description import obstacles
+from biped_description.kinematics import theta, theta_rate
+from biped_description.model import load_biped
+from biped_description.obstacles import obstacles_from_list
+from biped_description.yaml_file import parse
+from biped_lockstep import messages
+from biped_lockstep import topics
 import matplotlib
 
 matplotlib.use("Agg")
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
-
-from biped_bringup.animation import write_animation  # noqa: E402
-from biped_bringup.records import open_record  # noqa: E402
-from biped_controller.core.gait import gait_from_dict  # noqa: E402
-from biped_controller.core.reconstruction import state_from_sensors  # noqa: E402
-from biped_description import obstacles  # noqa: E402
-from biped_description.kinematics import theta, theta_rate  # noqa: E402
-from biped_description.model import load_biped  # noqa: E402
-from biped_description.obstacles import obstacles_from_list  # noqa: E402
-from biped_description.yaml_file import parse  # noqa: E402
-from biped_lockstep import messages  # noqa: E402
-from biped_lockstep import topics  # noqa: E402
 
 FINAL_STEPS = 2
 
 
 @dataclass
 class Recording:
-    """Per-tick arrays (t [s]; q, dq in the stance chart; stance +1 left / -1 right; base
-    xy [m]; hand force [N]; intended xy [m]), footsteps (t, x, y), and what was embedded:
-    the scenario's name and obstacles, the gait.
-    ``base_position``, ``hand_position`` (from ``/hand/odom``) and ``intended_position``
-    are the same ticks in 3D [m, odom]; the animation draws the robot from them."""
+    """
+    A run's recording: per-tick arrays, footsteps, and what the record embeds.
+
+    Per tick: t [s]; q, dq in the stance chart; stance +1 left / -1 right; base xy [m]; hand
+    force [N]; intended xy [m]. Footsteps: (t, x, y). Embedded: the scenario's name and
+    obstacles, the gait.
+
+    ``base_position``, ``hand_position`` (from ``/hand/odom``) and ``intended_position`` are
+    the same ticks in 3D [m, odom]; the animation draws the robot from them.
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -107,8 +112,12 @@ def read_recording(run) -> Recording:
 
 
 def _recorded_scenario(text: str) -> tuple[str, tuple]:
-    """The name and the obstacles of the scenario a record embeds ('' and none if it embeds
-    none), read and checked as the scenario reader reads them."""
+    """
+    Return the name and the obstacles of the scenario a record embeds.
+
+    They are '' and none if it embeds none, and are read and checked as the scenario reader
+    reads them.
+    """
     data = parse(text) if text else None
     if not isinstance(data, dict):
         return "", ()
@@ -116,8 +125,11 @@ def _recorded_scenario(text: str) -> tuple[str, tuple]:
 
 
 def _steps(recording: Recording) -> list:
-    """Index ranges [start, end) of each completed step (by stance changes); the step the
-    run ended in is left out."""
+    """
+    Return the index ranges [start, end) of each completed step (by stance changes).
+
+    The step the run ended in is left out.
+    """
     changes = np.flatnonzero(np.diff(recording.stance) != 0) + 1
     edges = np.r_[0, changes]
     return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b - a > 1]
@@ -142,8 +154,11 @@ def _phase_plot(ax, x, y, stance, **style):
 
 
 def make_figures(run, out: Path | None = None, recording: Recording | None = None) -> list:
-    """Write the five figures and ``walk.gif`` next to the recording (or into ``out``);
-    return their paths. ``recording``: already read from ``run``."""
+    """
+    Write the five figures and ``walk.gif`` next to the recording (or into ``out``).
+
+    Return their paths. ``recording``: already read from ``run``.
+    """
     recording = recording or read_recording(run)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)

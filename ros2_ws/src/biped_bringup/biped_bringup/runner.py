@@ -1,4 +1,5 @@
-"""Run a scenario as three ROS 2 processes (plant, controller, leader) on a private domain.
+"""
+Run a scenario as three ROS 2 processes (plant, controller, leader) on a private domain.
 
 DDS stays on this machine: every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``,
 the loopback transports and the run's own ``ROS_DOMAIN_ID``
@@ -11,8 +12,10 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+from dataclasses import dataclass
 import fcntl
 import os
+from pathlib import Path
 import random
 import signal
 import socket
@@ -20,17 +23,14 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
-from pathlib import Path
-
-import yaml
 
 from biped_bringup.scenario import Scenario
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.topics import LEADER_WRENCH
-from biped_lockstep.trust import KEY_VARIABLE, OPEN_TOPICS_VARIABLE, new_key
+from biped_lockstep.trust import KEY_VARIABLE, new_key, OPEN_TOPICS_VARIABLE
 from biped_sim.parameters import PLANT_PARAMETERS
 from leader_node.parameters import LIMIT_FIELDS
+import yaml
 
 NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.node"),
          ("biped_sim", "biped_sim.node"))
@@ -42,8 +42,12 @@ LOCK_DIRECTORY = Path("/tmp")
 
 
 class DomainReservation:
-    """An exclusive lock on a ROS domain id for the life of a run, so that concurrent runs
-    (and tests) on one machine never share a domain and feed each other replies."""
+    """
+    An exclusive lock on a ROS domain id for the life of a run.
+
+    Concurrent runs (and tests) on one machine thus never share a domain and feed each other
+    replies.
+    """
 
     def __init__(self, preferred: int | None = None):
         candidates = [preferred] if preferred is not None else random.sample(
@@ -101,8 +105,12 @@ _prctl = ctypes.CDLL(None, use_errno=True).prctl
 
 
 def _die_with(parent: int):
-    """A child's pre-exec hook: SIGTERM when ``parent`` dies, however it dies (SIGKILL,
-    SIGHUP of the terminal), so that no node of a run outlives its runner."""
+    """
+    Return a child's pre-exec hook that sends it SIGTERM when ``parent`` dies.
+
+    Whether the parent is killed (SIGKILL) or loses its terminal (SIGHUP), no node of a run
+    outlives its runner.
+    """
     def hook():
         if _prctl(PR_SET_PDEATHSIG, signal.SIGTERM) != 0:
             os._exit(126)                    # a node that would outlive its runner: none
@@ -113,8 +121,12 @@ def _die_with(parent: int):
 
 def check_options(scenario: Scenario, duration: float | None = None, realtime: bool = False,
                   compose: bool = False, viz_port: int = -1) -> None:
-    """Refuse, before anything is started or written, a run of ``scenario`` the nodes could
-    not make with these options (``run_scenario``'s); ValueError says which to change."""
+    """
+    Refuse a run of ``scenario`` that the nodes could not make with these options.
+
+    The options are ``run_scenario``'s. The run is refused before anything is started or
+    written; ValueError says which option to change.
+    """
     if scenario.leader.source == "cmd_vel" and not realtime:
         raise ValueError(f"scenario {scenario.name!r} has a live leader (leader.source: "
                          "cmd_vel), steered as time goes by: run it with --realtime")
@@ -138,8 +150,12 @@ def check_options(scenario: Scenario, duration: float | None = None, realtime: b
 
 def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
                     realtime: bool = False, viz_port: int = -1) -> dict:
-    """Each node's parameters for a scenario (the plant embeds the scenario's file and
-    starts from its gait's fixed point; the plant and the controller load its robot)."""
+    """
+    Return each node's parameters for a scenario.
+
+    The plant embeds the scenario's file and starts from its gait's fixed point; the plant
+    and the controller load its robot.
+    """
     leader = scenario.leader
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
@@ -180,8 +196,12 @@ PEER_GRACE = 5.0
 
 @contextlib.contextmanager
 def _signals_ignored():
-    """While the nodes stop, a second Ctrl-C (or SIGTERM, SIGHUP) must not cut the
-    plant's finalization short nor leave the runner with a traceback."""
+    """
+    Ignore Ctrl-C, SIGTERM and SIGHUP while the nodes stop.
+
+    A second Ctrl-C (or SIGTERM, SIGHUP) must not cut the plant's finalization short nor
+    leave the runner with a traceback.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -194,8 +214,11 @@ def _signals_ignored():
 
 
 def _stop(processes: dict) -> None:
-    """Stop the plant first (it publishes the final status, on which its peers exit by
-    themselves), then whatever still runs."""
+    """
+    Stop the plant first, then whatever still runs.
+
+    The plant publishes the final status, on which its peers exit by themselves.
+    """
     plant = processes.get("biped_sim")
     if plant is not None and plant.poll() is None:
         plant.send_signal(signal.SIGINT)
@@ -211,7 +234,7 @@ def _stop(processes: dict) -> None:
 
 
 def plant_started(logs: Path) -> bool:
-    """The plant got past the handshake (then it notices a silent peer itself)."""
+    """Return whether the plant got past the handshake (then it notices a silent peer itself)."""
     return "handshake done" in (logs / "biped_sim.log").read_text(errors="replace")
 
 
@@ -227,7 +250,8 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
                  timeout: float | None = None, on_start=None,
                  progress: bool = False, realtime: bool = False,
                  compose: bool = False, viz_port: int = -1) -> RunResult:
-    """Start the three nodes, wait for the plant to end, stop the others.
+    """
+    Start the three nodes, wait for the plant to end, stop the others.
 
     on_start(processes) is called once all three are started (tests use it to kill one);
     a record the plant could not finalize (it was killed, its disk was full) is recovered
@@ -308,8 +332,11 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
 
 
 def recover_if_unfinalized(bag: Path) -> str | None:
-    """Recover the record of a plant that died without finalizing it (killed, or its disk
-    full): one line saying what was done, or None if the record was finalized."""
+    """
+    Recover the record of a plant that died without finalizing it (killed, or its disk full).
+
+    Return one line saying what was done, or None if the record was finalized.
+    """
     from biped_bringup.records import RecordError, recover
 
     if not bag.is_dir() or (bag / "metadata.yaml").exists() or not any(bag.glob("*.mcap")):

@@ -1,5 +1,7 @@
-"""Scenario files (DESIGN.md section 9): the gait, the robot, the leader, obstacles, duration
-and rate, read by one loader into frozen dataclasses with units.
+"""
+Scenario files (DESIGN.md section 9), read by one loader into frozen dataclasses with units.
+
+A scenario file gives the gait, the robot, the leader, obstacles, duration and rate.
 
 A malformed file is refused before any node starts, with a one-line message naming the
 file, the field and the problem. Every number has a range (docs/interfaces.md, "Scenario
@@ -11,12 +13,12 @@ checked as the robot parameter file is (``biped_description.yaml_file``,
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import math
 import os
+from pathlib import Path
 import re
 import stat
-from dataclasses import dataclass, replace
-from pathlib import Path
 
 from biped_controller.gait_file import default_gait_file
 from biped_description.fields import (FieldError, interval, items, mapping, number_field,
@@ -59,9 +61,13 @@ class ScenarioError(FieldError):
 
 @dataclass(frozen=True)
 class CommandSpec:
-    """A live leader's commands: the geometry_msgs/Twist topic they come on, and how the
-    leader follows them (max_speed [m/s], max_turn_rate [rad/s], max_acceleration [m/s^2],
-    max_angular_acceleration [rad/s^2], hold [s], fallback_speed [m/s])."""
+    """
+    A live leader's commands.
+
+    The geometry_msgs/Twist topic they come on, and how the leader follows them (max_speed
+    [m/s], max_turn_rate [rad/s], max_acceleration [m/s^2], max_angular_acceleration
+    [rad/s^2], hold [s], fallback_speed [m/s]).
+    """
 
     topic: str
     limits: CommandLimits
@@ -69,13 +75,16 @@ class CommandSpec:
 
 @dataclass(frozen=True)
 class LeaderSpec:
-    """Where the leader's intended motion comes from (source): ``path`` (``path`` and
-    ``speed``), ``cmd_vel`` (a person, through ``commands``) or ``external`` (a device
-    outside the project that publishes /leader/wrench itself, of an impedance unknown here:
-    stiffness and damping None).
+    """
+    The leader: where its intended motion comes from, its impedance and its path.
+
+    source: ``path`` (``path`` and ``speed``), ``cmd_vel`` (a person, through ``commands``)
+    or ``external`` (a device outside the project that publishes /leader/wrench itself, of
+    an impedance unknown here: stiffness and damping None).
 
     stiffness K_L [N/m], damping N_L [N s/m]; path: waypoints ((x, y), ...) [m] in odom;
-    speed: the profile ((t, v), ...) [s, m/s] along the path (both empty unless ``path``)."""
+    speed: the profile ((t, v), ...) [s, m/s] along the path (both empty unless ``path``).
+    """
 
     source: str
     stiffness: float | None
@@ -87,9 +96,13 @@ class LeaderSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """name; gait and robot: the files (gait, robot parameters) every node is given;
-    duration [s] of sim time; control_rate [Hz]; the leader; obstacles in odom; source: the
-    file it was read from ('' if built from a mapping)."""
+    """
+    A scenario, read and checked.
+
+    name; gait and robot: the files (gait, robot parameters) every node is given; duration
+    [s] of sim time; control_rate [Hz]; the leader; obstacles in odom; source: the file it
+    was read from ('' if built from a mapping).
+    """
 
     name: str
     gait: str
@@ -113,9 +126,12 @@ def _name(data: dict) -> str:
 
 
 def _file(data: dict, key: str, default: Path, base: Path | None) -> str:
-    """The file a field names ('default': the shipped one), relative to the scenario's
-    folder; a regular file, since the nodes would block reading a FIFO, or fail late on a
-    directory."""
+    """
+    Return the file a field names ('default': the shipped one), relative to the scenario's folder.
+
+    It must be a regular file, since the nodes would block reading a FIFO, or fail late on a
+    directory.
+    """
     name = data.get(key, "default")
     if not isinstance(name, str) or not name:
         raise FieldError(f"{key}: expected a file name or 'default', got {shown(name)}")
@@ -153,8 +169,12 @@ def _robot(data: dict, base: Path | None) -> str:
 
 
 def _rate(data: dict) -> float:
-    """The control rate [Hz]: its period within the plant's range and a whole number of
-    nanoseconds, since the plant's ticks are stamped in nanoseconds."""
+    """
+    Return the control rate [Hz], checked.
+
+    Its period must be within the plant's range and a whole number of nanoseconds, since the
+    plant's ticks are stamped in nanoseconds.
+    """
     low, high = CONTROL_PERIOD_RANGE
     slowest, fastest = CONTROL_RATE_RANGE
     # The slack admits the rates whose reciprocal is just in the period's range; the period
@@ -197,8 +217,12 @@ def _waypoints(path) -> tuple[tuple[float, float], ...]:
 
 
 def _speed_profile(value, period: float) -> tuple[tuple[float, float], ...]:
-    """((t, v), ...): from t = 0, consecutive times at least one control period apart (the
-    leader's speed cannot change between two ticks)."""
+    """
+    Return the leader's speed profile ((t, v), ...), checked.
+
+    It starts at t = 0, with consecutive times at least one control period apart (the
+    leader's speed cannot change between two ticks).
+    """
     field = "leader.speed"
     limits = ((0.0, DURATION_RANGE[1], "s"), (*SPEED_RANGE, "m/s"))
     profile = tuple(pair(p, f"{field}[{i}]", ("t", "v"), limits) for i, p in enumerate(
@@ -219,7 +243,7 @@ def _speed_profile(value, period: float) -> tuple[tuple[float, float], ...]:
 
 
 def _commands(section, gait) -> CommandSpec:
-    """A live leader's topic and limits; the fallback speed defaults to the gait's."""
+    """Return a live leader's topic and limits; the fallback speed defaults to the gait's."""
     section = mapping(section, "leader.commands")
     unknown(section, {"topic", *COMMAND_FIELDS}, "leader.commands")
     topic = section.get("topic", LEADER_PARAMETERS["command_topic"].default)
@@ -268,9 +292,13 @@ def _leader(leader: dict, source: str, rate: float, start_gait) -> LeaderSpec:
 
 
 def _check_start_is_clear(obstacles: tuple, gait, robot: str) -> None:
-    """No obstacle may overlap the biped's body (a cylinder of the robot's body radius about
-    the base) where the gait starts, nor cover the hand, where the leader's path starts
-    (the leader moves its path to begin at the hand)."""
+    """
+    Check that no obstacle is in the way where the run starts.
+
+    No obstacle may overlap the biped's body (a cylinder of the robot's body radius about
+    the base) where the gait starts, nor cover the hand, where the leader's path starts (the
+    leader moves its path to begin at the hand).
+    """
     import numpy as np
 
     from biped_bringup.workspace import obstacle_distance
@@ -320,8 +348,11 @@ def _scenario(data, base: Path | None) -> Scenario:
 
 
 def scenario_from_dict(data, base: Path | None = None) -> Scenario:
-    """A scenario from its parsed fields (as a scenario file holds them; relative files
-    from ``base``); ScenarioError names the field and the problem."""
+    """
+    Build a scenario from its parsed fields, as a scenario file holds them.
+
+    Relative files are taken from ``base``; ScenarioError names the field and the problem.
+    """
     try:
         return _scenario(data, base)
     except FieldError as err:

@@ -1,18 +1,20 @@
-"""summary.json of a run, computed from its recording alone (and the plant's exit code
-where the record cannot say how the run ended: a killed plant, a record that could not be
-written)."""
+"""
+summary.json of a run, computed from its recording alone.
+
+The plant's exit code is used where the record cannot say how the run ended: a killed plant,
+a record that could not be written.
+"""
 from __future__ import annotations
 
 import json
 import math
 import signal
 
-import numpy as np
-from mcap_ros2.decoder import DecoderFactory
-
 from biped_bringup.records import open_record
 from biped_bringup.workspace import clearance
 from biped_description.params import load_params
+from mcap_ros2.decoder import DecoderFactory
+import numpy as np
 
 #: The plant's exit code when its record could not be written (``biped_sim.node``).
 RECORD_WRITE_FAILED = 6
@@ -29,8 +31,11 @@ def outcome(code: int) -> str:
 
 
 def _ended_unrecorded(code: int, sim_time: float) -> dict | None:
-    """The failure of a run whose end the record cannot hold (the plant was killed, or
-    its record could not be written), from the plant's exit code."""
+    """
+    Return the failure of a run whose end the record cannot hold, from the plant's exit code.
+
+    That is a run whose plant was killed, or whose record could not be written.
+    """
     if code < 0:
         return {"state": "aborted", "reason": "killed", "time": sim_time,
                 "message": f"the plant was killed by {signal.Signals(-code).name} and did "
@@ -57,7 +62,7 @@ def strict(value):
 
 
 def summary_json(summary: dict) -> str:
-    """The text of summary.json: strict JSON (no NaN, no Infinity)."""
+    """Return the text of summary.json: strict JSON (no NaN, no Infinity)."""
     return json.dumps(strict(summary), indent=2, allow_nan=False) + "\n"
 
 
@@ -85,8 +90,11 @@ def _statistics(values: np.ndarray) -> dict | None:
 
 
 def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
-    """Overruns of a run paced to the wall clock (from the plant's last status), or None
-    for a run that was not paced."""
+    """
+    Return the overruns of a run paced to the wall clock (from the plant's last status).
+
+    Return None for a run that was not paced.
+    """
     if not status or "overruns" not in status:
         return None
     return {"ticks": round(sim_time * scenario.control_rate),
@@ -95,15 +103,18 @@ def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
 
 
 def _refused(status: dict | None) -> dict:
-    """topic -> messages the plant refused as not signed with the run's key."""
+    """Count, per topic, the messages the plant refused as not signed with the run's key."""
     text = (status or {}).get("refused", "")
     return {topic: int(count) for topic, _, count in
             (item.rpartition(" ") for item in text.split(", ") if item)}
 
 
 def summarize(result, scenario, body_radius: float | None = None) -> dict:
-    """Outcome, steps, distance, speeds, forces, obstacle clearance, tracking error and
-    timing of a run (DESIGN.md section 9).
+    """
+    Summarize a run (DESIGN.md section 9).
+
+    The summary holds its outcome, steps, distance, speeds, forces, obstacle clearance,
+    tracking error and timing.
 
     body_radius [m]: the biped's (default: the scenario's robot's), reported next to the
     base's clearance. Tracking error: horizontal distance [m] from the hand to the leader's
@@ -175,7 +186,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
 
 
 def unreadable_record_summary(result, scenario, error) -> dict:
-    """The summary of a run whose record cannot be read at all: what the exit codes say."""
+    """Return the summary of a run whose record cannot be read at all: what the exit codes say."""
     return {"scenario": scenario.name, "outcome": outcome(result.plant_code),
             "completed": False, "failure": {"state": "aborted", "reason": "record_unreadable",
                                             "time": None, "message": str(error)},

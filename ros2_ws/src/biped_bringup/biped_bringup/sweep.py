@@ -1,4 +1,5 @@
-"""``biped sweep SPEC``: the adaptation envelope of paper V-B, mapped case by case.
+"""
+``biped sweep SPEC``: the adaptation envelope of paper V-B, mapped case by case.
 
 The paper observes that the biped stops following its leader when the leader is much slower
 or much faster than the gait, or turns sharply, and that in 3D the conditions cannot be
@@ -20,6 +21,7 @@ case whose worker dies is run again on another worker by the scheduler, and reco
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass, field
 import functools
 import hashlib
 import io
@@ -27,19 +29,17 @@ import itertools
 import json
 import math
 import os
+from pathlib import Path
 import socket
 import sys
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
-import numpy as np
-
-from biped_bringup.scenario import ScenarioError, scenario_from_dict
+from biped_bringup.scenario import scenario_from_dict, ScenarioError
 from biped_description.fields import FieldError
 # The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
 from biped_description.yaml_file import parse, read_text
 from leader_node.parameters import LEADER_PARAMETERS
+import numpy as np
 
 #: The shipped default spec, relative to the package's share directory.
 DEFAULT_SPEC = "config/sweeps/envelope.yaml"
@@ -104,8 +104,12 @@ PARAMETERS = {
 
 @dataclass(frozen=True)
 class Case:
-    """One case: its id (a digest of everything that sets its result), its parameters, the
-    grids it belongs to, and the scenario (as ``scenario_from_dict`` takes it)."""
+    """
+    One case of a sweep.
+
+    Its id (a digest of everything that sets its result), its parameters, the grids it
+    belongs to, and the scenario (as ``scenario_from_dict`` takes it).
+    """
 
     case_id: str
     parameters: dict
@@ -115,9 +119,13 @@ class Case:
 
 @dataclass(frozen=True)
 class Grid:
-    """kind: ``grid`` (every combination of the axes' values) or ``latin_hypercube``;
-    axes: the swept parameters, in the spec's order; case_ids: its cases, in order;
-    fixed: the parameters it sets apart from the spec's base."""
+    """
+    One entry of a spec's ``grids``, with its cases.
+
+    kind: ``grid`` (every combination of the axes' values) or ``latin_hypercube``; axes: the
+    swept parameters, in the spec's order; case_ids: its cases, in order; fixed: the
+    parameters it sets apart from the spec's base.
+    """
 
     name: str
     kind: str
@@ -128,7 +136,8 @@ class Grid:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parsed, checked sweep: every case's scenario already passed ``scenario_from_dict``.
+    """
+    A parsed, checked sweep: every case's scenario already passed ``scenario_from_dict``.
 
     gait_speed [m/s]: the gait's measured speed, which ``speed_ratio`` multiplies;
     speed_tolerance [-] and heading_tolerance [rad]: how close the biped's final speed and
@@ -207,8 +216,11 @@ def _name(value, where: str) -> str:
 
 
 def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
-    """(name, kind, axes, fixed, [parameter overrides ...]) of one entry of ``grids``;
-    fixed: the parameters the grid sets apart from ``base`` without sweeping them."""
+    """
+    Return (name, kind, axes, fixed, [parameter overrides ...]) of one entry of ``grids``.
+
+    fixed: the parameters the grid sets apart from ``base`` without sweeping them.
+    """
     where = f"grids[{index}]"
     entry = _mapping(entry, where)
     kinds = [kind for kind in ("grid", "latin_hypercube") if kind in entry]
@@ -298,8 +310,12 @@ def _file_digest(path: str) -> str:
 
 
 def distance_travelled(speed_profile: list, t: float) -> float:
-    """How far [m] the leader has gone along its path at time t [s], with the interpolation
-    its trajectory uses (the same object, on a straight path)."""
+    """
+    Return how far [m] the leader has gone along its path at time t [s].
+
+    It uses the interpolation of the leader's trajectory (the same object, on a straight
+    path).
+    """
     from leader_node.core.trajectory import IntendedTrajectory
 
     return float(IntendedTrajectory([[0.0, 0.0], [1.0, 0.0]], speed_profile, 0.0)(t)
@@ -316,8 +332,11 @@ def speed_profile(gait_speed: float, p: dict) -> list:
 
 
 def turn_path(distance: float, angle: float, radius: float) -> list:
-    """Waypoints [[x, y], ...] [m]: along +x for ``distance``, then an arc of ``radius``
-    through ``angle`` [rad] (+ to the left), then straight on.
+    """
+    Return the waypoints [[x, y], ...] [m] of a turn.
+
+    Along +x for ``distance``, then an arc of ``radius`` through ``angle`` [rad] (+ to the
+    left), then straight on.
 
     The leader's path is a cubic spline through the waypoints, so the arc and the metre on
     either side of it are sampled finely (5 degrees of arc, at most 0.1 m) for the spline to
@@ -344,7 +363,7 @@ def turn_path(distance: float, angle: float, radius: float) -> list:
 
 
 def case_scenario(spec_fields: dict, p: dict) -> dict:
-    """The scenario of one case, as ``scenario_from_dict`` takes it."""
+    """Return the scenario of one case, as ``scenario_from_dict`` takes it."""
     profile = speed_profile(spec_fields["gait_speed"], p)
     return {
         "scenario": spec_fields["name"],
@@ -363,8 +382,12 @@ def case_scenario(spec_fields: dict, p: dict) -> dict:
 
 
 def _case_id(fields: dict, p: dict) -> str:
-    """A digest of what sets a case's result: the gait file's bytes, rate, duration and the
-    parameters. Resuming skips a case only if all of them are the same."""
+    """
+    Return a digest of what sets a case's result.
+
+    That is the gait file's bytes, rate, duration and the parameters. Resuming skips a case
+    only if all of them are the same.
+    """
     identity = {"gait": fields["gait_digest"], "control_rate": fields["control_rate"],
                 "duration": fields["duration"], **{k: p[k] for k in PARAMETERS}}
     return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
@@ -376,8 +399,11 @@ def _short(p: dict, keys) -> str:
 
 def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                    text: str = "") -> SweepSpec:
-    """Check a spec and build every case's scenario; refuse it, naming the field, if
-    anything is wrong, before any case runs."""
+    """
+    Check a spec and build every case's scenario.
+
+    Refuse it, naming the field, if anything is wrong, before any case runs.
+    """
     data = _mapping(data, "top level")
     top = ("sweep", "gait", "duration", "control_rate", "follow", "base", "grids",
            "reference")
@@ -492,9 +518,12 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
 # -- one case ---------------------------------------------------------------------------------
 
 class PushedLeader:
-    """A leader whose force on the hand has a constant push [N] (odom axes) added: what a
-    collaborator leaning on the object does while steering. Everything else is the
-    wrapped leader's."""
+    """
+    A leader whose force on the hand has a constant push [N] (odom axes) added.
+
+    That is what a collaborator leaning on the object does while steering. Everything else
+    is the wrapped leader's.
+    """
 
     def __init__(self, leader, push):
         self.leader = leader
@@ -519,8 +548,11 @@ _NO_END_STATE = ("torque_limit", "impact_impulse", "no_liftoff")
 
 
 def margins(biped, result) -> dict:
-    """The smallest margin over the walk of each check the plant makes every tick, from the
-    recorded series (``walk(record=True)``): what the plant checked, recomputed.
+    """
+    Return the smallest margin over the walk of each check the plant makes every tick.
+
+    They are what the plant checked, recomputed from the recorded series
+    (``walk(record=True)``).
 
     torque [N m]: limit - |torque| over joints and ticks (and the joint); friction [N]:
     mu F_z - |F_xy| of the ground reaction at each tick's end; normal force [N]: F_z there;
@@ -564,7 +596,8 @@ def _wrap(angle: float) -> float:
 
 
 def following(result, leader, speed_tolerance: float, heading_tolerance: float) -> dict:
-    """The biped's final speed and heading against the leader's.
+    """
+    Compare the biped's final speed and heading with the leader's.
 
     The biped's speed is the mean of its last two steps' (one stride, so left and right
     steps weigh the same) and its heading the direction of that stride's displacement of
@@ -591,8 +624,12 @@ def following(result, leader, speed_tolerance: float, heading_tolerance: float) 
 
 
 def run_case(payload: dict) -> dict:
-    """Walk one case and measure it: a row of ``COLUMNS``. Runs on a Dask worker (or in
-    this process with ``--serial``); any exception becomes a ``crashed`` row."""
+    """
+    Walk one case and measure it: a row of ``COLUMNS``.
+
+    It runs on a Dask worker (or in this process with ``--serial``); any exception becomes a
+    ``crashed`` row.
+    """
     from biped_bringup.in_process import scenario_leader, walk_scenario
 
     started = time.perf_counter()
@@ -635,7 +672,7 @@ def case_payload(spec: SweepSpec, case: Case) -> dict:
 
 
 def lost_case_row(payload: dict, reason: str, message: str) -> dict:
-    """The row of a case that never returned (its workers died)."""
+    """Build the row of a case that never returned (its workers died)."""
     p = payload["parameters"]
     row = {"case_id": payload["case_id"], "grids": ";".join(payload["grids"]),
            **{k: p[k] for k in PARAMETERS}, "leader_speed": payload["leader_speed"],
@@ -714,8 +751,10 @@ def _from_text(kind: str, text: str):
 
 
 class Journal:
-    """``cases.csv``: one line per finished case, appended and flushed to disk as each case
-    finishes, so that nothing finished is lost when the sweep stops, however it stops.
+    """
+    ``cases.csv``: one line per finished case, appended and flushed to disk as it finishes.
+
+    Nothing finished is thus lost when the sweep stops, however it stops.
 
     A line is written with a single ``write`` of the whole line; a power cut can still
     leave the last one cut short, and opening the journal drops such a tail.
@@ -765,7 +804,7 @@ class Journal:
 
 
 def write_parquet(rows: list, path: Path) -> None:
-    """The rows as a typed Parquet table, each column's unit and meaning in its metadata."""
+    """Write the rows as a typed Parquet table, each column's unit and meaning in its metadata."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -780,7 +819,7 @@ def write_parquet(rows: list, path: Path) -> None:
 
 
 def read_results(out: str | Path) -> list:
-    """The rows of a sweep's results directory (its journal, which is always complete)."""
+    """Read the rows of a sweep's results directory (its journal, which is always complete)."""
     journal_path = Path(out) / "cases.csv"
     if not journal_path.exists():
         raise SweepError(f"{out}: no cases.csv (not a sweep's results directory)")
@@ -797,8 +836,11 @@ def _duration_text(seconds: float) -> str:
 
 
 class Progress:
-    """A progress line on stderr: cases done, failures so far, elapsed time and time left.
-    On a terminal it redraws one line; otherwise it prints a line every 5% or 30 s."""
+    """
+    A progress line on stderr: cases done, failures so far, elapsed time and time left.
+
+    On a terminal it redraws one line; otherwise it prints a line every 5% or 30 s.
+    """
 
     def __init__(self, total: int, skipped: int, stream=None, enabled: bool = True):
         self.total, self.done, self.failed, self.not_followed = total, 0, 0, 0
@@ -836,9 +878,9 @@ class Progress:
                 self._printed_at, self._printed_done = now, self.done
             return
         step = max(1, self.total // 20)
-        if self.done != self._printed_done and (force or
-                self.done % step == 0 or self.done == self.total
-                or now - self._printed_at >= 30.0):
+        if self.done != self._printed_done and (force or self.done % step == 0
+                                                or self.done == self.total
+                                                or now - self._printed_at >= 30.0):
             print(self.text(), file=self.stream, flush=True)
             self._printed_at, self._printed_done = now, self.done
 
@@ -861,7 +903,7 @@ def _run_serial(payloads, record) -> None:
 
 
 def _probe_worker() -> dict:
-    """What a worker can run: imports the sweep's code and finds the default gait."""
+    """Probe what a worker can run: import the sweep's code and find the default gait."""
     from biped_controller.gait_file import default_gait_file
 
     return {"python": sys.version.split()[0], "gait_digest": _file_digest(
@@ -911,8 +953,12 @@ def _run_on_dask(client, payloads, record, progress, quiet: bool) -> None:
 
 
 def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
-    """A client of the scheduler at ``scheduler``, which must answer within ``timeout`` [s]
-    and have a worker that runs this project's code within WORKER_TIMEOUT."""
+    """
+    Connect a client to the scheduler at ``scheduler``.
+
+    The scheduler must answer within ``timeout`` [s] and have a worker that runs this
+    project's code within WORKER_TIMEOUT.
+    """
     from distributed import Client
 
     address = scheduler if "://" in scheduler else f"tcp://{scheduler}"
@@ -937,9 +983,12 @@ def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
 
 
 def local_cluster(workers: int):
-    """An embedded cluster on this machine: ``workers`` processes of one thread each (the
-    walk is pure Python, so threads would only take turns), on loopback only, no
-    dashboard."""
+    """
+    Start an embedded cluster on this machine, on loopback only, without a dashboard.
+
+    It has ``workers`` processes of one thread each (the walk is pure Python, so threads
+    would only take turns).
+    """
     import logging
 
     from distributed import Client, LocalCluster
@@ -957,8 +1006,12 @@ def default_workers() -> int:
 
 @dataclass
 class SweepReport:
-    """What a sweep did: cases in the spec, found done, run now; the rows in spec order;
-    the files written; the wall time [s] of the run."""
+    """
+    What a sweep did.
+
+    Cases in the spec, found done, run now; the rows in spec order; the files written; the
+    wall time [s] of the run.
+    """
 
     total: int
     skipped: int
@@ -973,7 +1026,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, serial: bool = False, client=None,
               retry_crashed: bool = False, figures: bool = True, quiet: bool = False,
               on_row=None) -> SweepReport:
-    """Run the cases of ``spec`` not yet in ``out/cases.csv`` and write the results.
+    """
+    Run the cases of ``spec`` not yet in ``out/cases.csv`` and write the results.
 
     serial: in this process, one after another, without Dask; client: an existing
     ``distributed.Client`` to use (else ``scheduler``'s, else an embedded cluster of
@@ -1065,9 +1119,13 @@ def outcome_class(row: dict) -> str:
 
 
 def describe_envelope(spec: SweepSpec, rows: list) -> list:
-    """Lines of text: for each grid over speed_ratio and one other parameter, the band of
-    speed ratios followed at each value of the other, and what ended the cases just outside
-    it; and for each value of speed_ratio the other parameter's followed range."""
+    """
+    Describe the envelope in lines of text.
+
+    For each grid over speed_ratio and one other parameter: the band of speed ratios
+    followed at each value of the other, and what ended the cases just outside it; and for
+    each value of speed_ratio, the other parameter's followed range.
+    """
     by_id = {row["case_id"]: row for row in rows}
     lines = []
     for grid in spec.grids:

@@ -1,4 +1,5 @@
-"""``biped teleop``: lead the biped from the keyboard.
+"""
+``biped teleop``: lead the biped from the keyboard.
 
 Publishes ``geometry_msgs/Twist`` on ``/cmd_vel`` at a steady rate (the convention of
 teleop_twist_keyboard and joystick teleop nodes: ``linear.x`` [m/s], ``angular.z`` [rad/s])
@@ -11,8 +12,8 @@ from __future__ import annotations
 import curses
 import math
 import os
-import time
 from pathlib import Path
+import time
 
 SPEED_STEP = 0.05        # m/s per key press
 TURN_STEP = 0.05         # rad/s per key press
@@ -25,8 +26,11 @@ KEYS = {
 
 
 class Command:
-    """The commanded speed [m/s] and turn rate [rad/s], changed by key presses within
-    ``max_speed`` and ``max_turn_rate``."""
+    """
+    The commanded speed [m/s] and turn rate [rad/s].
+
+    Key presses change them within ``max_speed`` and ``max_turn_rate``.
+    """
 
     def __init__(self, speed: float, max_speed: float, max_turn_rate: float):
         self.speed, self.turn_rate = speed, 0.0
@@ -136,7 +140,7 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
                     next_send = now + period
                 _draw(screen, topic, rate, command, observer, sent)
             rclpy.spin_once(node, timeout_sec=max(0.0, min(next_send - time.monotonic(),
-                                                            0.01)))
+                                                           0.01)))
 
     try:
         curses.wrapper(loop)
@@ -150,10 +154,14 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
 
 def steer(run: str | Path, domain_id: int | None = None, rate: float = 20.0,
           **overrides) -> tuple[int, str]:
-    """``biped teleop``: steer the live leader of the run in directory ``run`` (its domain
-    id and limits), or of any run on ``domain_id`` (with the leader's default limits);
-    ``overrides`` (topic, speed [m/s], max_speed [m/s], max_turn_rate [rad/s]) replace
-    those that are not None. Returns the number of Twists sent and their topic."""
+    """
+    Steer a live leader from the keyboard (``biped teleop``).
+
+    The leader is that of the run in directory ``run`` (with its domain id and limits), or
+    of any run on ``domain_id`` (with the leader's default limits); ``overrides`` (topic,
+    speed [m/s], max_speed [m/s], max_turn_rate [rad/s]) replace those that are not None.
+    Return the number of Twists sent and their topic.
+    """
     from biped_lockstep.network import localhost_environment
     from leader_node.parameters import LEADER_PARAMETERS
 
@@ -171,8 +179,11 @@ def steer(run: str | Path, domain_id: int | None = None, rate: float = 20.0,
 
 
 def run_settings(run: Path, wait: float = 30.0) -> dict:
-    """The domain id and the live leader's limits of a run directory written by
-    ``biped run`` (waiting up to ``wait`` [s] for it to start)."""
+    """
+    Return the domain id and the live leader's limits of a run directory from ``biped run``.
+
+    Wait up to ``wait`` [s] for the run to start.
+    """
     domain_file = run / "domain_id"
     deadline = time.monotonic() + wait
     while not domain_file.exists():
@@ -192,8 +203,12 @@ def run_settings(run: Path, wait: float = 30.0) -> dict:
 
 
 def _leader_parameters(params: Path) -> dict | None:
-    """The leader's parameters as ``biped run`` gave them: its own file, or its section of
-    the plant's file when the nodes ran in one process (--compose); None if neither."""
+    """
+    Return the leader's parameters as ``biped run`` gave them, or None if there are none.
+
+    They come from its own file, or from its section of the plant's file when the nodes ran
+    in one process (--compose).
+    """
     import yaml
 
     own, composed = params / "leader.yaml", params / "biped_sim.yaml"

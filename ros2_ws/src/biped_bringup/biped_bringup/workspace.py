@@ -1,11 +1,12 @@
-"""Obstacles of a scenario (``biped_description.obstacles``) in the plane of odom: signed
-distances to their boundaries, positive outside an obstacle and negative inside it.
+"""
+Obstacles of a scenario (``biped_description.obstacles``) in the plane of odom.
+
+Signed distances to their boundaries, positive outside an obstacle and negative inside it.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from biped_description.obstacles import Circle, Obstacle
+import numpy as np
 
 
 def obstacle_distance(points, obstacle: Obstacle) -> np.ndarray:

@@ -1,22 +1,24 @@
-"""Scenario files: the shipped ones load unchanged; a malformed one is refused, before any
-node starts, with one line naming the file, the field and the problem."""
+"""
+Scenario files: the shipped ones load unchanged; a malformed one is refused.
+
+It is refused before any node starts, with one line naming the file, the field and the
+problem.
+"""
 import json
 import math
 import os
-import re
 from pathlib import Path
-
-import pytest
-import yaml
+import re
 
 from biped_bringup import scenario as scenario_module
-from biped_bringup.scenario import (MAX_SPEED_POINTS, MAX_WAYPOINTS, ScenarioError,
-                                    load_scenario)
+from biped_bringup.scenario import load_scenario, MAX_SPEED_POINTS, MAX_WAYPOINTS, ScenarioError
 from biped_controller.gait_file import default_gait_file
-from biped_description.obstacles import MAX_OBSTACLES, Circle
+from biped_description.obstacles import Circle, MAX_OBSTACLES
 from biped_description.params import default_params_path
 from biped_description.resources import share_path
 from biped_description.yaml_file import MAX_FILE_BYTES, Yaml12Loader
+import pytest
+import yaml
 
 SCENARIOS = share_path("biped_bringup", "config/scenarios")
 #: The shipped scenarios' values as the loader read them before every field had a range.
@@ -33,8 +35,11 @@ def test_the_default_scenario_is_the_steering_experiment():
 
 
 def flat(scenario) -> dict:
-    """The scenario in the flat form the loader returned before it was nested, obstacles
-    as in the file."""
+    """
+    Return the scenario in the flat form the loader returned before it was nested.
+
+    Obstacles are as in the file.
+    """
     def obstacle(o):
         if isinstance(o, Circle):
             return {"circle": {"center": o.center, "radius": o.radius}}
@@ -71,7 +76,7 @@ def test_numbers_are_read_as_yaml_1_2_reads_them():
 
 
 def edited(old: str, new: str) -> str:
-    """The straight scenario with one piece of its text replaced."""
+    """Return the straight scenario with one piece of its text replaced."""
     assert old in GOOD, old
     return GOOD.replace(old, new, 1)
 
@@ -95,8 +100,11 @@ def pairs(count: int, step: float) -> str:
 
 
 def alias_bomb(levels: int = 8, width: int = 8) -> str:
-    """A YAML list of anchored lists, each of ``width`` aliases of the one before: a few
-    hundred bytes that expand to ``width ** levels`` numbers."""
+    """
+    Build a YAML list of anchored lists, each of ``width`` aliases of the one before.
+
+    Its few hundred bytes expand to ``width ** levels`` numbers.
+    """
     items = [f"&n0 [{', '.join(['1'] * width)}]"]
     items += [f"&n{i} [{', '.join([f'*n{i - 1}'] * width)}]" for i in range(1, levels)]
     return f"[{', '.join(items)}]"

@@ -1,8 +1,7 @@
 """The option rules of ``biped walk``: what a scenario sets cannot also be given."""
-import pytest
-
 from biped_bringup.cli import main
 from biped_bringup.in_process import refuse_walk_options
+import pytest
 
 
 def test_a_scenario_walk_names_every_option_it_cannot_take(capsys):

@@ -1,15 +1,17 @@
-"""Every node parameter is declared once, in its node's table: the shipped configs and the
-table of docs/interfaces.md are what the tables render, a node started with its config gets
-every default, and the tables import without ROS."""
+"""
+Every node parameter is declared once, in its node's table.
+
+The shipped configs and the table of docs/interfaces.md are what the tables render, a node
+started with its config gets every default, and the tables import without ROS.
+"""
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
-
-import pytest
 
 from biped_bringup import parameter_files
-from biped_bringup.parameter_files import NODES, config_path, docs_table, render_config
+from biped_bringup.parameter_files import config_path, docs_table, NODES, render_config
 from biped_controller.gait_file import default_gait_file
+import pytest
 
 ROOT = Path(__file__).resolve().parents[4]
 STALE = (f"is stale: run .venv/bin/{parameter_files.COMMAND} from the repository root "

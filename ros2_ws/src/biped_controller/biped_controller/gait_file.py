@@ -3,11 +3,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
-from biped_controller.core.gait import Gait, GaitError, gait_from_dict
+from biped_controller.core.gait import Gait, gait_from_dict, GaitError
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
+import yaml
 
 __all__ = ["load_gait", "save_gait", "default_gait_file", "GaitError"]
 
@@ -22,8 +21,11 @@ def default_gait_file() -> Path:
 
 
 def load_gait(path: str | Path) -> Gait:
-    """Read a gait file as every file the project is given is read (YAML 1.2, duplicate
-    keys refused, size capped: ``biped_description.yaml_file``)."""
+    """
+    Read a gait file as every file the project is given is read.
+
+    YAML 1.2, duplicate keys refused, size capped: ``biped_description.yaml_file``.
+    """
     path = Path(path)
     try:
         data = read_yaml(path)

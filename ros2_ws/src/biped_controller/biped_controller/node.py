@@ -1,4 +1,5 @@
-"""The controller node: answers each tick's sensors with joint torques.
+"""
+The controller node: answers each tick's sensors with joint torques.
 
 Once it holds every measurement stamped t_k (joint states, base odometry, both sole
 wrenches and the wrist force, i.e. the leader's wrench), it rebuilds the stance-chart
@@ -9,23 +10,23 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import state_from_sensors
 from biped_controller.gait_file import default_gait_file, load_gait
 from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_lockstep import messages, peer
 from biped_lockstep import topics as t
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import CONTROLLER
+import numpy as np
 
 COMPUTE_ERRORS = (ValueError, ArithmeticError, np.linalg.LinAlgError)
 
 
 class ControllerNode(peer.ReplyingNode):
+
     def __init__(self, **kwargs):
         super().__init__(CONTROLLER, **kwargs)
         p = declare(self, CONTROLLER_PARAMETERS)
@@ -37,12 +38,15 @@ class ControllerNode(peer.ReplyingNode):
 
     def _prepare_law(self, inputs: dict):
         side, q, dq = state_from_sensors(self.biped, self.data,
-                                            messages.robot_sensors(inputs))
+                                         messages.robot_sensors(inputs))
         return self.law.prepare(side, q, dq)
 
     def prepare(self, ns: int, inputs: dict):
-        """The law's force-free part from the robot's sensors, or the error that kept it
-        from being computed."""
+        """
+        Compute the law's force-free part from the robot's sensors.
+
+        Return it, or the error that kept it from being computed.
+        """
         if ns == t.PROBE_NS:
             return None
         try:
@@ -52,7 +56,7 @@ class ControllerNode(peer.ReplyingNode):
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
         if ns == t.PROBE_NS:
-            return {t.JOINT_COMMANDS: messages.command_message(ns, np.zeros(len(PHYSICAL_JOINTS)))}
+            return {t.JOINT_COMMANDS: messages.command_message(ns, np.zeros(NJ))}
         try:
             if isinstance(prepared, Exception):
                 raise prepared
@@ -62,7 +66,7 @@ class ControllerNode(peer.ReplyingNode):
             # Answer anyway, with torques the plant refuses: the run ends as bad input
             # naming this node, not as a silent peer.
             self.get_logger().error(f"cannot compute torques for t = {ns * 1e-9:.3f} s: {err}")
-            torques = np.full(len(PHYSICAL_JOINTS), np.nan)
+            torques = np.full(NJ, np.nan)
         return {t.JOINT_COMMANDS: messages.command_message(ns, torques)}
 
 

@@ -1,7 +1,10 @@
-"""The controller node's parameters, declared once (``biped_lockstep.parameters``): the node
-declares them (with the peers' own, ``biped_lockstep.parameters.PEER_PARAMETERS``) and
-``config/biped_controller.yaml`` and docs/interfaces.md are rendered from them. The gains'
-defaults are the law's (``biped_controller.core.law.Gains``). ROS-free."""
+"""
+The controller node's parameters, declared once (``biped_lockstep.parameters``).
+
+The node declares them (with the peers' own, ``biped_lockstep.parameters.PEER_PARAMETERS``)
+and ``config/biped_controller.yaml`` and docs/interfaces.md are rendered from them. The
+gains' defaults are the law's (``biped_controller.core.law.Gains``). ROS-free.
+"""
 from dataclasses import fields
 
 from biped_controller.core.law import Gains

@@ -1,4 +1,5 @@
-"""Checks of the fields of a parsed YAML file (a robot parameter file, a scenario).
+"""
+Checks of the fields of a parsed YAML file (a robot parameter file, a scenario).
 
 Each check returns the value in its checked form or raises :class:`FieldError` with one
 line naming the field and the problem; the file's reader puts the file's name in front.
@@ -23,7 +24,7 @@ _BRIEF.maxstring, _BRIEF.maxother = 50, 50
 
 
 def shown(value) -> str:
-    """A short rendering of any value for a message."""
+    """Return a short rendering of any value for a message."""
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 15:
         # Counted without str(), which refuses integers of more than 4300 digits.
         magnitude = abs(value)
@@ -49,8 +50,11 @@ def interval(low: float, high: float, unit: str, low_open: bool = False) -> str:
 
 def number(value, field: str, low: float = -math.inf, high: float = math.inf,
            unit: str = "", low_open: bool = False, label: str = "") -> float:
-    """``value`` as a float if it is a finite number in [low, high] ((low, high] if
-    low_open); label: which of a pair it is (``x``, ``t``, ...)."""
+    """
+    Return ``value`` as a float if it is a finite number in [low, high].
+
+    The range is (low, high] if low_open; label: which of a pair it is (``x``, ``t``, ...).
+    """
     where = f"{field}: {label}:" if label else f"{field}:"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise FieldError(f"{where} expected a number{f' [{unit}]' if unit else ''}, got "
@@ -75,7 +79,11 @@ def required(section: dict, key: str, where: str = ""):
 
 
 def number_field(section: dict, key: str, where: str, *limits, **options) -> float:
-    """The number ``section[key]``, which must be there; limits and options as ``number``'s."""
+    """
+    Return the number ``section[key]``, which must be there.
+
+    Limits and options are as ``number``'s.
+    """
     return number(required(section, key, where), f"{where}{key}", *limits, **options)
 
 
@@ -86,7 +94,7 @@ def mapping(value, field: str) -> dict:
 
 
 def items(value, field: str, fewest: int, most: int, what: str) -> list:
-    """A list of ``fewest`` to ``most`` entries; what: how to call them in a message."""
+    """Return a list of ``fewest`` to ``most`` entries; what: how to call them in a message."""
     if not isinstance(value, list):
         raise FieldError(f"{field}: expected a list of {what}, got {shown(value)}")
     if not fewest <= len(value) <= most:
@@ -96,7 +104,7 @@ def items(value, field: str, fewest: int, most: int, what: str) -> list:
 
 def pair(value, field: str, labels: tuple, limits: tuple,
          low_open: bool = False) -> tuple[float, float]:
-    """[a, b] with a and b each a number within its (low, high, unit)."""
+    """Return [a, b] with a and b each a number within its (low, high, unit)."""
     if not isinstance(value, list) or len(value) != 2:
         raise FieldError(f"{field}: expected [{', '.join(labels)}], got {shown(value)}")
     first, second = (number(v, field, *limit, low_open=low_open, label=label)
@@ -106,7 +114,7 @@ def pair(value, field: str, labels: tuple, limits: tuple,
 
 def vector(value, field: str, count: int, low: float = -math.inf, high: float = math.inf,
            unit: str = "", low_open: bool = False) -> tuple[float, ...]:
-    """A list of ``count`` numbers, each within [low, high]."""
+    """Return a list of ``count`` numbers, each within [low, high]."""
     if not isinstance(value, list) or len(value) != count:
         raise FieldError(f"{field}: expected a list of {count} numbers"
                          f"{f' [{unit}]' if unit else ''}, got {shown(value)}")

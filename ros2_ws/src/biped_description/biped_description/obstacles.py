@@ -1,13 +1,16 @@
-"""Obstacles in the plane of odom, as a scenario file gives them (docs/interfaces.md,
-"Scenario files"): ``{circle: {center, radius}}`` or ``{box: {center, size, yaw}}``.
+"""
+Obstacles in the plane of odom, as a scenario file gives them.
+
+A scenario file (docs/interfaces.md, "Scenario files") gives each as
+``{circle: {center, radius}}`` or ``{box: {center, size, yaw}}``.
 
 The scenario reader (``biped_bringup.scenario``), the plant's markers and the figures all
 read them through :func:`obstacles_from_list`, so that all hold the same checked values.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 
 from biped_description.fields import (FieldError, items, mapping, number_field, pair,
@@ -38,8 +41,12 @@ class Circle:
 
 @dataclass(frozen=True)
 class Box:
-    """A rectangular obstacle: center (x, y) [m] in odom, size (length along its own x,
-    width) [m], yaw [rad] of its x axis from odom's."""
+    """
+    A rectangular obstacle.
+
+    center (x, y) [m] in odom, size (length along its own x, width) [m], yaw [rad] of its x
+    axis from odom's.
+    """
 
     center: tuple[float, float]
     size: tuple[float, float]
@@ -76,14 +83,18 @@ def _obstacle(obstacle, where: str) -> Obstacle:
 
 
 def obstacles_from_list(value, field: str = "obstacles") -> tuple[Obstacle, ...]:
-    """A scenario's ``obstacles`` list, checked; FieldError names the field."""
+    """Return a scenario's ``obstacles`` list, checked; FieldError names the field."""
     return tuple(_obstacle(obstacle, f"{field}[{i}]") for i, obstacle in
                  enumerate(items(value, field, 0, MAX_OBSTACLES, "obstacles")))
 
 
 def read_obstacles(scenario_file: str | Path) -> tuple[Obstacle, ...]:
-    """The obstacles of a scenario file (none if it gives none), through the same reader
-    and checks as the scenario's own (``biped_bringup.scenario.load_scenario``)."""
+    """
+    Read the obstacles of a scenario file (none if it gives none).
+
+    The file goes through the same reader and checks as the scenario's own
+    (``biped_bringup.scenario.load_scenario``).
+    """
     try:
         data = read_yaml(scenario_file)
         return obstacles_from_list(mapping(data, "top level").get("obstacles", []))

@@ -1,4 +1,5 @@
-"""Robot parameters: one YAML file, read into frozen dataclasses.
+"""
+Robot parameters: one YAML file, read into frozen dataclasses.
 
 Every model of the robot (simulator, controller, analysis, URDF) is built from a
 :class:`RobotParams`; see ``config/robot.yaml`` for the values and their units.
@@ -22,7 +23,8 @@ class ParameterError(FieldError):
 
 @dataclass(frozen=True)
 class Link:
-    """A rigid link along its long axis.
+    """
+    A rigid link along its long axis.
 
     mass [kg]; length [m] from the proximal joint to the distal one (or the foot / hand
     point); com_from_proximal [m] along the link; inertia [kg m^2] diag(xx, yy, zz) about
@@ -141,8 +143,11 @@ def default_params_path() -> Path:
 
 
 def load_params(path: str | Path | None = None) -> RobotParams:
-    """Read a robot parameter file (default: the shipped ``config/robot.yaml``) as YAML 1.2,
-    refusing a file that is not regular or too large (``biped_description.yaml_file``)."""
+    """
+    Read a robot parameter file (default: the shipped ``config/robot.yaml``) as YAML 1.2.
+
+    A file that is not regular or is too large is refused (``biped_description.yaml_file``).
+    """
     path = Path(path) if path is not None else default_params_path()
     try:
         return params_from_dict(read_yaml(path))

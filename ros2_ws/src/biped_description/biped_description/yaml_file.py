@@ -1,5 +1,7 @@
-"""Reading the YAML files the project is given: scenarios, sweep specs, robot parameter files,
-gait files.
+"""
+Reading the YAML files the project is given.
+
+Those are scenarios, sweep specs, robot parameter files and gait files.
 
 A file is read as YAML 1.2 (core schema) where PyYAML reads YAML 1.1, so ``1e9`` and
 ``.5`` are numbers and ``yes`` is text, whoever wrote it; a key given twice in one mapping
@@ -11,13 +13,12 @@ puts in front.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import re
 import stat
-from pathlib import Path
-
-import yaml
 
 from biped_description.fields import FieldError, shown
+import yaml
 
 #: Files larger than this [bytes] are refused unread. A scenario at its caps written out in
 #: full precision takes about 100 kB; parsing 256 kB of YAML takes about a second here.
@@ -42,9 +43,13 @@ def _integer(loader, node) -> int:
 
 
 class Yaml12Loader(yaml.SafeLoader):
-    """YAML 1.2 (core schema) where PyYAML reads YAML 1.1: ``1e9`` and ``.5`` are floats,
-    ``012`` is twelve, ``yes``, ``on`` and ``2024-01-01`` are text; and a key given twice
-    in one mapping is refused instead of the second silently winning."""
+    """
+    A loader of YAML 1.2 (core schema), where PyYAML reads YAML 1.1.
+
+    ``1e9`` and ``.5`` are floats, ``012`` is twelve, ``yes``, ``on`` and ``2024-01-01`` are
+    text; and a key given twice in one mapping is refused instead of the second silently
+    winning.
+    """
 
     def construct_mapping(self, node, deep=False):
         first_seen = {}
@@ -74,7 +79,7 @@ Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _integer)
 
 
 def read_text(path: str | Path) -> str:
-    """The file's text; refused unread if it is not a regular file or too large."""
+    """Return the file's text; refuse it unread if it is not a regular file or too large."""
     try:
         # Non-blocking, so that opening a FIFO returns at once and is refused below.
         descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
@@ -110,7 +115,7 @@ def read_text(path: str | Path) -> str:
 
 
 def parse(text: str):
-    """The document in ``text``, read as YAML 1.2."""
+    """Return the document in ``text``, read as YAML 1.2."""
     try:
         return yaml.load(text, Loader=Yaml12Loader)
     except yaml.MarkedYAMLError as err:
@@ -129,5 +134,5 @@ def parse(text: str):
 
 
 def read_yaml(path: str | Path):
-    """The document in the file at ``path`` (None if it holds none)."""
+    """Return the document in the file at ``path`` (None if it holds none)."""
     return parse(read_text(path))

@@ -1,10 +1,12 @@
-"""The robot parameter file is read and checked as a scenario is (``yaml_file``,
-``fields``): a malformed one is refused with one line naming the file and the field."""
+"""
+The robot parameter file is read and checked as a scenario is (``yaml_file``, ``fields``).
+
+A malformed one is refused with one line naming the file and the field.
+"""
 import re
 
+from biped_description.params import default_params_path, load_params, ParameterError
 import pytest
-
-from biped_description.params import ParameterError, default_params_path, load_params
 
 GOOD = default_params_path().read_text()
 

@@ -1,4 +1,5 @@
-"""Declaring a node's parameter table (``biped_lockstep.parameters``) on the node.
+"""
+Declaring a node's parameter table (``biped_lockstep.parameters``) on the node.
 
 Each parameter gets a ParameterDescriptor from its row: the description with its unit,
 read-only, the range (which ROS enforces on every value it is given), the choices as an
@@ -8,10 +9,9 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+from biped_lockstep.parameters import FloatList, Parameter, ParameterTable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
-
-from biped_lockstep.parameters import FloatList, Parameter, ParameterTable
 
 
 def descriptor(parameter: Parameter) -> ParameterDescriptor:
@@ -33,8 +33,12 @@ def descriptor(parameter: Parameter) -> ParameterDescriptor:
 
 
 def declare(node: Node, table: ParameterTable) -> SimpleNamespace:
-    """Declare every parameter of ``table`` on ``node``; their values, by name, in the
-    table's Python types. ValueError names a parameter whose value is refused."""
+    """
+    Declare every parameter of ``table`` on ``node``; return their values, by name.
+
+    The values are in the table's Python types. ValueError names a parameter whose value is
+    refused.
+    """
     values = {}
     for parameter in table:
         default = (list(parameter.default) if parameter.type is FloatList

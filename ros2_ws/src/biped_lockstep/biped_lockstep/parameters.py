@@ -1,6 +1,9 @@
-"""Node parameters, each declared once, as generate_parameter_library does: a table per node
-(``biped_sim.parameters``, ``biped_controller.parameters``, ``leader_node.parameters``, and
-:data:`PEER_PARAMETERS` here for what the controller and the leader share).
+"""
+Node parameters, each declared once, as generate_parameter_library does.
+
+There is a table per node (``biped_sim.parameters``, ``biped_controller.parameters``,
+``leader_node.parameters``), and :data:`PEER_PARAMETERS` here for what the controller and
+the leader share.
 
 From a table the node declares its parameters (``biped_lockstep.declaration``), the shipped
 YAML configs and the table in docs/interfaces.md are rendered
@@ -9,8 +12,8 @@ the ranges it holds a scenario to (``biped_bringup.scenario``). ROS-free.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 #: A list of numbers (a ROS double array).
 FloatList = tuple[float, ...]
@@ -19,18 +22,21 @@ TYPES = (bool, int, float, str, FloatList)
 
 @dataclass(frozen=True)
 class Parameter:
-    """One parameter: name (REP style, lower case), type (one of :data:`TYPES`), default,
-    unit ('' for text and flags, '-' for a pure number), description, and either range
-    (low, high: closed, in the unit) or choices (the texts it may take). required: the
-    default ('') is no value and the node refuses to start without one. read_only: set at
-    start only."""
+    """
+    One parameter of a node's table.
+
+    name (REP style, lower case), type (one of :data:`TYPES`), default, unit ('' for text
+    and flags, '-' for a pure number), description, and either range (low, high: closed, in
+    the unit) or choices (the texts it may take). required: the default ('') is no value and
+    the node refuses to start without one. read_only: set at start only.
+    """
 
     name: str
-    type: type
+    type: type  # noqa: A003 - a field of the row, not the builtin
     default: bool | int | float | str | FloatList
     unit: str
     description: str
-    range: tuple[float, float] | None = None
+    range: tuple[float, float] | None = None  # noqa: A003 - a field of the row, not the builtin
     choices: tuple[str, ...] = ()
     required: bool = False
     read_only: bool = True
@@ -54,8 +60,12 @@ class Parameter:
                              f"the default {self.default!r}")
 
     def checked(self, value):
-        """``value`` as given to the node, in this parameter's Python type; ValueError if
-        it is not one of the choices or a required parameter has none."""
+        """
+        Return ``value`` as given to the node, in this parameter's Python type.
+
+        Raise ValueError if it is not one of the choices, or if a required parameter has
+        none.
+        """
         if self.type is FloatList:
             value = tuple(float(v) for v in value)
         if self.required and value == self.default:

@@ -1,4 +1,5 @@
-"""A base for the nodes that answer the plant's ticks (the controller and the leader).
+"""
+A base for the nodes that answer the plant's ticks (the controller and the leader).
 
 A subclass declares its parameters, builds its core and implements ``answer(ns, inputs)``
 (topic -> bytes in, topic -> bytes out), and ``prepare(ns, inputs)`` if its reply declares
@@ -11,16 +12,9 @@ with the run's key (``biped_lockstep.trust``).
 """
 from __future__ import annotations
 
+from functools import partial
 import signal
 import time
-from functools import partial
-
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 
 from biped_lockstep import topics as t
 from biped_lockstep.declaration import declare
@@ -28,11 +22,20 @@ from biped_lockstep.messages import stamp_of
 from biped_lockstep.parameters import PEER_PARAMETERS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.trust import Trust
+from diagnostic_msgs.msg import DiagnosticArray
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 
 class ReplyingNode(Node):
-    """One peer of the lock-step protocol; ``kwargs`` go to ``rclpy.node.Node`` (e.g.
-    ``parameter_overrides`` in a test)."""
+    """
+    One peer of the lock-step protocol.
+
+    ``kwargs`` go to ``rclpy.node.Node`` (e.g. ``parameter_overrides`` in a test).
+    """
 
     def __init__(self, reply: Reply, trust: Trust | None = None, **kwargs):
         """trust: the run's key (default: from the environment)."""
@@ -61,9 +64,12 @@ class ReplyingNode(Node):
                                   "run's key (another process on the domain)")
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
-        """The reply (output topic -> bytes) to one tick's inputs (topic -> bytes), given
-        what ``prepare`` returned; for ``ns == topics.PROBE_NS`` a reply that proves the
-        path, computed from nothing."""
+        """
+        Return the reply (output topic -> bytes) to one tick's inputs (topic -> bytes).
+
+        ``prepared`` is what ``prepare`` returned. For ``ns == topics.PROBE_NS`` the reply
+        proves the path, computed from nothing.
+        """
         raise NotImplementedError
 
     def prepare(self, ns: int, inputs: dict):
@@ -127,8 +133,11 @@ class ReplyingNode(Node):
                 self.finished = True
 
     def timing(self) -> str:
-        """Compute and message handling per tick [us] (the rest is the executor, transport
-        and waiting for the next tick)."""
+        """
+        Return a timing line: compute and message handling per tick [us].
+
+        The rest of a tick is the executor, transport and waiting for the next tick.
+        """
         n = max(self.ticks, 1)
         refused = self.trust.refused_text()
         return (f"timing: {self.ticks} ticks, compute {1e6 * self.compute_time / n:.0f} us "
@@ -136,8 +145,12 @@ class ReplyingNode(Node):
                 "per tick" + (f"; refused unsigned messages: {refused}" if refused else ""))
 
     def spin(self) -> int:
-        """Answer ticks until the plant reports the end of the run (0), falls silent past
-        the watchdog (3), or a signal arrives (130)."""
+        """
+        Answer ticks until the run ends, the plant falls silent or a signal arrives.
+
+        Return 0 when the plant reports the end of the run, 3 when it falls silent past the
+        watchdog, 130 when a signal arrives.
+        """
         executor = EventsExecutor()
         executor.add_node(self)
         try:
@@ -162,8 +175,11 @@ def _interrupt(*_):
 
 
 def run(node_class, args=None) -> int:
-    """The ``main`` of a replying node: init, construct, spin, shut down; SIGTERM acts as
-    Ctrl-C."""
+    """
+    Run a replying node as its ``main``: init, construct, spin, shut down.
+
+    SIGTERM acts as Ctrl-C.
+    """
     rclpy.init(args=args)
     signal.signal(signal.SIGTERM, _interrupt)
     node = None
@@ -180,4 +196,3 @@ def run(node_class, args=None) -> int:
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
-

@@ -1,4 +1,5 @@
-"""The plant node: owns time, advances the hybrid plant in lock-step with its peers.
+"""
+The plant node: owns time, advances the hybrid plant in lock-step with its peers.
 
 Each control tick k it publishes its sensors stamped t_k (and /clock), waits for the
 controller's torques and the leader's wrench stamped t_k (``biped_lockstep.exchange``),
@@ -14,14 +15,8 @@ import struct
 import sys
 import time
 
-import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
-
 from biped_description.fields import FieldError
-from biped_description.joints import PHYSICAL_JOINTS
+from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.model import load_biped
 from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
@@ -39,6 +34,11 @@ from biped_lockstep.trust import Trust
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
 from biped_sim.parameters import PLANT_PARAMETERS
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
 
 #: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.
 ABSURD_TORQUE = 1e4
@@ -54,8 +54,11 @@ RECORD_WRITE_FAILED = 6
 
 
 def load_start(path: str) -> PlantState:
-    """The ``start`` block (stance, q, dq) of a gait file or a start-state YAML, read as
-    the gait reader reads it (``biped_description.yaml_file``)."""
+    """
+    Read the ``start`` block (stance, q, dq) of a gait file or a start-state YAML.
+
+    It is read as the gait reader reads it (``biped_description.yaml_file``).
+    """
     try:
         data = read_yaml(path)
     except FieldError as err:
@@ -76,8 +79,11 @@ class RunEnded(Exception):
 
 
 class PlantNode(Node):
-    """The biped plant: publishes sensors, applies torques and the hand force. ``kwargs``
-    go to ``rclpy.node.Node`` (e.g. ``parameter_overrides``)."""
+    """
+    The biped plant: publishes sensors, applies torques and the hand force.
+
+    ``kwargs`` go to ``rclpy.node.Node`` (e.g. ``parameter_overrides``).
+    """
 
     def __init__(self, stop=None, **kwargs):
         """stop: called between ticks and between waits; raises to end the run (Ctrl-C)."""
@@ -151,7 +157,7 @@ class PlantNode(Node):
             self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
 
     def input_stale(self) -> bool | None:
-        """A live leader's commands have stopped (None: no live leader)."""
+        """Return whether a live leader's commands have stopped (None: no live leader)."""
         if not self.command_topic:
             return None
         return (self.last_command_ns is None
@@ -187,7 +193,7 @@ class PlantNode(Node):
         """(torques [N m], hand force [N]) from the replies; RunEnded if unusable."""
         _, names, torques = messages.read_command(replies[t.JOINT_COMMANDS])
         _, hand_force = messages.read_wrench(replies[t.LEADER_WRENCH])
-        bad_torques = (tuple(names) != PHYSICAL_JOINTS or torques.shape != (11,)
+        bad_torques = (tuple(names) != PHYSICAL_JOINTS or torques.shape != (NJ,)
                        or not np.all(np.isfinite(torques))
                        or np.abs(torques).max() > ABSURD_TORQUE)
         bad_force = (not np.all(np.isfinite(hand_force))
@@ -211,18 +217,22 @@ class PlantNode(Node):
             round(event.time * 1e9), event.result.impulse, sole), ns)
         self.footsteps += 1
         self.link.publish(t.MARKERS, scene.footstep_marker(ns, self.footsteps,
-                                                            event.result.p_stance), ns)
+                                                           event.result.p_stance), ns)
 
     def _static_scene(self) -> None:
-        """What never changes: the fixed joints, the URDF, the obstacles (at t = 0)."""
+        """Publish what never changes: the fixed joints, the URDF, the obstacles (at t = 0)."""
         self.link.publish(t.TF_STATIC, scene.tf_message(0, self.tree.static), 0)
         self.link.publish(t.ROBOT_DESCRIPTION, scene.string_message(self.urdf), 0)
         if self.obstacles:
             self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
 
     def _scene(self, ns: int, sensors, hand_force) -> None:
-        """The transforms of every link; the leader's markers once its intended pose of
-        the same tick is in (it comes when it comes), so that they are the same every run."""
+        """
+        Publish the transforms of every link, and the leader's markers.
+
+        The markers wait for the leader's intended pose of the same tick (it comes when it
+        comes), so that they are the same every run.
+        """
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
@@ -246,9 +256,12 @@ class PlantNode(Node):
                 self.link.publish(t.MARKERS, scene.path_marker(ns, self._leader_path), ns)
 
     def run(self) -> int:
-        """Handshake, then the ticks; the exit code (0 finished, 2 failed, 3 a peer silent,
-        4 bad input)."""
-        ground = self.plant.ground_reaction(self.state, np.zeros(11), np.zeros(3))
+        """
+        Run the handshake, then the ticks; return the exit code.
+
+        Exit codes: 0 finished, 2 failed, 3 a peer silent, 4 bad input.
+        """
+        ground = self.plant.ground_reaction(self.state, np.zeros(NJ), np.zeros(3))
         sensors = measure(self.biped, self.data, self.state, ground)
         silent = self.link.handshake(messages.sensor_messages(sensors, t.PROBE_NS),
                                      self.handshake_timeout)
@@ -312,8 +325,11 @@ class PlantNode(Node):
         return 0
 
     def _drain(self) -> None:
-        """Record the replies still queued and the intended poses still on their way; say
-        if some never came."""
+        """
+        Record the replies still queued and the intended poses still on their way.
+
+        Say if some never came.
+        """
         self.link.record_queued()
         if not rclpy.ok():
             return
@@ -348,8 +364,12 @@ class PlantNode(Node):
 
 
 class StopRequest:
-    """Ctrl-C and SIGTERM set it; the plant stops at the next safe point (between ticks,
-    or between two waits for a reply), never in the middle of writing the record."""
+    """
+    Ctrl-C and SIGTERM set it; the plant stops at the next safe point.
+
+    A safe point is between ticks, or between two waits for a reply; the plant never stops
+    in the middle of writing the record.
+    """
 
     def __init__(self):
         self.signal = None
@@ -363,8 +383,12 @@ class StopRequest:
 
 
 def main(args=None, peers=()) -> int:
-    """Run the plant node; ``peers``: node classes (the controller's and the leader's) to
-    run in this same process on the plant's executor, a composition of the three."""
+    """
+    Run the plant node.
+
+    ``peers``: node classes (the controller's and the leader's) to run in this same process
+    on the plant's executor, a composition of the three.
+    """
     rclpy.init(args=args)
     stop = StopRequest()
     signal.signal(signal.SIGINT, stop)

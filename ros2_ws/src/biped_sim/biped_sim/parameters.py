@@ -1,7 +1,10 @@
-"""The plant node's parameters, declared once (``biped_lockstep.parameters``): the node
-declares them, ``config/biped_sim.yaml`` and docs/interfaces.md are rendered from them, and
-the scenario check holds a scenario's duration and control rate to their ranges, so that a
-scenario that passes it is one the plant accepts. ROS-free."""
+"""
+The plant node's parameters, declared once (``biped_lockstep.parameters``).
+
+The node declares them, ``config/biped_sim.yaml`` and docs/interfaces.md are rendered from
+them, and the scenario check holds a scenario's duration and control rate to their ranges,
+so that a scenario that passes it is one the plant accepts. ROS-free.
+"""
 from biped_lockstep.parameters import Parameter, ParameterTable
 
 PLANT_PARAMETERS = ParameterTable(

@@ -1,13 +1,12 @@
-"""The hybrid plant against the laws of mechanics: energy, momentum, impact conditions,
-event location, symmetry, and every failure check on a state built to violate it."""
-import numpy as np
-import pinocchio as pin
-import pytest
-from scipy.integrate import solve_ivp
+"""
+The hybrid plant against the laws of mechanics.
 
+Energy, momentum, impact conditions, event location, symmetry, and every failure check on a
+state built to violate it.
+"""
 from biped_description import dynamics
-from biped_description.joints import PHYSICAL_JOINTS, joint_torques
-from biped_description.kinematics import LWA, hand_jacobian, mirror, mirror_vector, swing_foot
+from biped_description.joints import joint_torques, NJ, PHYSICAL_JOINTS
+from biped_description.kinematics import hand_jacobian, LWA, mirror, mirror_vector, swing_foot
 from biped_description.model import load_biped
 from biped_description.poses import double_support_pose, strike_state
 from biped_sim.core.checks import CheckLimits, FailureReason
@@ -15,6 +14,10 @@ from biped_sim.core.flow import generalized_forces, state_derivative
 from biped_sim.core.ground import ground_reaction
 from biped_sim.core.impact import extended, impact_map, impulse_solve
 from biped_sim.core.integrator import HybridPlant, PlantState, simulate_step
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +27,7 @@ def biped():
 
 @pytest.fixture(scope="module")
 def after_strike(biped):
-    """The post-impact state of a hand-built strike on the left foot: right stance next."""
+    """Return the post-impact state of a hand-built strike on the left foot: right stance next."""
     left, right = biped["left"], biped["right"]
     q, dq = strike_state(left)
     result = impact_map(left, right, left.model.createData(), left.model_ext.createData(),
@@ -71,8 +74,11 @@ def test_constant_hand_force_does_work_force_dot_hand_displacement(biped, after_
 
 
 def test_extended_inverse_dynamics_returns_the_applied_forces(biped, after_strike):
-    """The pivot's yaw and pitch carry no torque; every other coordinate gets exactly B u +
-    J_E^T F_e. The ground reaction balances the whole robot's momentum rate."""
+    """
+    The pivot's yaw and pitch carry no torque; every other coordinate gets exactly B u + J_E^T F_e.
+
+    The ground reaction balances the whole robot's momentum rate.
+    """
     chart = biped[after_strike.stance]
     data, data_ext = chart.model.createData(), chart.model_ext.createData()
     u = np.linspace(-20, 20, 10)
@@ -162,7 +168,7 @@ def test_a_mirrored_state_evolves_as_the_mirror_image(biped, after_strike):
 def first_failure(biped, state, torques=None, force=None, **limit_overrides):
     limits = CheckLimits.from_params(biped.params, **limit_overrides)
     result = HybridPlant(biped, limits=limits).advance(
-        state, np.zeros(11) if torques is None else torques,
+        state, np.zeros(NJ) if torques is None else torques,
         np.zeros(3) if force is None else force)
     return result.failure
 
@@ -172,7 +178,7 @@ def test_a_healthy_tick_passes_every_check(biped, after_strike):
 
 
 def test_torque_limit_fires(biped, after_strike):
-    torques = np.zeros(11)
+    torques = np.zeros(NJ)
     torques[PHYSICAL_JOINTS.index("r_knee")] = 151.0
     failure = first_failure(biped, after_strike, torques)
     assert failure.reason is FailureReason.TORQUE_LIMIT and "r_knee" in failure.message
@@ -222,7 +228,7 @@ def test_ground_penetration_fires_on_a_foot_that_sinks_without_striking(biped):
     q, dq = strike_state(biped["left"])
     plant, state = HybridPlant(biped), PlantState(0.0, "left", q, dq)
     for _ in range(20):
-        result = plant.advance(state, np.zeros(11), np.zeros(3))
+        result = plant.advance(state, np.zeros(NJ), np.zeros(3))
         if result.failure is not None:
             break
         state = result.state
@@ -258,7 +264,7 @@ def test_bad_input_is_refused_with_what_was_wrong(biped, after_strike):
     with pytest.raises(ValueError, match=r"joint_torques: expected shape \(11,\)"):
         plant.advance(after_strike, np.zeros(10), np.zeros(3))
     with pytest.raises(ValueError, match=r"hand_force: not finite at index \[1\]"):
-        plant.advance(after_strike, np.zeros(11), np.array([0.0, np.nan, 0.0]))
+        plant.advance(after_strike, np.zeros(NJ), np.array([0.0, np.nan, 0.0]))
     with pytest.raises(ValueError, match="q: expected shape"):
         PlantState(0.0, "left", np.zeros(11), np.zeros(12))
     with pytest.raises(ValueError, match="stance side"):

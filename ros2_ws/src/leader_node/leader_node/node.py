@@ -1,4 +1,5 @@
-"""The leader node: answers the hand's odometry with the force of its impedance (2).
+"""
+The leader node: answers the hand's odometry with the force of its impedance (2).
 
 Replies are stamped like the odometry they answer (``biped_lockstep.protocol.LEADER``):
 F_e = K_L (p_L - p_E) + N_L (dp_L - dp_E) on ``/leader/wrench`` and the intended pose
@@ -11,17 +12,16 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-from geometry_msgs.msg import Twist
-
 from biped_lockstep import messages, peer
 from biped_lockstep import topics as t
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import LEADER
+from geometry_msgs.msg import Twist
 from leader_node.core.commanded import CommandedLeader, CommandLimits
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
 from leader_node.parameters import LEADER_PARAMETERS, LIMIT_FIELDS
+import numpy as np
 
 
 def _pairs(values, name: str) -> np.ndarray:
@@ -32,6 +32,7 @@ def _pairs(values, name: str) -> np.ndarray:
 
 
 class LeaderNode(peer.ReplyingNode):
+
     def __init__(self, **kwargs):
         super().__init__(LEADER, **kwargs)
         p = declare(self, LEADER_PARAMETERS)

@@ -1,9 +1,12 @@
-"""The leader node's parameters, declared once (``biped_lockstep.parameters``): the node
-declares them (with the peers' own, ``biped_lockstep.parameters.PEER_PARAMETERS``),
+"""
+The leader node's parameters, declared once (``biped_lockstep.parameters``).
+
+The node declares them (with the peers' own, ``biped_lockstep.parameters.PEER_PARAMETERS``),
 ``config/leader.yaml`` and docs/interfaces.md are rendered from them, and the scenario check
 holds a scenario's leader to their ranges, so that a scenario that passes it is one the
 leader accepts. The defaults are the core's (``LeaderImpedance``, ``CommandLimits``).
-ROS-free."""
+ROS-free.
+"""
 from biped_lockstep.parameters import FloatList, Parameter, ParameterTable
 from leader_node.core.commanded import CommandLimits
 from leader_node.core.impedance import LeaderImpedance
