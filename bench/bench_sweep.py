@@ -16,16 +16,16 @@ from pathlib import Path
 import tempfile
 import time
 
-from biped_bringup import sweep
+from biped_bringup import sweep, sweep_case, sweep_spec
 import yaml
 
 
-def bench_spec(folder: Path, cases: int, duration: float) -> sweep.SweepSpec:
+def bench_spec(folder: Path, cases: int, duration: float) -> sweep_spec.SweepSpec:
     ratios = [round(0.9 + 0.2 * k / max(cases - 1, 1), 4) for k in range(cases)]
     path = folder / "bench.yaml"
     path.write_text(yaml.safe_dump({"sweep": "bench", "duration": duration, "grids": [
         {"name": "straight", "grid": {"speed_ratio": ratios}}]}))
-    return sweep.load_spec(path)
+    return sweep_spec.load_spec(path)
 
 
 def one_run(spec, workers: int, out: Path) -> tuple:
@@ -35,7 +35,7 @@ def one_run(spec, workers: int, out: Path) -> tuple:
     ready = time.perf_counter()
     try:
         # Each worker imports the model once; done here so that it is not in the timing.
-        client.run(sweep._biped)
+        client.run(sweep_case._biped)
         begun = time.perf_counter()
         report = sweep.run_sweep(spec, out, client=client, figures=False, quiet=True)
         wall = time.perf_counter() - begun

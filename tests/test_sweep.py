@@ -11,7 +11,7 @@ import signal
 import socket
 import time
 
-from biped_bringup import sweep
+from biped_bringup import sweep, sweep_case, sweep_spec
 from biped_bringup.cli import main
 import pytest
 import yaml
@@ -57,7 +57,7 @@ def in_order(rows, expected):
 def assert_rows_equal(rows, expected):
     assert [r["case_id"] for r in rows] == [r["case_id"] for r in expected]
     for row, want in zip(rows, expected):
-        differ = [k for k in sweep.COLUMN_NAMES
+        differ = [k for k in sweep_case.COLUMN_NAMES
                   if k not in RUN_COLUMNS and not same(row[k], want[k])]
         assert not differ, (row["case_id"], {k: (row[k], want[k]) for k in differ})
 
@@ -65,7 +65,7 @@ def assert_rows_equal(rows, expected):
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tiny")
-    spec = sweep.load_spec(write_spec(folder / "tiny.yaml", TINY))
+    spec = sweep_spec.load_spec(write_spec(folder / "tiny.yaml", TINY))
     report = sweep.run_sweep(spec, folder / "serial", serial=True, figures=False,
                              quiet=True)
     return spec, report.rows
@@ -74,7 +74,7 @@ def tiny(tmp_path_factory):
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     folder = tmp_path_factory.mktemp("small")
-    spec = sweep.load_spec(write_spec(folder / "small.yaml", SMALL))
+    spec = sweep_spec.load_spec(write_spec(folder / "small.yaml", SMALL))
     report = sweep.run_sweep(spec, folder / "serial", serial=True, figures=False,
                              quiet=True)
     return spec, report.rows
@@ -110,8 +110,8 @@ def test_a_malformed_spec_is_refused_naming_the_field(tmp_path, change, field):
     data = {**SMALL, **change}
     data = {k: v for k, v in data.items() if v is not None}
     path = write_spec(tmp_path / "bad.yaml", data)
-    with pytest.raises(sweep.SweepSpecError) as error:
-        sweep.load_spec(path)
+    with pytest.raises(sweep_spec.SweepSpecError) as error:
+        sweep_spec.load_spec(path)
     assert field in str(error.value)
     assert str(path) in str(error.value)
 
@@ -127,7 +127,7 @@ def test_the_command_refuses_a_malformed_spec_before_any_case_starts(tmp_path, c
 
 
 def test_the_shipped_spec_answers_with_at_least_100_cases():
-    spec = sweep.load_spec()
+    spec = sweep_spec.load_spec()
     assert len(spec.cases) >= 100
     names = {grid.name: grid for grid in spec.grids}
     assert set(names["speed_turn"].axes) == {"speed_ratio", "turn_radius"}
@@ -136,7 +136,7 @@ def test_the_shipped_spec_answers_with_at_least_100_cases():
 
 
 def test_a_latin_hypercube_puts_one_sample_in_every_stratum(tmp_path):
-    spec = sweep.load_spec(write_spec(tmp_path / "lhs.yaml", {
+    spec = sweep_spec.load_spec(write_spec(tmp_path / "lhs.yaml", {
         "duration": 1.0, "grids": [{"name": "lhs", "latin_hypercube": {
             "samples": 8, "seed": 3, "ranges": {"speed_ratio": [0.5, 1.5],
                                                 "turn_angle": [0.0, 80.0]}}}]}))
@@ -145,12 +145,12 @@ def test_a_latin_hypercube_puts_one_sample_in_every_stratum(tmp_path):
         strata = sorted(int((c.parameters[axis] - low) / (high - low) * 8)
                         for c in spec.cases)
         assert strata == list(range(8))
-    again = sweep.load_spec(tmp_path / "lhs.yaml")
+    again = sweep_spec.load_spec(tmp_path / "lhs.yaml")
     assert [c.case_id for c in again.cases] == [c.case_id for c in spec.cases]
 
 
 def test_the_turn_is_an_arc_of_the_asked_radius_and_angle():
-    points = sweep.turn_path(2.0, math.radians(60.0), 1.5)
+    points = sweep_spec.turn_path(2.0, math.radians(60.0), 1.5)
     arc = [p for p in points if p[0] > 2.0 and p[1] > 1e-12][:-10]
     for x, y in arc:
         assert math.hypot(x - 2.0, y - 1.5) == pytest.approx(1.5, abs=1e-12)
@@ -167,7 +167,7 @@ def test_a_push_is_added_to_the_leaders_force():
         def intended(self, t, position):
             return t
 
-    pushed = sweep.PushedLeader(Still(), (2.0, -1.0))
+    pushed = sweep_case.PushedLeader(Still(), (2.0, -1.0))
     assert list(pushed.force(0.0, None, None)) == [2.5, -1.25, 0.125]
     assert pushed.intended(3.0, None) == 3.0
 
@@ -178,7 +178,7 @@ def test_a_push_is_added_to_the_leaders_force():
 def test_the_small_grid_ends_each_way_and_its_margins_agree_with_the_checks(small):
     spec, rows = small
     assert len(rows) == len(spec.cases) == 5
-    classes = {sweep.outcome_class(row) for row in rows}
+    classes = {sweep_case.outcome_class(row) for row in rows}
     assert {"followed", "torque_limit"} <= classes
     for row in rows:
         if row["failure_reason"] == "torque_limit":

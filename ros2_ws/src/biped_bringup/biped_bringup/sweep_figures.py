@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from biped_bringup.sweep import outcome_class, PARAMETERS
+from biped_bringup.sweep_case import outcome_class
+from biped_bringup.sweep_spec import PARAMETERS
 import numpy as np
 
 #: Outcome classes in legend order, with their colours.

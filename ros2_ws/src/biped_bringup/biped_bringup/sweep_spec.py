@@ -1,0 +1,489 @@
+"""
+The spec of a ``biped sweep``: which leaders to walk behind, as checked cases.
+
+A spec (YAML, see ``config/sweeps/``) lays grids or Latin hypercubes over the leader's
+parameters (:data:`PARAMETERS`: its final speed as a multiple of the gait's, a turn's angle
+and radius, its stiffness K_L and damping N_L, a constant push on the hand). Every case is
+a scenario built by ``scenario_from_dict``, so it is checked like a user's file.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import hashlib
+import itertools
+import json
+import math
+from pathlib import Path
+
+from biped_bringup.scenario import scenario_from_dict, ScenarioError
+from biped_description.fields import FieldError
+# The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
+from biped_description.yaml_file import parse, read_text
+from leader_node.parameters import LEADER_PARAMETERS
+import numpy as np
+
+#: The shipped default spec, relative to the package's share directory.
+DEFAULT_SPEC = "config/sweeps/envelope.yaml"
+#: More cases than this in one spec are refused: the journal is read whole on resume.
+MAX_CASES = 20000
+MAX_AXIS_VALUES = 1000
+MAX_NAME_LENGTH = 100
+
+
+class SweepSpecError(ValueError):
+    """A sweep spec is malformed; the message names the field and the problem."""
+
+
+# -- the leader's parameters ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Parameter:
+    """One leader parameter a spec can set or sweep: its unit, range and default."""
+
+    unit: str
+    low: float
+    high: float
+    default: float
+    meaning: str
+    low_open: bool = False
+
+
+#: Every parameter of a case. A case's leader starts along +x at the gait's own speed,
+#: changes speed to ``speed_ratio`` times it, then turns; its impedance (paper eq. 2) is
+#: K_L, N_L, and a constant push may be added to its force.
+PARAMETERS = {
+    "speed_ratio": Parameter(
+        "-", 0.0, 10.0, 1.0, "the leader's final speed over the gait's speed"),
+    "speed_change_start": Parameter(
+        "s", 0.0, 3600.0, 1.0, "when the leader starts to change its speed"),
+    "speed_change_duration": Parameter(
+        "s", 0.0, 3600.0, 2.0, "how long the change of speed takes", low_open=True),
+    "turn_angle": Parameter(
+        "deg", -360.0, 360.0, 0.0, "the turn's angle, + to the left (0: no turn)"),
+    "turn_radius": Parameter(
+        "m", 0.05, 1000.0, 3.0, "the turn's radius"),
+    "turn_start": Parameter(
+        "s", 0.0, 3600.0, 3.0, "when the leader reaches the start of the turn"),
+    **{name: Parameter(LEADER_PARAMETERS[name].unit, *LEADER_PARAMETERS[name].range,
+                       LEADER_PARAMETERS[name].default, f"the leader's {meaning}")
+       for name, meaning in (("stiffness", "stiffness K_L"), ("damping", "damping N_L"))},
+    "push_x": Parameter(
+        "N", -100.0, 100.0, 0.0, "a constant push on the hand along +x of odom"),
+    "push_y": Parameter(
+        "N", -100.0, 100.0, 0.0, "a constant push on the hand along +y of odom"),
+}
+
+
+# -- the spec ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Case:
+    """
+    One case of a sweep.
+
+    Its id (a digest of everything that sets its result), its parameters, the grids it
+    belongs to, and the scenario (as ``scenario_from_dict`` takes it).
+    """
+
+    case_id: str
+    parameters: dict
+    grids: tuple
+    scenario: dict
+
+
+@dataclass(frozen=True)
+class Grid:
+    """
+    One entry of a spec's ``grids``, with its cases.
+
+    kind: ``grid`` (every combination of the axes' values) or ``latin_hypercube``; axes: the
+    swept parameters, in the spec's order; case_ids: its cases, in order; fixed: the
+    parameters it sets apart from the spec's base.
+    """
+
+    name: str
+    kind: str
+    axes: tuple
+    case_ids: tuple
+    fixed: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """
+    A parsed, checked sweep: every case's scenario already passed ``scenario_from_dict``.
+
+    gait_speed [m/s]: the gait's measured speed, which ``speed_ratio`` multiplies;
+    speed_tolerance [-] and heading_tolerance [rad]: how close the biped's final speed and
+    heading must be to the leader's for a completed case to count as followed; reference:
+    the parameters of the point the figures mark, with its ``label``.
+    """
+
+    name: str
+    source: str
+    text: str
+    gait: str
+    gait_speed: float
+    duration: float
+    control_rate: float
+    speed_tolerance: float
+    heading_tolerance: float
+    base: dict
+    grids: tuple
+    cases: tuple
+    reference: dict | None = None
+    by_id: dict = field(default_factory=dict, compare=False, repr=False)
+
+
+def _where(*parts) -> str:
+    return ".".join(str(p) for p in parts if p != "")
+
+
+def _number(value, where: str, low: float, high: float, unit: str = "",
+            low_open: bool = False) -> float:
+    unit_text = f" {unit}" if unit and unit != "-" else ""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SweepSpecError(f"{where}: expected a number{unit_text and f' [{unit}]'}, got "
+                             f"{value!r:.60}")
+    if not math.isfinite(value):
+        raise SweepSpecError(f"{where}: expected a finite number, got {value}")
+    if value < low or value > high or (low_open and value == low):
+        bracket = "(" if low_open else "["
+        raise SweepSpecError(f"{where}: {value:g}{unit_text} is outside "
+                             f"{bracket}{low:g}, {high:g}]{unit_text}")
+    return float(value)
+
+
+def _mapping(value, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise SweepSpecError(f"{where}: expected a mapping, got {value!r:.60}")
+    return value
+
+
+def _known(section: dict, allowed, where: str) -> None:
+    extra = sorted(str(key) for key in section if key not in allowed)
+    if extra:
+        raise SweepSpecError(f"{where or 'top level'}: unknown field(s) {', '.join(extra)}"
+                             f" (known: {', '.join(allowed)})")
+
+
+def _parameter(name, value, where: str) -> float:
+    if name not in PARAMETERS:
+        raise SweepSpecError(f"{where}: unknown parameter {name!r} (known: "
+                             f"{', '.join(PARAMETERS)})")
+    p = PARAMETERS[name]
+    return _number(value, where, p.low, p.high, p.unit, p.low_open)
+
+
+def _axis(name, where: str) -> str:
+    if name not in PARAMETERS:
+        raise SweepSpecError(f"{where}: unknown parameter (known: {', '.join(PARAMETERS)})")
+    return name
+
+
+def _name(value, where: str) -> str:
+    if not isinstance(value, str) or not 0 < len(value) <= MAX_NAME_LENGTH \
+            or not all(c.isalnum() or c in "-_." for c in value):
+        raise SweepSpecError(f"{where}: expected a name of 1 to {MAX_NAME_LENGTH} letters, "
+                             f"digits, '-', '_' or '.', got {value!r:.60}")
+    return value
+
+
+def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
+    """
+    Return (name, kind, axes, fixed, [parameter overrides ...]) of one entry of ``grids``.
+
+    fixed: the parameters the grid sets apart from ``base`` without sweeping them.
+    """
+    where = f"grids[{index}]"
+    entry = _mapping(entry, where)
+    kinds = [kind for kind in ("grid", "latin_hypercube") if kind in entry]
+    if len(kinds) != 1:
+        raise SweepSpecError(f"{where}: expected exactly one of grid or latin_hypercube")
+    kind = kinds[0]
+    _known(entry, ("name", "fixed", kind), where)
+    name = _name(entry.get("name", f"grid{index}"), _where(where, "name"))
+    fixed = {key: _parameter(key, value, f"{where}.fixed.{key}") for key, value in
+             _mapping(entry.get("fixed", {}), f"{where}.fixed").items()}
+    body = _mapping(entry[kind], _where(where, kind))
+    if kind == "grid":
+        if not body:
+            raise SweepSpecError(f"{where}.grid: expected at least one parameter")
+        axes, values = [], []
+        for axis, axis_values in body.items():
+            axis_where = _where(where, "grid", axis)
+            _axis(axis, axis_where)
+            if not isinstance(axis_values, list) or not 0 < len(axis_values) \
+                    <= MAX_AXIS_VALUES:
+                raise SweepSpecError(f"{axis_where}: expected a list of 1 to "
+                                     f"{MAX_AXIS_VALUES} values, got {axis_values!r:.60}")
+            checked = [_parameter(axis, v, f"{axis_where}[{i}]")
+                       for i, v in enumerate(axis_values)]
+            if len(set(checked)) != len(checked):
+                raise SweepSpecError(f"{axis_where}: a value is given twice")
+            axes.append(axis)
+            values.append(checked)
+        count = math.prod(len(v) for v in values)
+        if count > MAX_CASES:
+            raise SweepSpecError(f"{where}.grid: {count} cases, more than the cap of "
+                                 f"{MAX_CASES}")
+        return name, kind, tuple(axes), fixed, [
+            {**fixed, **dict(zip(axes, combination))}
+            for combination in itertools.product(*values)]
+    _known(body, ("samples", "seed", "ranges"), _where(where, kind))
+    samples = body.get("samples")
+    if isinstance(samples, bool) or not isinstance(samples, int) \
+            or not 1 <= samples <= MAX_CASES:
+        raise SweepSpecError(f"{where}.latin_hypercube.samples: expected an integer in "
+                             f"[1, {MAX_CASES}], got {samples!r:.60}")
+    seed = body.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
+        raise SweepSpecError(f"{where}.latin_hypercube.seed: expected a non-negative "
+                             f"integer, got {seed!r:.60}")
+    ranges = _mapping(body.get("ranges"), f"{where}.latin_hypercube.ranges")
+    if not ranges:
+        raise SweepSpecError(f"{where}.latin_hypercube.ranges: expected at least one "
+                             "parameter")
+    axes, bounds = [], []
+    for axis, pair in ranges.items():
+        axis_where = _where(where, "latin_hypercube.ranges", axis)
+        _axis(axis, axis_where)
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise SweepSpecError(f"{axis_where}: expected [low, high], got {pair!r:.60}")
+        low, high = (_parameter(axis, v, f"{axis_where}[{i}]") for i, v in enumerate(pair))
+        if not low < high:
+            raise SweepSpecError(f"{axis_where}: expected low < high, got [{low:g}, "
+                                 f"{high:g}]")
+        axes.append(axis)
+        bounds.append((low, high))
+    # One sample in each of `samples` equal strata of every axis, the strata paired at
+    # random: every value of each axis is covered evenly whatever the number of axes.
+    generator = np.random.default_rng(seed)
+    columns = []
+    for low, high in bounds:
+        strata = generator.permutation(samples) + generator.random(samples)
+        # Rounded so that the values, and so the case ids, survive a trip through text.
+        columns.append([float(f"{low + (high - low) * s / samples:.6g}") for s in strata])
+    return name, kind, tuple(axes), fixed, [{**fixed, **dict(zip(axes, row))}
+                                            for row in zip(*columns)]
+
+
+def _gait_speed(gait_file: str, where: str) -> float:
+    from biped_controller.gait_file import load_gait
+
+    measured = load_gait(gait_file).measured or {}
+    speed = measured.get("speed")
+    if not isinstance(speed, (int, float)) or not speed > 0:
+        raise SweepSpecError(f"{where}: {gait_file} has no measured speed (run `biped gait "
+                             "verify` on it, or `biped gait optimize` to make it)")
+    return float(speed)
+
+
+def file_digest(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def distance_travelled(speed_profile: list, t: float) -> float:
+    """
+    Return how far [m] the leader has gone along its path at time t [s].
+
+    It uses the interpolation of the leader's trajectory (the same object, on a straight
+    path).
+    """
+    from leader_node.core.trajectory import IntendedTrajectory
+
+    return float(IntendedTrajectory([[0.0, 0.0], [1.0, 0.0]], speed_profile, 0.0)(t)
+                 .position[0])
+
+
+def speed_profile(gait_speed: float, p: dict) -> list:
+    """[[t, v], ...]: the gait's speed, then ``speed_ratio`` times it."""
+    start, end = p["speed_change_start"], p["speed_change_start"] + p["speed_change_duration"]
+    final = p["speed_ratio"] * gait_speed
+    if start > 0.0:
+        return [[0.0, gait_speed], [start, gait_speed], [end, final]]
+    return [[0.0, gait_speed], [end, final]]
+
+
+def turn_path(distance: float, angle: float, radius: float) -> list:
+    """
+    Return the waypoints [[x, y], ...] [m] of a turn.
+
+    Along +x for ``distance``, then an arc of ``radius`` through ``angle`` [rad] (+ to the
+    left), then straight on.
+
+    The leader's path is a cubic spline through the waypoints, so the arc and the metre on
+    either side of it are sampled finely (5 degrees of arc, at most 0.1 m) for the spline to
+    keep to the arc's curvature; collinear points far before it keep the count small.
+    """
+    spacing = min(0.1, radius * math.radians(5.0))
+    coarse_end = max(0.0, distance - 1.0)
+    straight = list(np.arange(0.0, coarse_end, 0.25)) + list(
+        np.arange(coarse_end, distance, spacing))
+    points = [[float(x), 0.0] for x in straight] + [[float(distance), 0.0]]
+    sign, sweep = (1.0 if angle >= 0 else -1.0), abs(angle)
+    if sweep > 0.0:
+        count = max(2, math.ceil(sweep * radius / spacing))
+        for k in range(1, count + 1):
+            phi = sweep * k / count
+            points.append([distance + radius * math.sin(phi),
+                           sign * radius * (1.0 - math.cos(phi))])
+    heading = sign * sweep
+    end = points[-1]
+    for k in range(1, 11):
+        along = k * max(spacing, 0.1)
+        points.append([end[0] + along * math.cos(heading), end[1] + along * math.sin(heading)])
+    return points
+
+
+def case_scenario(spec_fields: dict, p: dict) -> dict:
+    """Return the scenario of one case, as ``scenario_from_dict`` takes it."""
+    profile = speed_profile(spec_fields["gait_speed"], p)
+    return {
+        "scenario": spec_fields["name"],
+        "gait": spec_fields["gait"],
+        "duration": spec_fields["duration"],
+        "control_rate": spec_fields["control_rate"],
+        "leader": {
+            "stiffness": p["stiffness"], "damping": p["damping"],
+            "path": {"waypoints": turn_path(distance_travelled(profile, p["turn_start"]),
+                                            math.radians(p["turn_angle"]),
+                                            p["turn_radius"])},
+            "speed": profile,
+        },
+        "obstacles": [],
+    }
+
+
+def _case_id(fields: dict, p: dict) -> str:
+    """
+    Return a digest of what sets a case's result.
+
+    That is the gait file's bytes, rate, duration and the parameters. Resuming skips a case
+    only if all of them are the same.
+    """
+    identity = {"gait": fields["gait_digest"], "control_rate": fields["control_rate"],
+                "duration": fields["duration"], **{k: p[k] for k in PARAMETERS}}
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _short(p: dict, keys) -> str:
+    return ", ".join(f"{k} = {p[k]:g}" for k in keys)
+
+
+def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
+                   text: str = "") -> SweepSpec:
+    """
+    Check a spec and build every case's scenario.
+
+    Refuse it, naming the field, if anything is wrong, before any case runs.
+    """
+    data = _mapping(data, "top level")
+    top = ("sweep", "gait", "duration", "control_rate", "follow", "base", "grids",
+           "reference")
+    _known(data, top, "")
+    name = _name(data.get("sweep", "sweep"), "sweep")
+    gait = data.get("gait", "default")
+    if not isinstance(gait, str) or not gait:
+        raise SweepSpecError(f"gait: expected a file name or 'default', got {gait!r:.60}")
+    if gait != "default" and base_dir is not None and not Path(gait).is_absolute():
+        gait = str((base_dir / gait).resolve())
+    if "duration" not in data:
+        raise SweepSpecError("duration: missing (sim time of each case [s])")
+    # The scenario check (below, per case) holds them to the plant's ranges; here only
+    # their type, so that the message names the sweep's field.
+    duration = _number(data["duration"], "duration", 0.0, math.inf, "s", low_open=True)
+    control_rate = _number(data.get("control_rate", 1000.0), "control_rate", 0.0, math.inf,
+                           "Hz", low_open=True)
+    follow = _mapping(data.get("follow", {}), "follow")
+    _known(follow, ("speed_tolerance", "heading_tolerance"), "follow")
+    speed_tolerance = _number(follow.get("speed_tolerance", 0.05), "follow.speed_tolerance",
+                              0.0, 10.0, low_open=True)
+    heading_tolerance = _number(follow.get("heading_tolerance", 0.1),
+                                "follow.heading_tolerance", 0.0, math.pi, "rad",
+                                low_open=True)
+    base = {key: p.default for key, p in PARAMETERS.items()}
+    for key, value in _mapping(data.get("base", {}), "base").items():
+        base[key] = _parameter(key, value, f"base.{key}")
+    grids_data = data.get("grids")
+    if not isinstance(grids_data, list) or not grids_data:
+        raise SweepSpecError("grids: expected a list of at least one grid or "
+                             "latin_hypercube")
+    reference = None
+    if "reference" in data:
+        ref = _mapping(data["reference"], "reference")
+        label = ref.get("label", "reference")
+        if not isinstance(label, str) or not 0 < len(label) <= MAX_NAME_LENGTH:
+            raise SweepSpecError(f"reference.label: expected a short text, got {label!r:.60}")
+        reference = {"label": label, **base}
+        for key, value in ref.items():
+            if key != "label":
+                reference[key] = _parameter(key, value, f"reference.{key}")
+
+    # The gait and its speed, through the scenario reader's own check of the gait field.
+    try:
+        gait_file = scenario_from_dict(
+            {"gait": gait, "duration": 1.0, "control_rate": 1000.0,
+             "leader": {"stiffness": 10.0, "damping": 2.0,
+                        "path": {"waypoints": [[0.0, 0.0], [1.0, 0.0]]},
+                        "speed": [[0.0, 1.0]]}}, base_dir).gait
+    except ScenarioError as err:
+        raise SweepSpecError(str(err)) from None
+    fields = {"name": name, "gait": gait, "duration": duration, "control_rate": control_rate,
+              "gait_speed": _gait_speed(gait_file, "gait"), "gait_digest":
+              file_digest(gait_file)}
+
+    grids, cases, names = [], {}, set()
+    for i, entry in enumerate(grids_data):
+        where = f"grids[{i}]"
+        grid_name, kind, axes, fixed, overrides = _grid_cases(entry, i)
+        both = sorted(set(fixed) & set(axes))
+        if both:
+            raise SweepSpecError(f"{where}.fixed: {', '.join(both)} is swept by the grid too")
+        if grid_name in names:
+            raise SweepSpecError(f"{where}.name: {grid_name!r} names another grid too")
+        names.add(grid_name)
+        ids = []
+        for k, override in enumerate(overrides):
+            p = {**base, **override}
+            case_id = _case_id(fields, p)
+            ids.append(case_id)
+            if case_id in cases:
+                # The same case in two grids (their crossing) runs once.
+                previous = cases[case_id]
+                cases[case_id] = Case(case_id, previous.parameters,
+                                      previous.grids + (grid_name,), previous.scenario)
+                continue
+            scenario = case_scenario(fields, p)
+            try:
+                scenario_from_dict(scenario, base_dir)
+            except ScenarioError as err:
+                raise SweepSpecError(f"{where} ({grid_name}): case {k} ({_short(p, axes)}) "
+                                     f"makes a scenario the plant or leader refuses: "
+                                     f"{err}") from None
+            cases[case_id] = Case(case_id, p, (grid_name,), scenario)
+        grids.append(Grid(grid_name, kind, axes, tuple(ids), fixed))
+        if len(cases) > MAX_CASES:
+            raise SweepSpecError(f"grids: more than the cap of {MAX_CASES} cases")
+    ordered = tuple(cases.values())
+    return SweepSpec(name=name, source=source, text=text, gait=gait,
+                     gait_speed=fields["gait_speed"], duration=duration,
+                     control_rate=control_rate, speed_tolerance=speed_tolerance,
+                     heading_tolerance=heading_tolerance, base=base, grids=tuple(grids),
+                     cases=ordered, reference=reference,
+                     by_id={case.case_id: case for case in ordered})
+
+
+def load_spec(path: str | Path | None = None) -> SweepSpec:
+    """Read and check a sweep spec (default: the shipped envelope spec)."""
+    from biped_description.resources import share_path
+
+    path = Path(path) if path else share_path("biped_bringup", DEFAULT_SPEC)
+    try:
+        text = read_text(path)
+        data = parse(text)
+        if data is None:
+            raise SweepSpecError("empty: no fields")
+        return spec_from_dict(data, str(path.resolve()), path.resolve().parent, text)
+    except (FieldError, SweepSpecError) as err:
+        raise SweepSpecError(f"{path}: {err}") from None
