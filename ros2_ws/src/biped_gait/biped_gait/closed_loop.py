@@ -16,6 +16,7 @@ import numpy as np
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import state_from_sensors
+from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
 from biped_sim.core.checks import CheckLimits
@@ -112,7 +113,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     if sensing:
         data = biped[state.stance].model.createData()
         chart_data = {side: biped[side].model.createData() for side in ("left", "right")}
-        ground = plant.ground_reaction(state, np.zeros(11), zero)
+        ground = plant.ground_reaction(state, np.zeros(NJ), zero)
     period_ns = round(dt * 1e9)
     tick = 0
     wall_start = time.perf_counter()

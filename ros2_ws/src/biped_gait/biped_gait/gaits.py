@@ -7,6 +7,7 @@ import numpy as np
 
 from biped_controller.core.gait import Gait
 from biped_controller.gait_file import default_gait_file
+from biped_description.joints import NJ
 from biped_description.model import Biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
@@ -31,7 +32,7 @@ FIRST_WALK_OFFSETS = (-0.005904944750773983, 0.1140282822497643, 0.0283524271477
 FIRST_WALK_BASE = dict(step_width=0.05, torso_lean=0.10, theta_minus=-0.18)
 #: While the first walks settle onto the cycle they may exceed the limits; these checks only
 #: catch a fall.
-SETTLING_LIMITS = CheckLimits(torque=(1e4,) * 11, friction_coefficient=100.0)
+SETTLING_LIMITS = CheckLimits(torque=(1e4,) * NJ, friction_coefficient=100.0)
 
 
 def gait_path(name: str) -> Path:

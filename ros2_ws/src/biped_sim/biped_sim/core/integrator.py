@@ -17,7 +17,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from biped_description.joints import chart_inputs
+from biped_description.joints import NJ, chart_inputs
 from biped_description.kinematics import as_vector, theta_rate
 from biped_description.model import NQ, Biped, check_side, other_side
 from biped_sim.core import checks
@@ -147,9 +147,9 @@ class HybridPlant:
 
     # -- one tick -----------------------------------------------------------------------------
     def advance(self, state: PlantState, joint_torques, hand_force) -> TickResult:
-        """Advance ``state`` by one tick with physical joint torques (11,) [N m] and hand
+        """Advance ``state`` by one tick with physical joint torques (NJ,) [N m] and hand
         force (3,) [N, odom axes] held constant over it."""
-        joint_torques = as_vector("joint_torques", joint_torques, 11)
+        joint_torques = as_vector("joint_torques", joint_torques, NJ)
         hand_force = as_vector("hand_force", hand_force, 3)
         limits = self.limits
         failure = checks.check_torques(joint_torques, limits, state.t)
@@ -202,7 +202,7 @@ class HybridPlant:
 
     def ground_reaction(self, state: PlantState, joint_torques, hand_force) -> np.ndarray:
         """Force [N] from the ground on the stance foot at ``state`` under these inputs."""
-        u = chart_inputs(state.stance, as_vector("joint_torques", joint_torques, 11))
+        u = chart_inputs(state.stance, as_vector("joint_torques", joint_torques, NJ))
         return self._end_of_tick(state.stance, state.x, u,
                                  as_vector("hand_force", hand_force, 3)).ground_reaction
 
