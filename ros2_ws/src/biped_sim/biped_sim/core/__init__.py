@@ -1,4 +1,5 @@
-"""Middleware-free core of the biped plant: flow, guard, impact, ground reaction, checks.
+"""Middleware-free core of the biped plant: flow, guard, impact, ground reaction, the
+constraints' margins and the checks on them.
 
 Imports numpy, scipy and pinocchio only; the ROS node wraps it.
 """

@@ -1,7 +1,8 @@
 """Checks that end a step, each with a named reason.
 
 A walking gait is valid only while every one of them passes; the plant stops at the first
-that fires and reports it.
+that fires and reports it. Torque, contact and progress are read as the signed margins of
+``constraints``, the definitions the gait measurements and the optimizer use too.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 
 from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits
 from biped_description.params import RobotParams
+from biped_sim.core import constraints
 
 
 class FailureReason(str, Enum):
@@ -57,10 +59,11 @@ class CheckLimits:
 def check_contact(force: np.ndarray, mu: float, t: float, what: str,
                   normal_reason: FailureReason, cone_reason: FailureReason):
     """Positive normal part and inside the friction cone, for a force or an impulse."""
-    normal, tangential = force[2], float(np.hypot(force[0], force[1]))
-    if not normal > 0.0:
+    normal = constraints.normal_force(force)
+    if not normal > 0.0:                       # NaN fails too
         return Failure(normal_reason, t, f"{what} normal part {normal:.4g} <= 0")
-    if tangential > mu * normal:
+    if constraints.friction(force, mu) < 0.0:
+        tangential = float(np.hypot(force[0], force[1]))
         return Failure(cone_reason, t, f"{what} tangential/normal = {tangential / normal:.4g}"
                                        f" exceeds the friction coefficient {mu:.4g}")
     return None
@@ -97,9 +100,9 @@ def check_swing_foot(swing_height: float, t: float):
 
 
 def check_torques(joint_torques, limits: CheckLimits, t: float):
-    excess = np.abs(joint_torques) - np.asarray(limits.torque)
-    if np.any(excess > 0.0):
-        i = int(np.argmax(excess))
+    margin = constraints.torque(joint_torques, np.asarray(limits.torque))
+    if np.any(margin < 0.0):
+        i = int(np.argmin(margin))
         return Failure(FailureReason.TORQUE_LIMIT, t,
                        f"{PHYSICAL_JOINTS[i]} torque {joint_torques[i]:.4g} N m exceeds"
                        f" {limits.torque[i]:.4g} N m")
@@ -115,7 +118,7 @@ def check_hip_height(hip_height: float, limits: CheckLimits, t: float):
 
 def check_progress(theta_rate: float, step_time: float, limits: CheckLimits, t: float):
     """Walking forward, theta decreases (REP 103 pitch); it must keep doing so."""
-    if not theta_rate < 0.0:
+    if not constraints.theta_rate(theta_rate) > 0.0:     # NaN fails too
         return Failure(FailureReason.THETA_STALLED, t,
                        f"dtheta/dt = {theta_rate:.4g} rad/s: the hip no longer moves forward"
                        " over the stance foot")
