@@ -2,7 +2,7 @@
 
 The FHZD is only useful if it *is* the full model on the zero dynamics: same accelerations
 at every lifted state, same step, same multipliers. Every check here compares with the
-full model (the law plus Pinocchio's ABA, or ``poincare.step``), or with a conservation
+full model (the law plus Pinocchio's ABA, or ``FullModel.step``), or with a conservation
 law the reduced equations must honour.
 """
 import numpy as np
@@ -15,6 +15,7 @@ from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait import fhzd, poincare
 from biped_gait.gaits import default_gait_path
+from biped_gait.step_map import FullModel
 from biped_sim.core.flow import acceleration
 
 
@@ -29,14 +30,24 @@ def gait():
 
 
 @pytest.fixture(scope="module")
+def full(biped, gait):
+    return FullModel(biped, gait)
+
+
+@pytest.fixture(scope="module")
+def reduced(biped, gait):
+    return fhzd.Reduced(biped, gait)
+
+
+@pytest.fixture(scope="module")
 def start(gait):
     return np.r_[gait.start["q"], gait.start["dq"]]
 
 
 @pytest.fixture(scope="module")
-def right_start(biped, gait, start):
+def right_start(full, start):
     """A right-stance post-impact state off the cycle: where a forced full-model step lands."""
-    return poincare.step(biped, gait, "left", start, np.array([1.0, 0.5, 0.0]))
+    return full.step("left", start, np.array([1.0, 0.5, 0.0]))
 
 
 def test_the_stacked_outputs_are_the_controllers_polynomials(biped, gait, start,
@@ -140,51 +151,51 @@ def test_a_hand_force_changes_the_vertical_angular_momentum_by_its_moment(biped,
 
 @pytest.mark.parametrize("case", ["start, unforced", "start, F = (1, 0.5, 0) N",
                                   "right stance off the cycle, F = (0, 1, 0) N"])
-def test_the_fhzd_step_is_the_full_models_step(biped, gait, start, right_start, case):
+def test_the_fhzd_step_is_the_full_models_step(full, reduced, start, right_start, case):
     side, x, force = {
         "start, unforced": ("left", start, np.zeros(3)),
         "start, F = (1, 0.5, 0) N": ("left", start, np.array([1.0, 0.5, 0.0])),
         "right stance off the cycle, F = (0, 1, 0) N":
             ("right", right_start.x, np.array([0.0, 1.0, 0.0])),
     }[case]
-    full = poincare.step(biped, gait, side, x, force)
-    reduced = fhzd.step(biped, gait, side, x, force)
-    assert reduced.side == full.side
-    np.testing.assert_allclose(reduced.x, full.x, rtol=0, atol=1e-6)
-    assert reduced.duration == pytest.approx(full.duration, abs=1e-6)
-    np.testing.assert_allclose(reduced.displacement, full.displacement, rtol=0, atol=1e-6)
+    theirs, ours = full.step(side, x, force), reduced.step(side, x, force)
+    assert ours.side == theirs.side
+    np.testing.assert_allclose(ours.x, theirs.x, rtol=0, atol=1e-6)
+    assert ours.duration == pytest.approx(theirs.duration, abs=1e-6)
+    np.testing.assert_allclose(ours.displacement, theirs.displacement, rtol=0, atol=1e-6)
 
 
-def test_the_fhzd_step_map_is_yaw_equivariant_and_forces_break_it(biped, gait, start):
+def test_the_fhzd_step_map_is_yaw_equivariant_and_forces_break_it(reduced, start):
     turned = start.copy()
     turned[0] += 0.5
-    image, turned_image = fhzd.step_map(biped, gait, start), fhzd.step_map(biped, gait, turned)
+    image, turned_image = reduced.map(start), reduced.map(turned)
     np.testing.assert_allclose(turned_image[1:], image[1:], rtol=0, atol=1e-9)
     assert turned_image[0] - image[0] == pytest.approx(-0.5, abs=1e-9)
     # J_E depends on q1, so a hand force makes the step depend on the heading (paper IV-B).
     force = np.array([5.0, 0.0, 0.0])
-    pushed = fhzd.step_map(biped, gait, start, force)
-    turned_pushed = fhzd.step_map(biped, gait, turned, force)
+    pushed = reduced.map(start, force)
+    turned_pushed = reduced.map(turned, force)
     assert np.max(np.abs(turned_pushed[1:] - pushed[1:])) > 1e-4
 
 
-def test_the_stride_map_is_two_steps(biped, gait, start):
-    first = fhzd.step(biped, gait, "left", start)
-    second = fhzd.step(biped, gait, first.side, first.x)
-    np.testing.assert_array_equal(fhzd.stride_map(biped, gait, start), second.x)
+def test_the_stride_map_is_two_steps(reduced, start):
+    first = reduced.step("left", start)
+    second = reduced.step(first.side, first.x)
+    np.testing.assert_array_equal(reduced.stride(start), second.x)
     assert first.side == "right" and second.side == "left"
 
 
-def test_no_strike_in_time_is_an_error(biped, gait, start):
-    with pytest.raises(ValueError, match="no foot strike"):
-        fhzd.step(biped, gait, "left", start, t_max=0.1)
+def test_no_strike_in_time_is_an_error(full, reduced, start):
+    for step_map in (full, reduced):
+        with pytest.raises(ValueError, match="no foot strike"):
+            step_map.step("left", start, t_max=0.1)
 
 
-def test_fhzd_multipliers_at_the_shipped_fixed_point(biped, gait, start):
+def test_fhzd_multipliers_at_the_shipped_fixed_point(gait, reduced, start):
     """Newton (poincare.fixed_point) on the FHZD step map from the shipped start state, and
     the multipliers of its Jacobian: -1 (yaw-neutral), then those the gait file records
     (full-model Jacobian comparison in the slow test below)."""
-    x, residual, jac = poincare.fixed_point(biped, gait, start, map_=fhzd.step_map)
+    x, residual, jac = poincare.fixed_point(reduced, start)
     assert residual < 1e-9
     values = poincare.multipliers(jac)
     assert values[0] == pytest.approx(-1.0, abs=1e-6)
@@ -194,11 +205,11 @@ def test_fhzd_multipliers_at_the_shipped_fixed_point(biped, gait, start):
 
 
 @pytest.mark.slow
-def test_fhzd_and_full_model_step_jacobians_agree_at_the_fixed_point(biped, gait, start):
-    x, _, jac = poincare.fixed_point(biped, gait, start, map_=fhzd.step_map)
-    full = poincare.jacobian(lambda y: poincare.step_map(biped, gait, y), x)
-    np.testing.assert_allclose(jac, full, rtol=0, atol=1e-4)
+def test_fhzd_and_full_model_step_jacobians_agree_at_the_fixed_point(full, reduced, start):
+    x, _, jac = poincare.fixed_point(reduced, start)
+    full_jac = poincare.jacobian(full, x)
+    np.testing.assert_allclose(jac, full_jac, rtol=0, atol=1e-4)
     # The nine nonzero multipliers, matched as a set (a conjugate pair sorts either way).
-    ours, theirs = poincare.multipliers(jac)[:9], poincare.multipliers(full)
+    ours, theirs = poincare.multipliers(jac)[:9], poincare.multipliers(full_jac)
     for value in ours:
         assert np.min(np.abs(theirs - value)) < 1e-5, value

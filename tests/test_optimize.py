@@ -7,17 +7,20 @@ import pytest
 
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait import fhzd
+from biped_gait.fhzd import Reduced
 from biped_gait.gaits import FIRST_WALK, NOMINAL, default_gait_path, gait_path
-from biped_gait.optimize import GaitProblem, Requirements
-from biped_gait.poincare import fixed_point, heading_sensitivity, step_margins
+from biped_gait.margins import step_margins
+from biped_gait.optimize import GaitProblem
+from biped_gait.poincare import fixed_point, heading_sensitivity
+from biped_gait.requirements import Requirements
+from biped_gait.step_map import FullModel
 
 
 @pytest.fixture(scope="module")
 def setting():
     biped, gait = load_biped(), load_gait(gait_path(FIRST_WALK))
     x0 = np.r_[gait.start["q"], gait.start["dq"]]
-    x, residual, _ = fixed_point(biped, gait, x0, map_=fhzd.step_map)
+    x, residual, _ = fixed_point(Reduced(biped, gait), x0)
     assert residual < 1e-10
     requirements = Requirements(speed=0.577, force_step=2.0, torque_margin=0.0,
                                 friction_margin=0.0, min_normal_force=0.0,
@@ -39,12 +42,12 @@ def test_its_constraints_are_the_full_models_margins(setting):
     full = step_margins(biped, gait, x)
     margins = evaluation.margins
     # Sampled at 41 instants instead of every solver step: equal to sampling error.
-    assert margins["torque"].min() == pytest.approx(full["torque"], abs=0.5)
-    assert 100 * margins["friction"] == pytest.approx(full["friction"], abs=2.0)
-    assert 100 * margins["normal_force"] == pytest.approx(full["normal_force"], abs=2.0)
-    assert margins["impulse"] == pytest.approx(full["impulse"], rel=1e-6)
-    assert margins["clearance"] == pytest.approx(full["clearance"], abs=2e-3)
-    assert margins["theta_rate"] == pytest.approx(full["theta_rate"], abs=1e-2)
+    assert margins["torque"].min() == pytest.approx(full.torque, abs=0.5)
+    assert 100 * margins["friction"] == pytest.approx(full.friction, abs=2.0)
+    assert 100 * margins["normal_force"] == pytest.approx(full.normal_force, abs=2.0)
+    assert margins["impulse"] == pytest.approx(full.impulse, rel=1e-6)
+    assert margins["clearance"] == pytest.approx(full.clearance, abs=2e-3)
+    assert margins["theta_rate"] == pytest.approx(full.theta_rate, abs=1e-2)
 
 
 def test_its_heading_sensitivity_is_that_of_the_full_model_on_the_symmetric_orbit(setting):
@@ -52,7 +55,7 @@ def test_its_heading_sensitivity_is_that_of_the_full_model_on_the_symmetric_orbi
     symmetric = x.copy()
     symmetric[0] = -evaluation.yaw / 2
     assert abs(evaluation.sensitivity) == pytest.approx(
-        heading_sensitivity(biped, gait, symmetric, delta=2.0), rel=1e-5)
+        heading_sensitivity(FullModel(biped, gait), symmetric, delta=2.0), rel=1e-5)
 
 
 def test_the_requirements_refuse_nonsense():

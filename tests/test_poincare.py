@@ -6,13 +6,13 @@ import pytest
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import swing_foot, swing_foot_height, update_frames
 from biped_description.model import load_biped
-from biped_gait import fhzd
 from biped_gait.closed_loop import walk
+from biped_gait.fhzd import Reduced
 from biped_gait.gaits import SETTLING_LIMITS, default_gait_path, gait_path
-from biped_gait.poincare import step_map, verify
+from biped_gait.poincare import verify
+from biped_gait.requirements import Requirements
+from biped_gait.step_map import FullModel
 from biped_sim.core.integrator import PlantState
-
-CONSTRAINTS = ("torque", "friction", "normal_force", "impulse", "theta_rate", "clearance")
 
 
 @pytest.fixture(scope="module")
@@ -34,25 +34,20 @@ def without_heading_term(biped):
 
 def test_the_nominal_gait_is_a_stable_cycle_at_its_speed_within_its_limits(nominal):
     gait, report = nominal
-    assert report["residual"] < 1e-8
     # Yaw is neutral: the mirrored step map sends a heading change to minus itself.
-    assert report["yaw_neutral_multiplier"] == pytest.approx(-1.0, abs=1e-5)
-    assert report["largest_multiplier"] < 1.0
-    requested = gait.measured["optimization"]["requirements"]["speed"]
-    assert report["speed"] == pytest.approx(requested, rel=0.02)
-    for name in CONSTRAINTS:
-        assert report["margins"][name] > 0, name
-    assert report["margins"]["condition"] < 2000.0
+    assert report.yaw_neutral_multiplier == pytest.approx(-1.0, abs=1e-5)
+    requirements = Requirements(**gait.measured["optimization"]["requirements"])
+    assert requirements.unmet(report) == []
 
 
 def test_the_gait_file_holds_its_fixed_point_and_what_was_measured_on_it(nominal):
     gait, report = nominal
-    np.testing.assert_allclose(gait.start["q"][1:], report["fixed_point"]["q"][1:], atol=1e-8)
-    np.testing.assert_allclose(gait.start["dq"], report["fixed_point"]["dq"], atol=1e-8)
-    assert gait.measured["largest_multiplier"] == pytest.approx(report["largest_multiplier"],
+    np.testing.assert_allclose(gait.start["q"][1:], report.fixed_point[1:12], atol=1e-8)
+    np.testing.assert_allclose(gait.start["dq"], report.fixed_point[12:], atol=1e-8)
+    assert gait.measured["largest_multiplier"] == pytest.approx(report.largest_multiplier,
                                                                 abs=1e-6)
     assert gait.measured["heading_sensitivity"] == pytest.approx(
-        report["heading_sensitivity"], rel=1e-4)
+        report.heading_sensitivity, rel=1e-4)
 
 
 def test_the_nominal_gait_is_symmetric_about_the_x_axis(biped, nominal):
@@ -71,9 +66,9 @@ def test_the_heading_term_makes_the_heading_at_least_three_times_less_sensitive(
         nominal, without_heading_term):
     _, with_term = nominal
     gait, without = without_heading_term
-    assert without["residual"] < 1e-8 and without["largest_multiplier"] < 1.0
+    assert without.residual < 1e-8 and without.largest_multiplier < 1.0
     assert gait.measured["optimization"]["requirements"]["heading_weight"] == 0.0
-    assert without["heading_sensitivity"] > 3.0 * with_term["heading_sensitivity"]
+    assert without.heading_sensitivity > 3.0 * with_term.heading_sensitivity
 
 
 def test_over_strides_a_forward_force_turns_both_gaits_alike(biped, nominal,
@@ -135,8 +130,9 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
     50 N m in the first tick (the correction term cancels it within half a step), so that
     walk runs with only the fall checks."""
     gait, report = nominal
-    q_star, dq_star = (np.array(report["fixed_point"][k]) for k in ("q", "dq"))
-    x_star = np.r_[q_star, dq_star]
+    x_star = report.fixed_point
+    q_star, dq_star = x_star[:12], x_star[12:]
+    reduced = Reduced(biped, gait)
     cycle = walk(biped, gait, 30, start=PlantState(0.0, "left", q_star, dq_star)).steps
     reference = {s.stance: _reduced(s) for s in cycle[-2:]}
     # The walk from x* itself scatters about its last steps by the ticks' phase at impact.
@@ -155,7 +151,7 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
         x = np.r_[q, dq]
         start = np.linalg.norm((x - x_star)[1:])
         for _ in range(30):
-            x = fhzd.step_map(biped, gait, x)
+            x = reduced.map(x)
         assert np.linalg.norm((x - x_star)[1:]) < 1e-3 * start
 
         result = walk(biped, gait, 30, start=PlantState(0.0, "left", q, dq),
@@ -173,7 +169,8 @@ def test_the_step_map_is_yaw_equivariant(biped, nominal):
     x = np.r_[gait.start["q"], gait.start["dq"]]
     turned = x.copy()
     turned[0] += 0.5
-    image, turned_image = step_map(biped, gait, x), step_map(biped, gait, turned)
+    full = FullModel(biped, gait)
+    image, turned_image = full.map(x), full.map(turned)
     np.testing.assert_allclose(turned_image[1:], image[1:], atol=1e-9)
     # The mirror flips yaw: a heading 0.5 rad to the left comes back 0.5 rad to the right.
     assert turned_image[0] - image[0] == pytest.approx(-0.5, abs=1e-9)

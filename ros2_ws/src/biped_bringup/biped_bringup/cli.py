@@ -9,13 +9,13 @@ import argparse
 import json
 import os
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 
 from biped_controller.core.law import Gains
-from biped_description.model import load_biped
+from biped_description.model import NQ, load_biped
 
 
 #: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
@@ -123,8 +123,9 @@ def gait_design(args) -> int:
 def gait_optimize(args) -> int:
     from biped_controller.gait_file import load_gait, save_gait
     from biped_gait.gaits import gait_path
-    from biped_gait.optimize import Requirements, optimize_gait, print_progress
+    from biped_gait.optimize import optimize_gait, print_progress
     from biped_gait.poincare import verify
+    from biped_gait.requirements import Requirements
 
     out = Path(args.out)
     if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
@@ -153,27 +154,22 @@ def gait_optimize(args) -> int:
         return 2
     print_progress(f"biped gait optimize: {report['message']} after {report['iterations']} "
                    f"iterations, {report['wall_time']:.0f} s; measuring the gait")
-    measured = verify(biped, gait, progress=print_progress)
-    measured["optimization"] = {**report, "initial_gait": initial.name,
-                                "requirements": requirements.__dict__}
-    fixed = measured["fixed_point"]
+    verified = verify(biped, gait, progress=print_progress)
+    measured = {**verified.as_dict(), "optimization": {
+        **report, "initial_gait": initial.name, "requirements": asdict(requirements)}}
+    fixed = verified.fixed_point
     gait = replace(gait, measured=measured, start={
-        "stance": "left", "q": np.array(fixed["q"]), "dq": np.array(fixed["dq"])})
+        "stance": "left", "q": fixed[:NQ].copy(), "dq": fixed[NQ:].copy()})
     save_gait(gait, out)
-    print_progress(f"biped gait optimize: wrote {out}: speed {measured['speed']:.4f} m/s, "
-                   f"residual {measured['residual']:.1e}, largest multiplier "
-                   f"{measured['largest_multiplier']:.4f}, heading sensitivity "
-                   f"{measured['heading_sensitivity']:.2e} rad/N")
-    # SLSQP may stop at its iteration limit; the gait counts if it verifies.
-    usable = (measured["residual"] < 1e-8 and measured["largest_multiplier"] < 1.0
-              and abs(measured["speed"] / args.speed - 1.0) < 0.02
-              and measured["margins"]["condition"] < requirements.max_condition
-              and all(value > 0 for key, value in measured["margins"].items()
-                      if key != "condition"))
-    if not usable:
+    print_progress(f"biped gait optimize: wrote {out}: speed {verified.speed:.4f} m/s, "
+                   f"residual {verified.residual:.1e}, largest multiplier "
+                   f"{verified.largest_multiplier:.4f}, heading sensitivity "
+                   f"{verified.heading_sensitivity:.2e} rad/N")
+    unmet = requirements.unmet(verified)
+    if unmet:
         print_progress(f"biped gait optimize: {out} was written, but the gait is not a stable "
-                       "cycle at the asked speed within its limits; see its measured values")
-    return 0 if usable else 1
+                       "cycle at the asked speed within its limits: " + "; ".join(unmet))
+    return 1 if unmet else 0
 
 
 def gait_verify(args) -> int:
@@ -188,24 +184,24 @@ def gait_verify(args) -> int:
         "FHZD), then the full model there (about ten seconds)")
     report = verify(biped, gait, progress=say)
     if args.json:
-        print(json.dumps(report))
+        print(json.dumps(report.as_dict()))
         return 0
-    print(f"gait {report['gait']}")
-    print(f"  fixed-point residual |P(x*) - x*| (yaw excluded)  {report['residual']:.2e}")
-    print(f"  yaw-neutral step multiplier   {report['yaw_neutral_multiplier']:+.6f}")
-    print(f"  largest other |multiplier|    {report['largest_multiplier']:.4f} per step"
-          f" ({report['largest_multiplier'] ** 2:.4f} per stride)")
+    print(f"gait {report.gait}")
+    print(f"  fixed-point residual |P(x*) - x*| (yaw excluded)  {report.residual:.2e}")
+    print(f"  yaw-neutral step multiplier   {report.yaw_neutral_multiplier:+.6f}")
+    print(f"  largest other |multiplier|    {report.largest_multiplier:.4f} per step"
+          f" ({report.largest_multiplier ** 2:.4f} per stride)")
     print("  all other step multipliers    "
-          + ", ".join(f"{complex(*v):.4f}" for v in report["step_multipliers"][:8]) + ", ...")
-    print(f"  speed {report['speed']:.4f} m/s, step {report['step_length']:.4f} m long and "
-          f"{report['step_width']:.4f} m wide (along and across the line of travel), "
-          f"{report['step_period']:.4f} s")
-    print(f"  heading sensitivity |dP^q1/dF_ex|  {report['heading_sensitivity']:.3e} rad/N")
-    margins = report["margins"]
-    print(f"  margins: torque {margins['torque']:.1f} N m, friction {margins['friction']:.1f}"
-          f" N, normal force {margins['normal_force']:.1f} N, impulse {margins['impulse']:.2f}"
-          f" N s, -dtheta/dt {margins['theta_rate']:.3f} rad/s, mid-step clearance "
-          f"{margins['clearance']:.3f} m, condition number up to {margins['condition']:.1f}")
+          + ", ".join(f"{complex(v):.4f}" for v in report.step_multipliers[:8]) + ", ...")
+    print(f"  speed {report.speed:.4f} m/s, step {report.step_length:.4f} m long and "
+          f"{report.step_width:.4f} m wide (along and across the line of travel), "
+          f"{report.step_period:.4f} s")
+    print(f"  heading sensitivity |dP^q1/dF_ex|  {report.heading_sensitivity:.3e} rad/N")
+    margins = report.margins
+    print(f"  margins: torque {margins.torque:.1f} N m, friction {margins.friction:.1f}"
+          f" N, normal force {margins.normal_force:.1f} N, impulse {margins.impulse:.2f}"
+          f" N s, -dtheta/dt {margins.theta_rate:.3f} rad/s, mid-step clearance "
+          f"{margins.clearance:.3f} m, condition number up to {margins.condition:.1f}")
     return 0
 
 

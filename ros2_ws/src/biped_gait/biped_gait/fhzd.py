@@ -23,12 +23,12 @@ Five equations fix ``ddq_z`` (27):
   torso axes of y_m: ``J_p ddq_m - h_m' ddtheta = v_m - drift_p + h_m'' theta'^2``,
   ``v_m = (R_torso^T F_e - N_m/eps_m dy_m - K_m/eps_m^2 y_m) / M_m``.
 
-:func:`step` integrates these (DOP853) to the foot strike of the lifted state and applies
-the full impact map: a drop-in for ``poincare.step`` (the same :class:`StepOutcome`),
-much faster because the reduced flow does not carry the stiff leg-output error dynamics
-(``eps_l = 0.007``) that hold the full-model integrator to small steps. :func:`step_map`
-and :func:`stride_map` mirror ``poincare``'s, so its ``jacobian``, ``multipliers`` and
-``fixed_point`` run on them.
+:meth:`ForcedZeroDynamics.step` integrates these (DOP853) to the foot strike of the lifted
+state and applies the full impact map: the same :class:`StepOutcome` as the full model's
+step (``step_map.FullModel``), much faster because the reduced flow does not carry the
+stiff leg-output error dynamics (``eps_l = 0.007``) that hold the full-model integrator to
+small steps. :class:`Reduced` is that step behind the ``StepMap`` interface, so
+``poincare``'s ``jacobian``, ``fixed_point`` and the rest run on it.
 """
 from __future__ import annotations
 
@@ -44,9 +44,9 @@ from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
 from biped_description.arm import hand_in_shoulder
-from biped_description.kinematics import mirror, swing_foot_height, theta, theta_rate
+from biped_description.kinematics import swing_foot_height, theta, theta_rate
 from biped_description.model import NQ, SIDES, Biped, check_side, other_side
-from biped_gait.poincare import STEP_TOLERANCE, StepOutcome
+from biped_gait.step_map import STEP_TOLERANCE, StepMap, StepOutcome
 from biped_sim.core.impact import impact_map
 
 #: Size of q_z = (q1, theta, q10, q11, q12); z = (q_z, dq_z) has twice as many entries.
@@ -129,7 +129,7 @@ class ReducedStep:
 
     t [s] (n,) and z (n, 10) at the solver's points; t_impact [s]; z_minus (10,) and the
     lifted pre-impact state q_minus, dq_minus [rad, rad/s]; outcome: the post-impact state
-    in the next chart (what ``poincare.step`` returns); correction: the step's beta;
+    in the next chart (what ``FullModel.step`` returns); correction: the step's beta;
     evaluations: of the reduced vector field; impulse [N s]: the ground's on the new stance
     foot at the strike (odom axes); dense: z(t) between 0 and t_impact, if asked for.
     """
@@ -290,7 +290,7 @@ class ForcedZeroDynamics:
 
         The integration (DOP853, relative and absolute ``tolerance``) and the strike (the
         solver's event finder on p_v of the lifted state, downward) are those of
-        ``simulate_step`` in ``poincare.step``.
+        ``simulate_step`` in ``FullModel.step``.
         """
         force = np.array(force, dtype=float)
         if force.shape != (3,):
@@ -326,36 +326,16 @@ class ForcedZeroDynamics:
                            solution.sol)
 
 
-# -- drop-ins for poincare.step / step_map / stride_map ------------------------------------------
-_last = None      # the ForcedZeroDynamics of the latest (biped, gait, gains)
+class Reduced(StepMap):
+    """The step map on the FHZD: :meth:`ForcedZeroDynamics.step`'s outcome. The same map as
+    ``FullModel``'s to about 1e-9, some 20 times faster; it holds one ForcedZeroDynamics
+    (building one costs about as much as ten vector-field evaluations), so one instance is
+    not for concurrent use."""
 
+    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
+        super().__init__(biped, gait, gains)
+        self.dynamics = ForcedZeroDynamics(biped, gait, gains)
 
-def dynamics_for(biped: Biped, gait: Gait, gains: Gains = Gains()) -> ForcedZeroDynamics:
-    """A ForcedZeroDynamics for these objects, reused while they stay the same (building
-    one costs about as much as ten vector-field evaluations)."""
-    global _last
-    if _last is None or _last.biped is not biped or _last.gait is not gait \
-            or _last.gains != gains:
-        _last = ForcedZeroDynamics(biped, gait, gains)
-    return _last
-
-
-def step(biped: Biped, gait: Gait, side: str, x: np.ndarray, force=np.zeros(3),
-         gains: Gains = Gains(), t_max: float = 3.0) -> StepOutcome:
-    """One step from post-impact state x (24,) in ``side``'s chart with a constant hand
-    force [N, odom], by the FHZD: what ``poincare.step`` returns."""
-    return dynamics_for(biped, gait, gains).step(side, x, force, t_max).outcome
-
-
-def step_map(biped: Biped, gait: Gait, x: np.ndarray, force=np.zeros(3),
-             gains: Gains = Gains()) -> np.ndarray:
-    """P of one step, left chart to left chart (the landing state mirrored), by the FHZD."""
-    outcome = step(biped, gait, "left", x, force, gains)
-    return np.r_[mirror(outcome.x[:NQ]), mirror(outcome.x[NQ:])]
-
-
-def stride_map(biped: Biped, gait: Gait, x: np.ndarray, force=np.zeros(3),
-               gains: Gains = Gains()) -> np.ndarray:
-    """P of two steps, left to left, without mirroring, by the FHZD."""
-    first = step(biped, gait, "left", x, force, gains)
-    return step(biped, gait, first.side, first.x, force, gains).x
+    def step(self, side: str, x: np.ndarray, force=np.zeros(3),
+             t_max: float = 3.0) -> StepOutcome:
+        return self.dynamics.step(side, x, force, t_max).outcome

@@ -12,7 +12,7 @@ from biped_description.model import Biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_gait.design import GaitDesign, design_gait, impact_consistent
-from biped_gait.optimize import Requirements
+from biped_gait.requirements import Requirements
 from biped_sim.core.checks import CheckLimits
 
 FIRST_WALK = "first_walk"

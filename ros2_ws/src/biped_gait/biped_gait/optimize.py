@@ -28,12 +28,13 @@ from scipy.optimize import minimize
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import HZDController
-from biped_description.joints import joint_torque_limits
-from biped_description.kinematics import mirror, swing_foot_height
+from biped_description.joints import NJ, joint_torque_limits
+from biped_description.kinematics import mirror
 from biped_description.model import NQ, Biped
 from biped_gait.fhzd import ForcedZeroDynamics
-from biped_gait.poincare import HEADING_FORCE_STEP
-from biped_sim.core.ground import ground_reaction
+from biped_gait.margins import StepSamples, instant
+from biped_gait.requirements import Requirements
+from biped_sim.core import constraints
 
 #: The Bezier columns the optimizer moves: a1 and a2 (a0, a3 are the impact poses).
 FREE_COLUMNS = (1, 2)
@@ -41,50 +42,9 @@ FREE_COLUMNS = (1, 2)
 SENSITIVITY_SCALE = 1e-4
 #: Relative speed change [-] the middle coefficients can be asked for: a0, a3 fix the step.
 SPEED_RANGE = 0.3
+#: The constraints in the order of their inequality rows (torque: one row per joint).
 CONSTRAINTS = ("torque", "friction", "normal_force", "impulse", "clearance", "theta_rate",
                "condition")
-
-
-@dataclass(frozen=True)
-class Requirements:
-    """What the optimized gait must satisfy.
-
-    speed [m/s] along the line of travel; heading_weight [-] of (S / 1e-4 rad/N)^2 in the
-    cost (0 switches (21) off); torque_margin [N m] below every joint's limit;
-    friction_margin [-]: tangential force at most (1 - margin) mu times the normal force,
-    through the step and in the impact impulse; min_normal_force [N]; min_clearance [m] of
-    the swing foot at mid-step; min_theta_rate [rad/s] of -dtheta/dt; max_condition [-] of
-    L_g L_f h; force_step [N] of the central difference giving S (small: S is small and
-    the response's cubic term is not); samples per step.
-    """
-
-    speed: float
-    heading_weight: float = 1.0
-    torque_margin: float = 5.0
-    friction_margin: float = 0.2
-    min_normal_force: float = 50.0
-    min_clearance: float = 0.02
-    min_theta_rate: float = 0.2
-    max_condition: float = 2000.0
-    force_step: float = HEADING_FORCE_STEP
-    samples: int = 41
-
-    def __post_init__(self):
-        if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
-            raise ValueError(f"speed must lie in [0.05, 3] m/s, got {self.speed}")
-        for name in ("heading_weight", "torque_margin", "min_normal_force", "min_clearance",
-                     "min_theta_rate"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a number >= 0, got {value}")
-        if not 0.0 <= self.friction_margin < 1.0:
-            raise ValueError(f"friction_margin must lie in [0, 1), got {self.friction_margin}")
-        if not self.max_condition > 1.0:
-            raise ValueError(f"max_condition must exceed 1, got {self.max_condition}")
-        if not (np.isfinite(self.force_step) and self.force_step > 0):
-            raise ValueError(f"force_step must be a positive force [N], got {self.force_step}")
-        if self.samples < 5:
-            raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 
 
 @dataclass
@@ -92,11 +52,13 @@ class Evaluation:
     """Everything one set of unknowns gives: cost, the equality and inequality residuals
     (feasible when ``equality == 0`` and ``inequality >= 0``), and what they came from.
 
-    margins: each constraint's slack beyond its requirement, scaled to order one: torque
-    [N m] per joint (``PHYSICAL_JOINTS`` order), friction and normal_force [100 N],
-    impulse [N s], clearance [m], theta_rate [rad/s], condition [fraction of the bound].
-    effort [N^2 m s] per metre, sensitivity [rad/N], speed [m/s], period [s], yaw [rad]:
-    the heading change over the step from q1 = 0; failed: why the step could not be made.
+    margins: each constraint's slack beyond its requirement (``constraints``' margins less
+    the requirement's offset), scaled to order one: torque [N m] per joint
+    (``PHYSICAL_JOINTS`` order), friction and normal_force [100 N], impulse [N s],
+    clearance [m], theta_rate [rad/s], condition [fraction of the bound]; samples: what
+    the margins were read from, along the step. effort [N^2 m s] per metre, sensitivity
+    [rad/N], speed [m/s], period [s], yaw [rad]: the heading change over the step from
+    q1 = 0; failed: why the step could not be made.
     """
 
     cost: float
@@ -109,6 +71,7 @@ class Evaluation:
     yaw: float = 0.0
     step_displacement: np.ndarray | None = None
     margins: dict | None = None
+    samples: StepSamples | None = None
     failed: str | None = None
 
 
@@ -169,7 +132,7 @@ class GaitProblem:
 
     def _infeasible(self, why: str) -> Evaluation:
         return Evaluation(cost=1e6, equality=np.full(2 * NQ, 1e3),
-                          inequality=np.full(11 + len(CONSTRAINTS) - 1, -1e3), failed=why)
+                          inequality=np.full(NJ + len(CONSTRAINTS) - 1, -1e3), failed=why)
 
     def _evaluate(self, v: np.ndarray) -> Evaluation:
         req, gait, x = self.requirements, self.gait(v), self.state(v)
@@ -187,33 +150,29 @@ class GaitProblem:
         controller.start_step("left", x[:NQ], x[NQ:])
         zero = np.zeros(3)
         times = np.linspace(0.0, period, req.samples)
-        torque, effort, friction, normal, heights, phases, rates, conditions = (
-            [] for _ in range(8))
+        states, instants, effort = [], [], []
         for z in step.dense(times).T:
             q, dq = dynamics.lift(z)
             command = controller("left", q, dq, zero)
             ddq = dynamics.full_acceleration(z, zero)
-            grf = ground_reaction(self._chart, self._data_ext, q, dq, ddq, zero)
-            torque.append(np.abs(command.joint_torques))
+            states.append(np.r_[q, dq])
+            # theta's rate is a state of the FHZD: read there, not recomputed from the lift.
+            instants.append(instant(self._chart, self._data, self._data_ext, command, q, dq,
+                                    ddq, z[6]))
             effort.append(command.u @ command.u)
-            friction.append((1 - req.friction_margin) * self.mu * grf[2] - np.hypot(*grf[:2]))
-            normal.append(grf[2])
-            heights.append(swing_foot_height(self._chart, self._data, q))
-            phases.append(command.s)
-            rates.append(-z[6])
-            conditions.append(command.condition)
+        samples = StepSamples.of(times, states, instants, step.impulse)
         effort_per_metre = float(np.trapezoid(effort, times)) / np.linalg.norm(
             outcome.displacement[:2])
-        impulse = step.impulse
+        # The friction reserve is a smaller coefficient: (1 - margin) mu.
+        mu = (1 - req.friction_margin) * self.mu
         margins = {
-            "torque": self.limits - np.max(torque, axis=0) - req.torque_margin,
-            "friction": min(friction) / 100.0,
-            "normal_force": (min(normal) - req.min_normal_force) / 100.0,
-            "impulse": (1 - req.friction_margin) * self.mu * impulse[2]
-            - np.hypot(*impulse[:2]),
-            "clearance": float(np.interp(0.5, phases, heights)) - req.min_clearance,
-            "theta_rate": min(rates) - req.min_theta_rate,
-            "condition": 1.0 - max(conditions) / req.max_condition,
+            "torque": np.min(samples.torque(self.limits), axis=0) - req.torque_margin,
+            "friction": np.min(samples.friction(mu)) / 100.0,
+            "normal_force": (np.min(samples.normal_force()) - req.min_normal_force) / 100.0,
+            "impulse": samples.impulse(mu),
+            "clearance": samples.clearance() - req.min_clearance,
+            "theta_rate": np.min(samples.theta_rate()) - req.min_theta_rate,
+            "condition": constraints.condition(np.max(samples.condition), req.max_condition),
         }
         # S on the orbit that is symmetric about +x, where F_ex points along the travel: the
         # response to a lateral force is two orders larger, so q1 matters here.
@@ -227,7 +186,7 @@ class GaitProblem:
         equality = np.r_[image[1:] - x[1:], (speed - req.speed) * 10.0]
         inequality = np.r_[margins["torque"], [margins[k] for k in CONSTRAINTS[1:]]]
         return Evaluation(cost, equality, inequality, effort_per_metre, sensitivity, speed,
-                          period, yaw, outcome.displacement[:2], margins)
+                          period, yaw, outcome.displacement[:2], margins, samples)
 
     def jacobian(self, v: np.ndarray, step: float = 1e-6) -> np.ndarray:
         """Forward differences of (cost, equality, inequality) stacked, one row each."""
