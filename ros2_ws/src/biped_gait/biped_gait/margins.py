@@ -76,8 +76,10 @@ class StepSamples:
     @classmethod
     def of(cls, t, x, instants: list, strike_impulse) -> StepSamples:
         """From the sample times [s], states and :class:`Instant` s, and the impulse [N s]."""
-        columns = [np.array(column) for column in zip(*instants)]
-        return cls(np.asarray(t), np.asarray(x), *columns, np.asarray(strike_impulse))
+        by_field = zip(Instant._fields, zip(*instants))
+        columns = {name: np.array(column) for name, column in by_field}
+        return cls(t=np.asarray(t), x=np.asarray(x), strike_impulse=np.asarray(strike_impulse),
+                   **columns)
 
     def torque(self, limits) -> np.ndarray:
         """(n, NJ) [N m] against the joints' torque limits [N m]."""
