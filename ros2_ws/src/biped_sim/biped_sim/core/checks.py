@@ -101,7 +101,7 @@ def check_swing_foot(swing_height: float, t: float):
 
 def check_torques(joint_torques, limits: CheckLimits, t: float):
     margin = constraints.torque(joint_torques, np.asarray(limits.torque))
-    if np.any(margin < 0.0):
+    if (margin < 0.0).any():          # the method: np.any's dispatch costs more per tick
         i = int(np.argmin(margin))
         return Failure(FailureReason.TORQUE_LIMIT, t,
                        f"{PHYSICAL_JOINTS[i]} torque {joint_torques[i]:.4g} N m exceeds"
