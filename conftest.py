@@ -13,7 +13,6 @@ import pytest
 ROOT = Path(__file__).resolve().parent
 #: Files with ament_flake8 or ament_pep257 findings still to fix (relative to the root).
 LINT_PENDING = (
-    "bench/bench_fhzd.py",
     "bench/bench_optimize.py",
     "ros2_ws/src/biped_bringup/biped_bringup/cli.py",
     "ros2_ws/src/biped_gait/biped_gait/closed_loop.py",
@@ -21,9 +20,6 @@ LINT_PENDING = (
     "ros2_ws/src/biped_gait/biped_gait/fhzd.py",
     "ros2_ws/src/biped_gait/biped_gait/gaits.py",
     "ros2_ws/src/biped_gait/biped_gait/optimize.py",
-    "ros2_ws/src/biped_gait/biped_gait/poincare.py",
-    "ros2_ws/src/biped_sim/biped_sim/core/__init__.py",
-    "ros2_ws/src/biped_sim/biped_sim/core/checks.py",
     "ros2_ws/src/biped_sim/biped_sim/core/flow.py",
     "ros2_ws/src/biped_sim/biped_sim/core/ground.py",
     "ros2_ws/src/biped_sim/biped_sim/core/guard.py",
@@ -33,7 +29,6 @@ LINT_PENDING = (
     "tests/test_closed_loop.py",
     "tests/test_fhzd.py",
     "tests/test_gait_recipe.py",
-    "tests/test_optimize.py",
     "tests/test_plant_strike.py",
     "tests/test_poincare.py",
 )

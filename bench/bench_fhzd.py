@@ -1,12 +1,13 @@
-"""Cost of one step on the forced hybrid zero dynamics against the full closed loop.
+"""
+Cost of one step on the forced hybrid zero dynamics against the full closed loop.
 
 Run: .venv/bin/python bench/bench_fhzd.py [--repeat N] [--force FX FY FZ]
 From the shipped gait's start state, with a constant hand force: one full-model step
 (``FullModel.step``: 24 states, the law at every instant, DOP853 at 1e-10), one FHZD step
 (``Reduced.step``: 10 states, same integrator and tolerance, same impact map), their
 speed-up, how far apart their post-impact states are, and one Poincare-map evaluation
-(``Reduced.map``). Medians over repeats (this machine is shared: compare figures from
-one run only).
+(``Reduced(biped, gait)(x)``). Medians over repeats (this machine is shared: compare
+figures from one run only).
 """
 from __future__ import annotations
 
@@ -14,13 +15,12 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.fhzd import Reduced
 from biped_gait.gaits import default_gait_path
 from biped_gait.step_map import FullModel
+import numpy as np
 
 
 def median_time(function, repeat: int, number: int = 1) -> float:
@@ -55,7 +55,7 @@ def main() -> None:
     field_time = median_time(lambda: dynamics.acceleration(z, force), n, 2000)
     full_time = median_time(lambda: full_model.step("left", x, force), max(3, n // 5))
     reduced_time = median_time(lambda: reduced_model.step("left", x, force), n)
-    map_time = median_time(lambda: reduced_model.map(x), n)
+    map_time = median_time(lambda: reduced_model(x), n)
 
     print(f"one step from the shipped start state, F = {tuple(args.force)} N "
           f"(medians, one process, one run)")
@@ -64,7 +64,7 @@ def main() -> None:
           f"  ({reduced.evaluations} vector-field evaluations, {len(reduced.t) - 1} steps)")
     print(f"  {'speed-up':44s} {full_time / reduced_time:9.1f} x")
     print(f"  {'FHZD vector field (lift + 5x5 solve)':44s} {field_time * 1e6:9.1f} us")
-    print(f"  {'one Poincare-map evaluation (Reduced.map)':44s} {map_time * 1e3:9.1f} ms")
+    print(f"  {'one Poincare-map evaluation (Reduced)':44s} {map_time * 1e3:9.1f} ms")
     print(f"  FHZD - full: post-impact state {np.max(np.abs(reduced.outcome.x - full.x)):.1e}, "
           f"step duration {abs(reduced.outcome.duration - full.duration):.1e} s "
           f"(of {full.duration:.4f} s)")

@@ -1,23 +1,25 @@
-"""One definition of every constraint: the plant's checks, ``verify`` and the gait optimizer
-read the same margins (``biped_sim.core.constraints``), and each margin's sign says whether
-its constraint holds."""
-from dataclasses import replace
+"""
+One definition of every constraint.
 
-import numpy as np
-import pytest
+The plant's checks, ``verify`` and the gait optimizer read the same margins
+(``biped_sim.core.constraints``), and each margin's sign says whether its constraint holds.
+"""
+from dataclasses import replace
 
 from biped_controller.gait_file import load_gait
 from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.kinematics import theta_rate
 from biped_description.model import load_biped
 from biped_gait.gaits import default_gait_path
-from biped_gait.margins import Margins, full_model_samples
+from biped_gait.margins import full_model_samples, Margins
 from biped_gait.optimize import GaitProblem
 from biped_gait.poincare import GaitReport
 from biped_gait.requirements import Requirements
 from biped_sim.core import checks, constraints
 from biped_sim.core.checks import CheckLimits, FailureReason
 from biped_sim.core.integrator import HybridPlant, PlantState
+import numpy as np
+import pytest
 
 NO_FORCE = np.zeros(3)
 
@@ -43,8 +45,12 @@ def plant(biped):
 
 
 def plant_margins(plant, t, x, joint_torques):
-    """The margins the plant's checks compare with zero at the end of a tick in state x
-    under held torques: from its own ground reaction (ABA and inverse dynamics)."""
+    """
+    Return the margins the plant's checks compare with zero, at the end of a tick.
+
+    In state x under held torques, from the plant's own ground reaction (ABA and inverse
+    dynamics); no check fires there.
+    """
     limits = plant.limits
     grf = plant.ground_reaction(PlantState(t, "left", x[:12], x[12:]), joint_torques,
                                 NO_FORCE)
@@ -79,8 +85,11 @@ def test_the_plant_and_verify_read_the_same_margins_along_a_step(biped, gait, st
 
 
 def test_the_optimizer_reads_the_margins_the_plant_and_verify_read(biped, gait, start, plant):
-    """With no reserves asked for, the optimizer's inequalities are the margins of the
-    constraints at its samples (the FHZD's states), only scaled to order one."""
+    """
+    With no reserves asked for, the optimizer's inequalities are the constraints' margins.
+
+    They are read at its samples (the FHZD's states) and only scaled to order one.
+    """
     bare = Requirements(speed=0.577, torque_margin=0.0, friction_margin=0.0,
                         min_normal_force=0.0, min_clearance=0.0, min_theta_rate=0.0)
     problem = GaitProblem(biped, gait, bare)
@@ -174,9 +183,12 @@ def test_a_near_singular_decoupling_matrix_has_a_negative_condition_margin():
 
 
 def test_the_plant_fires_the_check_of_the_margin_that_turns_negative(biped, gait, start):
-    """A walking state under the gait's own law, with a friction coefficient below the one
-    the step needs: the tick's ground reaction has a negative friction margin for that
-    coefficient only, and the plant stops on the friction cone."""
+    """
+    A walking state under a friction coefficient below the one it needs slips.
+
+    The state is under the gait's own law: the tick's ground reaction has a negative
+    friction margin for that coefficient only, and the plant stops on the friction cone.
+    """
     from biped_controller.core.law import HZDController
 
     state = PlantState(0.0, "left", start[:12], start[12:])

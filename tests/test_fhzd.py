@@ -168,13 +168,13 @@ def test_the_fhzd_step_is_the_full_models_step(full, reduced, start, right_start
 def test_the_fhzd_step_map_is_yaw_equivariant_and_forces_break_it(reduced, start):
     turned = start.copy()
     turned[0] += 0.5
-    image, turned_image = reduced.map(start), reduced.map(turned)
+    image, turned_image = reduced(start), reduced(turned)
     np.testing.assert_allclose(turned_image[1:], image[1:], rtol=0, atol=1e-9)
     assert turned_image[0] - image[0] == pytest.approx(-0.5, abs=1e-9)
     # J_E depends on q1, so a hand force makes the step depend on the heading (paper IV-B).
     force = np.array([5.0, 0.0, 0.0])
-    pushed = reduced.map(start, force)
-    turned_pushed = reduced.map(turned, force)
+    pushed = reduced(start, force)
+    turned_pushed = reduced(turned, force)
     assert np.max(np.abs(turned_pushed[1:] - pushed[1:])) > 1e-4
 
 

@@ -2,18 +2,17 @@
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.fhzd import Reduced
-from biped_gait.gaits import FIRST_WALK, NOMINAL, default_gait_path, gait_path
+from biped_gait.gaits import default_gait_path, FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
 from biped_gait.optimize import GaitProblem
 from biped_gait.poincare import fixed_point, heading_sensitivity
 from biped_gait.requirements import Requirements
 from biped_gait.step_map import FullModel
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope="module")

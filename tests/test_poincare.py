@@ -151,7 +151,7 @@ def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
         x = np.r_[q, dq]
         start = np.linalg.norm((x - x_star)[1:])
         for _ in range(30):
-            x = reduced.map(x)
+            x = reduced(x)
         assert np.linalg.norm((x - x_star)[1:]) < 1e-3 * start
 
         result = walk(biped, gait, 30, start=PlantState(0.0, "left", q, dq),
@@ -170,7 +170,7 @@ def test_the_step_map_is_yaw_equivariant(biped, nominal):
     turned = x.copy()
     turned[0] += 0.5
     full = FullModel(biped, gait)
-    image, turned_image = full.map(x), full.map(turned)
+    image, turned_image = full(x), full(turned)
     np.testing.assert_allclose(turned_image[1:], image[1:], atol=1e-9)
     # The mirror flips yaw: a heading 0.5 rad to the left comes back 0.5 rad to the right.
     assert turned_image[0] - image[0] == pytest.approx(-0.5, abs=1e-9)

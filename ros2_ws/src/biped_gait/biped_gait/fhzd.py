@@ -327,10 +327,13 @@ class ForcedZeroDynamics:
 
 
 class Reduced(StepMap):
-    """The step map on the FHZD: :meth:`ForcedZeroDynamics.step`'s outcome. The same map as
-    ``FullModel``'s to about 1e-9, some 20 times faster; it holds one ForcedZeroDynamics
-    (building one costs about as much as ten vector-field evaluations), so one instance is
-    not for concurrent use."""
+    """
+    The step map on the FHZD: the outcome of :meth:`ForcedZeroDynamics.step`.
+
+    The same map as ``FullModel``'s to about 1e-9, some 20 times faster. It holds one
+    ForcedZeroDynamics (building one costs about as much as ten vector-field evaluations),
+    so one instance is not for concurrent use.
+    """
 
     def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
         super().__init__(biped, gait, gains)

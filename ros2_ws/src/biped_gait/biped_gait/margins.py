@@ -1,6 +1,8 @@
-"""The constraints along one step of the closed loop: what they read at instants of the
-step, their margins (``biped_sim.core.constraints``, one definition each) and the worst of
-each margin over the step.
+"""
+The constraints along one step of the closed loop.
+
+What they read at instants of the step, their margins (``biped_sim.core.constraints``, one
+definition each) and the worst of each margin over the step.
 
 ``verify`` samples the full model (:func:`full_model_samples`, at the solver's points); the
 optimizer samples the FHZD at fixed fractions of the step. Both read the samples through
@@ -12,27 +14,29 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
-import numpy as np
-
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Command, Gains, HZDController
 from biped_description.joints import joint_torque_limits
 from biped_description.kinematics import swing_foot_height, theta_rate
-from biped_description.model import NQ, Biped, Chart
+from biped_description.model import Biped, Chart, NQ
 from biped_gait.step_map import STEP_TOLERANCE
 from biped_sim.core import constraints
 from biped_sim.core.flow import acceleration
 from biped_sim.core.ground import ground_reaction
 from biped_sim.core.integrator import PlantState, simulate_step
+import numpy as np
 
 _NO_FORCE = np.zeros(3)
 
 
 class Instant(NamedTuple):
-    """What the constraints read at one instant of an unforced step: joint_torques [N m]
-    (``PHYSICAL_JOINTS`` order); ground_reaction [N] on the stance foot, odom axes;
-    dtheta [rad/s]: theta's rate; phase s [-]; swing_height [m]; condition [-] of
-    L_g L_f h."""
+    """
+    What the constraints read at one instant of an unforced step.
+
+    joint_torques [N m] (``PHYSICAL_JOINTS`` order); ground_reaction [N] on the stance
+    foot, odom axes; dtheta [rad/s]: theta's rate; phase s [-]; swing_height [m];
+    condition [-] of L_g L_f h.
+    """
 
     joint_torques: np.ndarray
     ground_reaction: np.ndarray
@@ -44,9 +48,13 @@ class Instant(NamedTuple):
 
 def instant(chart: Chart, data, data_ext, command: Command, q, dq, ddq,
             dtheta: float) -> Instant:
-    """The :class:`Instant` at chart state (q, dq) [rad, rad/s] with acceleration ddq
-    [rad/s^2] under the law's ``command``, no hand force; ``dtheta`` [rad/s] is theta's rate
-    as the caller's model carries it (the FHZD has it as a state)."""
+    """
+    Read the :class:`Instant` at chart state (q, dq) [rad, rad/s].
+
+    ddq [rad/s^2] is the state's acceleration under the law's ``command``, no hand force;
+    ``dtheta`` [rad/s] is theta's rate as the caller's model carries it (the FHZD has it as
+    a state).
+    """
     grf = ground_reaction(chart, data_ext, q, dq, ddq, _NO_FORCE)
     return Instant(command.joint_torques, grf, dtheta, command.s,
                    swing_foot_height(chart, data, q), command.condition)
@@ -54,7 +62,8 @@ def instant(chart: Chart, data, data_ext, command: Command, q, dq, ddq,
 
 @dataclass(frozen=True)
 class StepSamples:
-    """The constraints' inputs at n instants of one step, and its strike.
+    """
+    The constraints' inputs at n instants of one step, and its strike.
 
     t [s] (n,); x (n, 24): the chart states sampled; joint_torques [N m] (n, NJ);
     ground_reaction [N] (n, 3); dtheta [rad/s], phase [-], swing_height [m] and
@@ -108,7 +117,8 @@ class StepSamples:
 
 @dataclass(frozen=True)
 class Margins:
-    """The smallest margin of every constraint along one step (``constraints``).
+    """
+    The smallest margin of every constraint along one step (``constraints``).
 
     torque [N m]: over joints and time; friction [N]; normal_force [N]; impulse [N s];
     theta_rate [rad/s]; clearance [m] at mid-step; condition: not a margin but the largest
@@ -125,7 +135,7 @@ class Margins:
 
     @classmethod
     def of(cls, samples: StepSamples, limits, mu: float) -> Margins:
-        """The worst of ``samples`` against torque limits [N m] and friction coefficient mu."""
+        """Take the worst of ``samples``, for torque limits [N m] and friction coefficient mu."""
         return cls(torque=float(np.min(samples.torque(limits))),
                    friction=float(np.min(samples.friction(mu))),
                    normal_force=float(np.min(samples.normal_force())),
@@ -140,8 +150,11 @@ class Margins:
 
 def full_model_samples(biped: Biped, gait: Gait, x: np.ndarray,
                        gains: Gains = Gains()) -> StepSamples:
-    """One unforced step of the full closed loop from left-stance post-impact state x
-    (24,), sampled at the solver's points (at most 2 ms apart)."""
+    """
+    Sample one unforced step of the full closed loop at the solver's points.
+
+    From left-stance post-impact state x (24,); the points are at most 2 ms apart.
+    """
     side = "left"
     chart = biped[side]
     data, data_ext = chart.model.createData(), chart.model_ext.createData()
@@ -163,8 +176,11 @@ def full_model_samples(biped: Biped, gait: Gait, x: np.ndarray,
 
 
 def step_margins(biped: Biped, gait: Gait, x: np.ndarray, gains: Gains = Gains()) -> Margins:
-    """The worst margin of every constraint along one unforced step of the full closed
-    loop from x, against the robot's own limits."""
+    """
+    Measure the worst margin of every constraint along one step of the full model.
+
+    The step is unforced, from x; the limits are the robot's own.
+    """
     return Margins.of(full_model_samples(biped, gait, x, gains),
                       joint_torque_limits(biped.params),
                       biped.params.limits.friction_coefficient)

@@ -1,4 +1,5 @@
-"""The Poincare map of the closed loop on the impact surface, with yaw factored out (18).
+"""
+The Poincare map of the closed loop on the impact surface, with yaw factored out (18).
 
 Everything here works on a :class:`~biped_gait.step_map.StepMap` (the full model or the
 FHZD): the fixed point of its step map by Newton, Jacobians and multipliers, the heading
@@ -10,13 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from biped_controller.core.gait import Gait
-from biped_description.model import NQ, Biped
+from biped_description.model import Biped, NQ
 from biped_gait.fhzd import Reduced
 from biped_gait.margins import Margins, step_margins
 from biped_gait.step_map import FullModel, StepMap
+import numpy as np
 
 #: Half-width [N] of the central difference giving the heading sensitivity (21). On the
 #: optimized gaits S is of order 1e-6 rad/N, so a larger step measures the cubic term
@@ -30,7 +30,7 @@ def jacobian(step_map: StepMap, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     for i in range(len(x)):
         e = np.zeros(len(x))
         e[i] = h
-        columns.append((step_map.map(x + e) - step_map.map(x - e)) / (2 * h))
+        columns.append((step_map(x + e) - step_map(x - e)) / (2 * h))
     return np.array(columns).T
 
 
@@ -42,13 +42,15 @@ def multipliers(matrix: np.ndarray) -> np.ndarray:
 
 def fixed_point(step_map: StepMap, x0: np.ndarray, iterations: int = 4,
                 tolerance: float = 1e-10, progress=None):
-    """Newton on P_tilde(x_tilde) = x_tilde (the step map, yaw excluded).
+    """
+    Newton on P_tilde(x_tilde) = x_tilde (the step map, yaw excluded).
 
-    Returns ``(x, residual, jacobian_of_the_step_map)``; q1 is carried along unchanged."""
+    Returns ``(x, residual, jacobian_of_the_step_map)``; q1 is carried along unchanged.
+    """
     x = np.array(x0, dtype=float)
     residual = np.inf
     for iteration in range(iterations):
-        image = step_map.map(x)
+        image = step_map(x)
         error = (image - x)[1:]
         residual = float(np.linalg.norm(error))
         if progress:
@@ -59,13 +61,16 @@ def fixed_point(step_map: StepMap, x0: np.ndarray, iterations: int = 4,
         reduced = jac[1:, 1:] - np.eye(len(x) - 1)
         x[1:] -= np.linalg.lstsq(reduced, error, rcond=None)[0]
     else:
-        residual = float(np.linalg.norm((step_map.map(x) - x)[1:]))   # at the point returned
+        residual = float(np.linalg.norm((step_map(x) - x)[1:]))   # at the point returned
     return x, residual, jacobian(step_map, x)
 
 
 def symmetric_orbit(step_map: StepMap, x: np.ndarray) -> np.ndarray:
-    """x turned about the vertical so that its period-2 orbit is symmetric about +x: a step
-    from it turns the heading from -f/2 to +f/2."""
+    """
+    Turn x about the vertical so that its period-2 orbit is symmetric about +x.
+
+    A step from the turned state turns the heading from -f/2 to +f/2.
+    """
     turned = np.array(x, dtype=float)
     turned[0] -= (step_map.step("left", x).x[0] + x[0]) / 2
     return turned
@@ -73,8 +78,11 @@ def symmetric_orbit(step_map: StepMap, x: np.ndarray) -> np.ndarray:
 
 def heading_sensitivity(step_map: StepMap, x: np.ndarray,
                         delta: float = HEADING_FORCE_STEP) -> float:
-    """|d P^(q1) / d F_ex| [rad/N] of (21): the yaw change over one step per newton of a
-    constant forward hand force, by central differences of +-delta [N]."""
+    """
+    Measure |d P^(q1) / d F_ex| [rad/N] of (21) by central differences of +-delta [N].
+
+    It is the yaw change over one step per newton of a constant forward hand force.
+    """
     ahead = step_map.step("left", x, np.array([delta, 0.0, 0.0])).x[0]
     behind = step_map.step("left", x, np.array([-delta, 0.0, 0.0])).x[0]
     return float(abs(ahead - behind) / (2 * delta))
@@ -82,9 +90,10 @@ def heading_sensitivity(step_map: StepMap, x: np.ndarray,
 
 @dataclass(frozen=True)
 class GaitReport:
-    """What :func:`verify` measures on a gait at its fixed point, all on the full model but
-    the multipliers.
+    """
+    What :func:`verify` measures on a gait at its fixed point.
 
+    All of it is measured on the full model but the multipliers.
     gait: its name; residual [rad, rad/s]: |P(x*) - x*| with yaw excluded;
     yaw_neutral_multiplier [-]: the step map's along a pure heading change (-1);
     step_multipliers (23,): the others, complex, by decreasing modulus; step_period [s];
@@ -110,7 +119,7 @@ class GaitReport:
 
     @property
     def largest_multiplier(self) -> float:
-        """The largest |multiplier| [-] per step but the yaw-neutral one."""
+        """Return the largest |multiplier| [-] per step but the yaw-neutral one."""
         return float(np.abs(self.step_multipliers[0]))
 
     def as_dict(self) -> dict:
@@ -134,7 +143,8 @@ class GaitReport:
 
 
 def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> GaitReport:
-    """Everything measured on a gait at its fixed point (``biped gait verify``).
+    """
+    Everything measured on a gait at its fixed point (``biped gait verify``).
 
     reduced: find the fixed point and the Jacobian with the FHZD step map (``fhzd``, the
     same map to about 1e-10, some 20 times faster), so the multipliers are the FHZD
@@ -154,7 +164,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> Gai
         # the two maps differ by their integration errors, ~1e-9.
         chord = jac[1:, 1:] - np.eye(len(x) - 1)
         for _ in range(3):
-            error = (full.map(x) - x)[1:]
+            error = (full(x) - x)[1:]
             residual = float(np.linalg.norm(error))
             if progress:
                 progress(f"  full model: |P(x) - x| = {residual:.3e}")
@@ -162,7 +172,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> Gai
                 break
             x[1:] -= np.linalg.solve(chord, error)
         else:
-            residual = float(np.linalg.norm((full.map(x) - x)[1:]))
+            residual = float(np.linalg.norm((full(x) - x)[1:]))
     x = symmetric_orbit(full, x)     # the map is yaw-equivariant; F_ex is not
     values, vectors = np.linalg.eig(jac)
     yaw = int(np.argmax(np.abs(vectors[0])))          # the direction that is pure heading

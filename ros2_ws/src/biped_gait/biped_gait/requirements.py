@@ -1,4 +1,5 @@
-"""What a gait is asked for: the optimizer's targets and reserves, and when a gait counts.
+"""
+What a gait is asked for: the optimizer's targets and reserves, and when a gait counts.
 
 The optimizer aims for the :class:`Requirements` with their reserves on every constraint
 (offsets on the margins of ``biped_sim.core.constraints``). A gait it returns is *usable*
@@ -10,9 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from biped_gait.poincare import GaitReport, HEADING_FORCE_STEP
 import numpy as np
-
-from biped_gait.poincare import HEADING_FORCE_STEP, GaitReport
 
 #: Largest fixed-point residual |P(x*) - x*| of a usable gait [rad, rad/s].
 MAX_RESIDUAL = 1e-8
@@ -25,7 +25,8 @@ _MARGIN_UNITS = {"torque": "N m", "friction": "N", "normal_force": "N", "impulse
 
 @dataclass(frozen=True)
 class Requirements:
-    """What the optimized gait must satisfy.
+    """
+    What the optimized gait must satisfy.
 
     speed [m/s] along the line of travel; heading_weight [-] of (S / 1e-4 rad/N)^2 in the
     cost (0 switches (21) off); torque_margin [N m] below every joint's limit;
@@ -65,8 +66,11 @@ class Requirements:
             raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 
     def unmet(self, report: GaitReport) -> list[str]:
-        """What keeps the verified gait of ``report`` from being usable, one item per
-        failed condition, naming it and by how much; empty if it is usable."""
+        """
+        List what keeps the verified gait of ``report`` from being usable.
+
+        One item per failed condition, naming it and by how much; empty if it is usable.
+        """
         unmet = []
         if not report.residual < MAX_RESIDUAL:
             unmet.append(f"fixed-point residual {report.residual:.2e} is not below "

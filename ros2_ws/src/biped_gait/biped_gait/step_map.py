@@ -1,4 +1,5 @@
-"""The step map of the closed loop on the impact surface: one interface, two models.
+"""
+The step map of the closed loop on the impact surface: one interface, two models.
 
 States are post-impact states ``x = (q, dq)`` (24,) in a stance chart. One step of the
 continuous-time closed loop (the law evaluated at every instant) from a left-stance ``x``
@@ -6,21 +7,21 @@ ends in a right-stance post-impact state; mirrored into the left chart it is the
 map* P. Two steps without mirroring make the *stride map*. Under the mirror, yaw changes
 sign, so the step map sends the yaw-neutral direction to -1; the stride map keeps it at +1.
 
-:class:`StepMap` defines both maps from one :meth:`StepMap.step`; :class:`FullModel`
-integrates the full model for it, ``fhzd.Reduced`` the forced hybrid zero dynamics.
+:class:`StepMap` defines both maps from one :meth:`StepMap.step` (called on a state, it
+is P); :class:`FullModel` integrates the full model for it, ``fhzd.Reduced`` the forced
+hybrid zero dynamics.
 """
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
-import numpy as np
-
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
 from biped_description.kinematics import mirror
-from biped_description.model import NQ, Biped
+from biped_description.model import Biped, NQ
 from biped_sim.core.integrator import PlantState, simulate_step
+import numpy as np
 
 #: Tolerance of the step integration (relative and absolute).
 STEP_TOLERANCE = 1e-10
@@ -28,8 +29,12 @@ STEP_TOLERANCE = 1e-10
 
 @dataclass(frozen=True)
 class StepOutcome:
-    """The next post-impact state (in the chart it lands in), the step's duration [s] and
-    the new stance foot's displacement [m] in odom."""
+    """
+    Where one step ends.
+
+    x: the next post-impact state, in the chart it lands in (side); duration [s];
+    displacement [m]: the new stance foot's, in odom.
+    """
 
     x: np.ndarray
     side: str
@@ -38,8 +43,11 @@ class StepOutcome:
 
 
 class StepMap(ABC):
-    """One step of the closed loop under ``HZDController(biped, gait, gains)`` from a
-    post-impact state, and the step and stride maps made of it."""
+    """
+    One step of the closed loop, and the step and stride maps made of it.
+
+    The law is ``HZDController(biped, gait, gains)``; a step starts at a post-impact state.
+    """
 
     def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
         self.biped, self.gait, self.gains = biped, gait, gains
@@ -47,23 +55,31 @@ class StepMap(ABC):
     @abstractmethod
     def step(self, side: str, x: np.ndarray, force=np.zeros(3),
              t_max: float = 3.0) -> StepOutcome:
-        """One step from post-impact state x (24,) in ``side``'s chart with a constant hand
-        force (3,) [N, odom], to the foot strike (``ValueError`` if none within t_max [s])."""
+        """
+        Walk one step, to the foot strike, and apply the impact map.
 
-    def map(self, x: np.ndarray, force=np.zeros(3)) -> np.ndarray:
-        """P of one step, left chart to left chart (the landing state mirrored)."""
+        From post-impact state x (24,) in ``side``'s chart, with a constant hand force (3,)
+        [N, odom]; ``ValueError`` if no strike comes within t_max [s].
+        """
+
+    def __call__(self, x: np.ndarray, force=np.zeros(3)) -> np.ndarray:
+        """Apply P: one step, left chart to left chart (the landing state mirrored)."""
         outcome = self.step("left", x, force)
         return np.r_[mirror(outcome.x[:NQ]), mirror(outcome.x[NQ:])]
 
     def stride(self, x: np.ndarray, force=np.zeros(3)) -> np.ndarray:
-        """P of two steps, left to left, without mirroring."""
+        """Apply the stride map: two steps, left to left, without mirroring."""
         first = self.step("left", x, force)
         return self.step(first.side, first.x, force).x
 
 
 class FullModel(StepMap):
-    """The step of the full closed loop: 24 states, the law at every instant, DOP853 at
-    ``STEP_TOLERANCE`` to the strike, then the impact map (``simulate_step``)."""
+    """
+    The step of the full closed loop.
+
+    24 states, the law at every instant, DOP853 at ``STEP_TOLERANCE`` to the strike, then
+    the impact map (``simulate_step``).
+    """
 
     def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
         super().__init__(biped, gait, gains)

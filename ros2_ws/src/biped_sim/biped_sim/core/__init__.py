@@ -1,5 +1,7 @@
-"""Middleware-free core of the biped plant: flow, guard, impact, ground reaction, the
-constraints' margins and the checks on them.
+"""
+Middleware-free core of the biped plant.
+
+Flow, guard, impact, ground reaction, the constraints' margins and the checks on them.
 
 Imports numpy, scipy and pinocchio only; the ROS node wraps it.
 """

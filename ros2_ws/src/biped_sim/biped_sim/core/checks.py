@@ -1,4 +1,5 @@
-"""Checks that end a step, each with a named reason.
+"""
+Checks that end a step, each with a named reason.
 
 A walking gait is valid only while every one of them passes; the plant stops at the first
 that fires and reports it. Torque, contact and progress are read as the signed margins of
@@ -9,11 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-import numpy as np
-
-from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits
+from biped_description.joints import joint_torque_limits, PHYSICAL_JOINTS
 from biped_description.params import RobotParams
 from biped_sim.core import constraints
+import numpy as np
 
 
 class FailureReason(str, Enum):
@@ -39,7 +39,8 @@ class Failure:
 
 @dataclass(frozen=True)
 class CheckLimits:
-    """Thresholds of the checks.
+    """
+    Thresholds of the checks.
 
     torque [N m] per physical joint (``PHYSICAL_JOINTS`` order); friction_coefficient [-];
     min_hip_height [m] of base_link above the ground; max_step_duration [s].
@@ -117,7 +118,7 @@ def check_hip_height(hip_height: float, limits: CheckLimits, t: float):
 
 
 def check_progress(theta_rate: float, step_time: float, limits: CheckLimits, t: float):
-    """Walking forward, theta decreases (REP 103 pitch); it must keep doing so."""
+    """Check that theta keeps decreasing, as it does walking forward (REP 103 pitch)."""
     if not constraints.theta_rate(theta_rate) > 0.0:     # NaN fails too
         return Failure(FailureReason.THETA_STALLED, t,
                        f"dtheta/dt = {theta_rate:.4g} rad/s: the hip no longer moves forward"
