@@ -172,7 +172,7 @@ measured:
     normal_force: 242.1143275790203
     impulse: 1.764734413286937
     theta_rate: 0.5611745080543601
-    clearance: 0.06330134970799761
+    clearance: 0.06330812156254262
     condition: 678.377596767005
   fixed_point:
     q:

@@ -172,7 +172,7 @@ measured:
     normal_force: 237.57643969454693
     impulse: 1.6915788651495571
     theta_rate: 0.561023618329058
-    clearance: 0.06135729471703094
+    clearance: 0.06135576615780002
     condition: 681.7152161438366
   fixed_point:
     q:
