@@ -54,20 +54,21 @@ def margins(biped, result) -> dict:
     Return the smallest margin over the walk of each check the plant makes every tick.
 
     They are what the plant checked, recomputed from the recorded series
-    (``walk(record=True)``).
+    (``walk(record=True)``) with the plant's own margins (``biped_sim.core.constraints``).
 
     torque [N m]: limit - |torque| over joints and ticks (and the joint); friction [N]:
     mu F_z - |F_xy| of the ground reaction at each tick's end; normal force [N]: F_z there;
     theta rate [rad/s]: -dtheta/dt there; hand force [N]: the largest |F_e|.
     """
-    from biped_description.joints import PHYSICAL_JOINTS, joint_torque_limits
+    from biped_description.joints import joint_torque_limits, PHYSICAL_JOINTS
     from biped_description.kinematics import theta_rate
+    from biped_sim.core import constraints
     from biped_sim.core.integrator import HybridPlant, PlantState
 
     series = result.series
     torques, forces = series["joint_torques"], series["force"]
     limits = joint_torque_limits(biped.params)
-    slack = limits - np.abs(torques)
+    slack = constraints.torque(torques, limits)
     worst = np.unravel_index(int(np.argmin(slack)), slack.shape)
     # The state at the end of tick k is the recorded state of tick k + 1; the last tick's is
     # the walk's final state unless the walk ended before it.
@@ -82,9 +83,9 @@ def margins(biped, result) -> dict:
     friction, normal, rate = [], [], []
     for (t, stance, q, dq), tau, force in zip(ends, torques, forces):
         grf = plant.ground_reaction(PlantState(t, stance, q, dq), tau, force)
-        friction.append(mu * grf[2] - math.hypot(grf[0], grf[1]))
-        normal.append(grf[2])
-        rate.append(-theta_rate(dq))
+        friction.append(constraints.friction(grf, mu))
+        normal.append(constraints.normal_force(grf))
+        rate.append(constraints.theta_rate(theta_rate(dq)))
     return {"min_torque_margin": float(slack[worst]),
             "torque_margin_joint": PHYSICAL_JOINTS[worst[1]],
             "min_friction_margin": float(min(friction)) if friction else math.nan,
