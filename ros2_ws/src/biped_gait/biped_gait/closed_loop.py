@@ -1,4 +1,5 @@
-"""The plant and the controller in one process, at a control rate with zero-order hold.
+"""
+The plant and the controller in one process, at a control rate with zero-order hold.
 
 The same core functions run here and in the ROS nodes: each tick the controller sees the
 plant's state and the hand force, its torques are held over the tick, and the plant
@@ -7,11 +8,9 @@ and average speed.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import sys
 import time
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
@@ -22,11 +21,13 @@ from biped_description.model import Biped
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import measure
+import numpy as np
 
 
 @dataclass(frozen=True)
 class StepRecord:
-    """One completed step (or the step that failed).
+    """
+    One completed step (or the step that failed).
 
     step: index from 0; stance: the leg it stood on; start, duration [s]; step_length [m]:
     the new stance foot's displacement along the heading; step_width [m]: its lateral
@@ -60,7 +61,8 @@ class StepRecord:
 
 @dataclass
 class WalkResult:
-    """Steps walked, the failure that ended the walk (if any), and an optional time series.
+    """
+    Steps walked, the failure that ended the walk (if any), and an optional time series.
 
     series: dict of arrays sampled every tick (``t``, ``q``, ``dq``, ``y``, ``dy``,
     ``force``, ``joint_torques``, ``stance`` as +1 left / -1 right; with sensing also the
@@ -91,7 +93,8 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
          leader=None, through_sensors: bool = False, start: PlantState | None = None,
          gains: Gains = Gains(), record: bool = False, progress: bool = False,
          max_time: float | None = None, limits: CheckLimits | None = None) -> WalkResult:
-    """Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
+    """
+    Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
 
     force: None, or ``force(t, state) -> (3,)`` hand force [N] in odom, held over each tick.
     leader: instead, an object whose ``force(t, hand_position, hand_velocity)`` answers the

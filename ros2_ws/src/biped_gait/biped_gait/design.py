@@ -1,4 +1,5 @@
-"""A gait designed by hand from a few physical choices (DESIGN.md section 7).
+"""
+A gait designed by hand from a few physical choices (DESIGN.md section 7).
 
 The pre-impact pose is built from the step's final stance-leg angle, the knee flexions, the
 torso's forward lean and the step width (the hips stay half way between the feet, so the
@@ -13,29 +14,32 @@ correction term has (almost) nothing to correct.
 """
 from __future__ import annotations
 
-import sys
 from dataclasses import asdict, dataclass
-
-import numpy as np
-from scipy.optimize import fsolve
+import sys
 
 from biped_controller.core.bezier import bezier
 from biped_controller.core.gait import Gait
 from biped_description.kinematics import mirror, relabel, theta, theta_rate, update_frames
-from biped_description.model import ARM, LEG_ACTUATED, NQ, Biped
+from biped_description.model import ARM, Biped, LEG_ACTUATED, NQ
 from biped_gait.closed_loop import walk
 from biped_sim.core.impact import impact_map
+import numpy as np
+from scipy.optimize import fsolve
 
 
 @dataclass(frozen=True)
 class GaitDesign:
-    """theta_minus [rad]: theta at impact (negative, the hip ahead of the stance foot);
+    """
+    The physical choices a hand-designed gait is built from.
+
+    theta_minus [rad]: theta at impact (negative, the hip ahead of the stance foot);
     stance_knee, swing_knee_impact [rad]: knee flexions; clearance [m]: swing foot height at
     s = 1/3 and 2/3; descent [m]: the swing foot's fall per unit of s at impact (it meets
     the ground moving down, with no horizontal velocity); torso_lean
     [rad]: forward pitch of the torso; step_width [m]: lateral distance between the feet;
     hand [m]: hand relative to the shoulder in torso axes; theta_rate [rad/s]: the start
-    state's dtheta/dt (negative walking forward); yaw_rate [rad/s]: its dq1/dt."""
+    state's dtheta/dt (negative walking forward); yaw_rate [rad/s]: its dq1/dt.
+    """
 
     theta_minus: float = -0.18
     stance_knee: float = 0.15
@@ -64,8 +68,12 @@ def arm_pose(biped: Biped, hand) -> np.ndarray:
 
 
 def pre_impact_pose(biped: Biped, design: GaitDesign) -> np.ndarray:
-    """The pose at impact (left stance): the swing foot on the ground ``step_width`` to the
-    right of the stance foot, the hip midpoint half way between the feet, torso level."""
+    """
+    Return the pose at impact (left stance).
+
+    The swing foot is on the ground ``step_width`` to the right of the stance foot, the hip
+    midpoint half way between the feet and the torso level.
+    """
     chart = biped["left"]
     data = chart.model.createData()
     q = np.zeros(NQ)
@@ -95,7 +103,7 @@ def pre_impact_pose(biped: Biped, design: GaitDesign) -> np.ndarray:
 
 
 def zero_dynamics_pose(alpha, theta_plus, theta_minus, arm, s: float) -> np.ndarray:
-    """The configuration (q1 = 0) where the leg outputs (7) are zero at phase s."""
+    """Return the configuration (q1 = 0) where the leg outputs (7) are zero at phase s."""
     h, _, _ = bezier(alpha, s)
     q = np.zeros(NQ)
     q[LEG_ACTUATED] = h
@@ -105,9 +113,13 @@ def zero_dynamics_pose(alpha, theta_plus, theta_minus, arm, s: float) -> np.ndar
 
 
 def shape_swing(biped, alpha, theta_plus, theta_minus, arm, design) -> np.ndarray:
-    """Solve the swing hip pitch's middle coefficients and one flexion shared by the swing
+    """
+    Shape the swing leg's outputs for the swing foot's clearance and descent.
+
+    Solve the swing hip pitch's middle coefficients and one flexion shared by the swing
     knee's middle coefficients for the swing foot's clearance at s = 1/3 and 2/3 and its
-    descent rate at s = 1."""
+    descent rate at s = 1.
+    """
     chart = biped["left"]
     data = chart.model.createData()
     h = 1e-6
@@ -136,7 +148,7 @@ def shape_swing(biped, alpha, theta_plus, theta_minus, arm, design) -> np.ndarra
 
 
 def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "hand-designed"):
-    """The Gait and its start state (left stance, on the zero dynamics)."""
+    """Return the Gait and its start state (left stance, on the zero dynamics)."""
     q_minus = pre_impact_pose(biped, design)
     left, right = biped["left"], biped["right"]
     q_right, _, _ = relabel(left, right, left.model.createData(), q_minus, np.zeros(NQ),
@@ -162,10 +174,14 @@ def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "ha
 def impact_consistent(biped: Biped, gait: Gait, iterations: int = 5,
                       steps: int = 10, limits=None, rows=range(7),
                       progress: bool = False) -> Gait:
-    """Walk, then set a[1] of the leg outputs ``rows`` (default: all) so that h_d'(theta+)
+    """
+    Make the gait's post-impact slopes and start state consistent with its own impacts.
+
+    Walk, then set a[1] of the leg outputs ``rows`` (default: all) so that h_d'(theta+)
     equals the slope dq_a/dtheta right after the last impact (mirrored into the left
     chart), start from that post-impact state, and repeat. ``limits`` are the checks used
-    while iterating (the first walks may be far from the cycle)."""
+    while iterating (the first walks may be far from the cycle).
+    """
     for iteration in range(iterations):
         result = walk(biped, gait, steps, limits=limits)
         done = [r for r in result.steps if r.failure is None]

@@ -1,4 +1,5 @@
-"""The forced hybrid zero dynamics (FHZD, paper 19 and 27): the closed loop on y_l = 0.
+"""
+The forced hybrid zero dynamics (FHZD, paper 19 and 27): the closed loop on y_l = 0.
 
 After every impact the controller's correction term makes the leg outputs and their rates
 zero (``HZDController.start_step``), and the law keeps ``y_l'' = v_l(0, 0) = 0``, so the
@@ -32,22 +33,21 @@ small steps. :class:`Reduced` is that step behind the ``StepMap`` interface, so
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-
-import numpy as np
-import pinocchio as pin
-from scipy.integrate import solve_ivp
-from scipy.linalg import lapack
+import math
 
 from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
 from biped_description.arm import hand_in_shoulder
 from biped_description.kinematics import swing_foot_height, theta, theta_rate
-from biped_description.model import NQ, SIDES, Biped, check_side, other_side
+from biped_description.model import Biped, check_side, NQ, other_side, SIDES
 from biped_gait.step_map import STEP_TOLERANCE, StepMap, StepOutcome
 from biped_sim.core.impact import impact_map
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+from scipy.linalg import lapack
 
 #: Size of q_z = (q1, theta, q10, q11, q12); z = (q_z, dq_z) has twice as many entries.
 NZ = 5
@@ -60,15 +60,19 @@ _KNEE_IN_LEG = _KNEE - _LEG.start
 
 
 def reduce(x: np.ndarray) -> np.ndarray:
-    """z = (q1, theta, q_m, dq1, dtheta, dq_m) (10,) of a chart state x = (q, dq) (24,)."""
+    """Reduce a chart state x = (q, dq) (24,) to z = (q1, theta, q_m, dq1, dtheta, dq_m) (10,)."""
     q, dq = x[:NQ], x[NQ:]
     return np.array([q[0], theta(q), q[9], q[10], q[11],
                      dq[0], theta_rate(dq), dq[9], dq[10], dq[11]])
 
 
 def power_coefficients(alpha: np.ndarray, theta_plus: float, theta_minus: float) -> np.ndarray:
-    """Degree-3 Bezier coefficients in s (n, 4) as polynomial coefficients (n, 4) in
-    ``w = theta - theta_plus`` [rad], lowest power first: ``h = sum_k c_k w^k``."""
+    """
+    Convert degree-3 Bezier coefficients in s to polynomial coefficients in theta.
+
+    The Bezier coefficients (n, 4) become polynomial coefficients (n, 4) in
+    ``w = theta - theta_plus`` [rad], lowest power first: ``h = sum_k c_k w^k``.
+    """
     a0, a1, a2, a3 = np.asarray(alpha, dtype=float).T
     in_s = np.stack([a0, 3.0 * (a1 - a0), 3.0 * (a0 - 2.0 * a1 + a2),
                      a3 - 3.0 * a2 + 3.0 * a1 - a0], axis=1)
@@ -77,9 +81,11 @@ def power_coefficients(alpha: np.ndarray, theta_plus: float, theta_minus: float)
 
 
 class _Outputs:
-    """h_bar = h_d + h_c (7 legs) and h_m (3 arm) with their first two theta-derivatives, all
-    by one (10, 6) @ (6, 3) product: rows of the product are outputs, columns (value,
-    d/dtheta, d2/dtheta2).
+    """
+    The outputs and their first two theta-derivatives, all by one matrix product.
+
+    h_bar = h_d + h_c (7 legs) and h_m (3 arm) come from one (10, 6) @ (6, 3) product: rows
+    of the product are outputs, columns (value, d/dtheta, d2/dtheta2).
 
     The first four columns of the coefficients are ``power_coefficients`` of the gait's
     Bezier polynomials in ``theta - theta_plus``; the last two hold the correction's
@@ -125,7 +131,8 @@ class _Outputs:
 
 @dataclass(frozen=True)
 class ReducedStep:
-    """One step of the FHZD.
+    """
+    One step of the FHZD.
 
     t [s] (n,) and z (n, 10) at the solver's points; t_impact [s]; z_minus (10,) and the
     lifted pre-impact state q_minus, dq_minus [rad, rad/s]; outcome: the post-impact state
@@ -148,7 +155,8 @@ class ReducedStep:
 
 
 class ForcedZeroDynamics:
-    """The FHZD of one gait under the law ``HZDController(biped, gait, gains)``.
+    """
+    The FHZD of one gait under the law ``HZDController(biped, gait, gains)``.
 
     Stateful like the controller: :meth:`start_step` takes a post-impact chart state and
     sets the side and the correction's beta (by the controller's own ``start_step``, so beta
@@ -183,8 +191,11 @@ class ForcedZeroDynamics:
 
     # -- the step's beta and the lift --------------------------------------------------------
     def start_step(self, side: str, x: np.ndarray) -> np.ndarray:
-        """Set beta from a post-impact state x = (q, dq) (24,) of ``side``'s chart; returns
-        its reduced state z (10,)."""
+        """
+        Set beta from a post-impact state x = (q, dq) (24,) of ``side``'s chart.
+
+        Return its reduced state z (10,).
+        """
         side = check_side(side)
         x = np.asarray(x, dtype=float)
         self.correction = self._controller.start_step(side, x[:NQ], x[NQ:])
@@ -193,8 +204,11 @@ class ForcedZeroDynamics:
         return reduce(x)
 
     def _lift_in_place(self, z: np.ndarray) -> None:
-        """Fill the work arrays q, dq, a_theta = dq/dtheta, b = ddq - A ddq_z and the arm
-        outputs at z."""
+        """
+        Fill the work arrays with the lift at z.
+
+        The arrays are q, dq, a_theta = dq/dtheta, b = ddq - A ddq_z and the arm outputs.
+        """
         q, dq, a_theta, b = self._q, self._dq, self._a_theta, self._b
         th, dth = z[1], z[6]
         outputs = self._outputs[self.side](th)
@@ -217,8 +231,11 @@ class ForcedZeroDynamics:
         return self._q.copy(), self._dq.copy()
 
     def acceleration(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """ddq_z = (ddq1, ddtheta, ddq_m) (5,) [rad/s^2] at z under a hand force (3,) [N,
-        odom axes]."""
+        """
+        Return ddq_z = (ddq1, ddtheta, ddq_m) (5,) [rad/s^2] at z under a hand force.
+
+        The hand force is (3,) [N, odom axes].
+        """
         self._evaluations += 1
         self._lift_in_place(z)
         side = self.side
@@ -270,7 +287,7 @@ class ForcedZeroDynamics:
         return ddq_z
 
     def full_acceleration(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """ddq (12,) [rad/s^2] of the lifted state: ``A ddq_z + b``."""
+        """Return ddq (12,) [rad/s^2] of the lifted state: ``A ddq_z + b``."""
         ddq_z = self.acceleration(np.asarray(z, dtype=float), np.asarray(force, dtype=float))
         ddq = self._b + self._a_theta * ddq_z[1]
         ddq[0] += ddq_z[0]
@@ -285,8 +302,11 @@ class ForcedZeroDynamics:
     # -- one step ----------------------------------------------------------------------------
     def step(self, side: str, x: np.ndarray, force=np.zeros(3), t_max: float = 3.0,
              tolerance: float = STEP_TOLERANCE, dense: bool = False) -> ReducedStep:
-        """Integrate the FHZD from post-impact state x (24,) of ``side``'s chart to the foot
-        strike with a constant hand force (3,) [N, odom], then apply the full impact map.
+        """
+        Integrate the FHZD over one step, then apply the full impact map.
+
+        The step runs from post-impact state x (24,) of ``side``'s chart to the foot strike,
+        with a constant hand force (3,) [N, odom].
 
         The integration (DOP853, relative and absolute ``tolerance``) and the strike (the
         solver's event finder on p_v of the lifted state, downward) are those of

@@ -3,17 +3,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from biped_controller.core.gait import Gait
 from biped_controller.gait_file import default_gait_file
 from biped_description.joints import NJ
 from biped_description.model import Biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
-from biped_gait.design import GaitDesign, design_gait, impact_consistent
+from biped_gait.design import design_gait, GaitDesign, impact_consistent
 from biped_gait.requirements import Requirements
 from biped_sim.core.checks import CheckLimits
+import numpy as np
 
 FIRST_WALK = "first_walk"
 NOMINAL = "nominal"
@@ -29,14 +28,14 @@ NO_HEADING_TERM_REQUIREMENTS = Requirements(speed=0.577, heading_weight=0.0)
 FIRST_WALK_OFFSETS = (-0.005904944750773983, 0.1140282822497643, 0.028352427147768235,
                       -0.0647355615853919, 0.011438198571938979, -0.04538910267491582,
                       0.045110744439700916, -0.0014166011542205556, -0.016519806856844472)
-FIRST_WALK_BASE = dict(step_width=0.05, torso_lean=0.10, theta_minus=-0.18)
+FIRST_WALK_BASE = {"step_width": 0.05, "torso_lean": 0.10, "theta_minus": -0.18}
 #: While the first walks settle onto the cycle they may exceed the limits; these checks only
 #: catch a fall.
 SETTLING_LIMITS = CheckLimits(torque=(1e4,) * NJ, friction_coefficient=100.0)
 
 
 def gait_path(name: str) -> Path:
-    """A shipped gait file by name (``first_walk``, ``nominal``, ``no_heading_term``)."""
+    """Return a shipped gait file by name (``first_walk``, ``nominal``, ``no_heading_term``)."""
     return share_path("biped_controller", f"gaits/{name}.yaml")
 
 
@@ -52,9 +51,11 @@ def first_walk_design() -> GaitDesign:
 
 
 def face_forward(biped: Biped, gait: Gait) -> Gait:
-    """Turn the start state about the vertical so that a stride goes along +x of odom.
+    """
+    Turn the start state about the vertical so that a stride goes along +x of odom.
 
-    The unforced closed loop is yaw-equivariant, so this rotates the whole walk."""
+    The unforced closed loop is yaw-equivariant, so this rotates the whole walk.
+    """
     result = walk(biped, gait, 3)
     stride = result.steps[2].foot - result.steps[0].foot
     start = dict(gait.start)

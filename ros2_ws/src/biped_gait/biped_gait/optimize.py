@@ -1,4 +1,5 @@
-"""Periodic gaits by optimization (paper 20) with the heading-sensitivity cost (21).
+"""
+Periodic gaits by optimization (paper 20) with the heading-sensitivity cost (21).
 
 The unknowns are the middle Bezier coefficients ``a1, a2`` of every output (seven leg
 outputs, three arm outputs) and the fixed point ``x*`` (post-impact state, left chart, yaw
@@ -19,22 +20,21 @@ are sampled at fixed fractions of the step, so they are smooth in the unknowns.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import sys
 import time
-from dataclasses import dataclass, replace
-
-import numpy as np
-from scipy.optimize import minimize
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import HZDController
-from biped_description.joints import NJ, joint_torque_limits
+from biped_description.joints import joint_torque_limits, NJ
 from biped_description.kinematics import mirror
-from biped_description.model import NQ, Biped
+from biped_description.model import Biped, NQ
 from biped_gait.fhzd import ForcedZeroDynamics
-from biped_gait.margins import StepSamples, instant
+from biped_gait.margins import instant, StepSamples
 from biped_gait.requirements import Requirements
 from biped_sim.core import constraints
+import numpy as np
+from scipy.optimize import minimize
 
 #: The Bezier columns the optimizer moves: a1 and a2 (a0, a3 are the impact poses).
 FREE_COLUMNS = (1, 2)
@@ -49,8 +49,11 @@ CONSTRAINTS = ("torque", "friction", "normal_force", "impulse", "clearance", "th
 
 @dataclass
 class Evaluation:
-    """Everything one set of unknowns gives: cost, the equality and inequality residuals
-    (feasible when ``equality == 0`` and ``inequality >= 0``), and what they came from.
+    """
+    Everything one set of unknowns gives: cost, residuals and what they came from.
+
+    The equality and inequality residuals are feasible when ``equality == 0`` and
+    ``inequality >= 0``.
 
     margins: each constraint's slack beyond its requirement (``constraints``' margins less
     the requirement's offset), scaled to order one: torque [N m] per joint
@@ -76,8 +79,12 @@ class Evaluation:
 
 
 class GaitProblem:
-    """The unknowns ``v = (a1, a2 of the 10 outputs, x_tilde)`` (20 + 23) and their
-    evaluation; evaluations and Jacobians are cached by ``v``."""
+    """
+    The unknowns of the gait problem and their evaluation.
+
+    The unknowns are ``v = (a1, a2 of the 10 outputs, x_tilde)`` (20 + 23); evaluations and
+    Jacobians are cached by ``v``.
+    """
 
     def __init__(self, biped: Biped, initial: Gait, requirements: Requirements):
         if initial.start is None or initial.start["stance"] != "left":
@@ -117,7 +124,7 @@ class GaitProblem:
 
     @staticmethod
     def state(v: np.ndarray) -> np.ndarray:
-        """The post-impact state with q1 = 0 (the unforced map is yaw-equivariant)."""
+        """Return the post-impact state with q1 = 0 (the unforced map is yaw-equivariant)."""
         return np.r_[0.0, v[-2 * NQ + 1:]]
 
     def evaluate(self, v: np.ndarray) -> Evaluation:
@@ -209,10 +216,13 @@ class GaitProblem:
 def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name: str,
                   max_iterations: int = 60, bound: float = 5.0,
                   progress=None) -> tuple[Gait, dict]:
-    """Solve (20) from ``initial`` (its coefficients and start state are the initial
-    guess). Each unknown moves at most ``bound`` times its scale from there (coefficients
+    """
+    Solve (20) from ``initial``, whose coefficients and start state are the initial guess.
+
+    Each unknown moves at most ``bound`` times its scale from there (coefficients
     0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s). Returns the gait (its start
-    state the fixed point) and a report of the solve."""
+    state the fixed point) and a report of the solve.
+    """
     say = progress or (lambda text: None)
     started = time.perf_counter()
     problem = GaitProblem(biped, initial, requirements)

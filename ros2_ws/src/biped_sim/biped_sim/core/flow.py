@@ -1,11 +1,10 @@
 """The swing-phase flow (3)/(4): ``D q'' + C q' + G = B u + J_E^T F_e``."""
 from __future__ import annotations
 
+from biped_description.kinematics import LWA
+from biped_description.model import ACTUATED, Chart, NQ
 import numpy as np
 import pinocchio as pin
-
-from biped_description.kinematics import LWA
-from biped_description.model import ACTUATED, NQ, Chart
 
 
 def actuation(u) -> np.ndarray:
@@ -28,7 +27,7 @@ def generalized_forces(chart: Chart, data: pin.Data, q, u, force) -> np.ndarray:
 
 
 def acceleration(chart: Chart, data: pin.Data, q, dq, u, force) -> np.ndarray:
-    """q'' [rad/s^2] from the swing dynamics, by Pinocchio's ABA."""
+    """Return q'' [rad/s^2] from the swing dynamics, by Pinocchio's ABA."""
     tau = generalized_forces(chart, data, q, u, force)
     return pin.aba(chart.model, data, q, dq, tau).copy()
 

@@ -1,4 +1,5 @@
-"""The foot-strike guard (5): the swing foot reaches the ground moving down.
+"""
+The foot-strike guard (5): the swing foot reaches the ground moving down.
 
 The ground is the plane z = 0 of odom and the stance foot stands on it, so the swing
 foot's height above the stance foot is its height above the ground.
@@ -11,7 +12,8 @@ __all__ = ["swing_foot_height", "crossed"]
 
 
 def crossed(height_before: float, height_after: float) -> bool:
-    """True if the swing foot went from above the ground to on or below it.
+    """
+    Return True if the swing foot went from above the ground to on or below it.
 
     Right after an impact the new swing foot is on the ground (height 0), so a step's first
     interval never counts: the foot must be above the ground first.

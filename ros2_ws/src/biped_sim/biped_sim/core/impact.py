@@ -1,4 +1,5 @@
-"""The impact map (6): rigid, instantaneous, no slip, no rebound; then relabelling.
+"""
+The impact map (6): rigid, instantaneous, no slip, no rebound; then relabelling.
 
 The extended model adds the stance pivot's position to the chart (15 coordinates). The
 swing foot's velocity is set to zero by an impulse ``F`` [N s] at the swing foot:
@@ -9,16 +10,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from biped_description.kinematics import as_vector, LWA, relabel
+from biped_description.model import Chart, NQ
 import numpy as np
 import pinocchio as pin
-
-from biped_description.kinematics import LWA, as_vector, relabel
-from biped_description.model import NQ, Chart
 
 
 @dataclass(frozen=True)
 class ImpactResult:
-    """What the impact did, before relabelling (the old chart) and after (the new one).
+    """
+    What the impact did, before relabelling (the old chart) and after (the new one).
 
     impulse [N s]: from the ground on the new stance foot, odom axes.
     old_stance_velocity [m/s]: the old stance foot's velocity right after the impact.
@@ -36,7 +37,7 @@ class ImpactResult:
 
 
 def extended(q, dq=None):
-    """Extended coordinates (p_stance = 0, q) and rates (0, dq) of a chart state."""
+    """Return the extended coordinates (p_stance = 0, q) and rates (0, dq) of a chart state."""
     q_e = np.concatenate([np.zeros(3), q])
     if dq is None:
         return q_e
@@ -71,5 +72,3 @@ def impact_map(chart_from: Chart, chart_to: Chart, data_from: pin.Data, data_ext
     q_new, dq_new, p_new = relabel(chart_from, chart_to, data_from, q, dq_plus, p_stance)
     return ImpactResult(impulse=impulse, old_stance_velocity=dq_e_plus[:3].copy(),
                         dq_plus=dq_plus.copy(), q=q_new, dq=dq_new, p_stance=p_new)
-
-

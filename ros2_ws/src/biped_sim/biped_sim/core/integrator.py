@@ -1,4 +1,5 @@
-"""Hybrid integrators: one control tick at a time with held inputs, and whole steps for analysis.
+"""
+Hybrid integrators: one control tick at a time with held inputs, and whole steps for analysis.
 
 :class:`HybridPlant` is what the plant node calls every control tick: physical joint torques
 and the hand force are held over ``[t_k, t_k + dt)`` (zero-order hold), the flow is
@@ -12,20 +13,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-import pinocchio as pin
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
-
-from biped_description.joints import NJ, chart_inputs
+from biped_description.joints import chart_inputs, NJ
 from biped_description.kinematics import as_vector, theta_rate
-from biped_description.model import NQ, Biped, check_side, other_side
+from biped_description.model import Biped, check_side, NQ, other_side
 from biped_sim.core import checks
 from biped_sim.core.checks import CheckLimits, Failure
 from biped_sim.core.flow import acceleration, actuation, held_state_derivative, state_derivative
 from biped_sim.core.ground import ground_reaction
 from biped_sim.core.guard import crossed, swing_foot_height
-from biped_sim.core.impact import ImpactResult, impact_map
+from biped_sim.core.impact import impact_map, ImpactResult
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 #: Tolerances of the reference integrator (relative, absolute).
 REFERENCE_RTOL = 1e-12
@@ -35,7 +35,8 @@ EVENT_TIME_TOL = 1e-13  # s
 
 @dataclass(frozen=True)
 class PlantState:
-    """The plant's hybrid state.
+    """
+    The plant's hybrid state.
 
     t [s]; stance: ``'left'`` or ``'right'``; q [rad] and dq [rad/s] in the stance chart,
     shape (12,); p_stance [m]: the stance foot in odom; step_start [s]: when this step
@@ -84,7 +85,8 @@ class _TickEnd:
 
 @dataclass(frozen=True)
 class TickResult:
-    """The state at the end of the tick (or where it failed), impacts in it, and checks.
+    """
+    The state at the end of the tick (or where it failed), impacts in it, and checks.
 
     ground_reaction [N]: on the stance foot at the end of the tick, odom axes.
     """
@@ -96,7 +98,8 @@ class TickResult:
 
 
 class HybridPlant:
-    """The hybrid plant advanced one control tick at a time (zero-order-hold inputs).
+    """
+    The hybrid plant advanced one control tick at a time (zero-order-hold inputs).
 
     dt [s]: the control period; substeps: Runge-Kutta steps per tick; method ``'rk4'``
     (classical fourth order, fixed step; the default) or ``'reference'`` (adaptive
@@ -121,7 +124,7 @@ class HybridPlant:
 
     # -- the flow over a fraction of a tick ------------------------------------------------
     def flow(self, side: str, x: np.ndarray, u, force, duration: float) -> np.ndarray:
-        """The state after ``duration`` [s] of swing with held chart input u and force."""
+        """Return the state after ``duration`` [s] of swing, chart input u and force held."""
         chart, data = self.biped[side], self._data[side]
         if duration <= 0.0:
             return x.copy()
@@ -147,8 +150,11 @@ class HybridPlant:
 
     # -- one tick -----------------------------------------------------------------------------
     def advance(self, state: PlantState, joint_torques, hand_force) -> TickResult:
-        """Advance ``state`` by one tick with physical joint torques (NJ,) [N m] and hand
-        force (3,) [N, odom axes] held constant over it."""
+        """
+        Advance ``state`` by one tick with joint torques and hand force held constant.
+
+        The physical joint torques are (NJ,) [N m], the hand force (3,) [N, odom axes].
+        """
         joint_torques = as_vector("joint_torques", joint_torques, NJ)
         hand_force = as_vector("hand_force", hand_force, 3)
         limits = self.limits
@@ -221,7 +227,8 @@ class HybridPlant:
 # -- whole steps, for analysis ----------------------------------------------------------------
 @dataclass(frozen=True)
 class StepSolution:
-    """One step integrated with a continuous-time input.
+    """
+    One step integrated with a continuous-time input.
 
     t [s] and x (n, 24) along the step (solver points); impact: the strike ending it, or
     None if ``t_max`` came first; after: the post-impact state in the next chart.
@@ -236,7 +243,8 @@ class StepSolution:
 def simulate_step(biped: Biped, state: PlantState, input_fn, t_max: float,
                   rtol: float = REFERENCE_RTOL, atol: float = REFERENCE_ATOL,
                   max_step: float = np.inf) -> StepSolution:
-    """Integrate one swing phase from ``state`` until the foot strike or ``state.t + t_max``.
+    """
+    Integrate one swing phase from ``state`` until the foot strike or ``state.t + t_max``.
 
     ``input_fn(t, q, dq) -> (u, force)``: chart input (10,) [N m] and hand force (3,) [N]
     in the chart of ``state.stance``. The strike is located by the solver's event finder

@@ -1,15 +1,13 @@
 """The plant's sensors: encoders, floating-base odometry, the hand's pose, foot forces."""
 from __future__ import annotations
 
-import numpy as np
-
-import pinocchio as pin
-
 from biped_description.joints import joint_states
 from biped_description.kinematics import LWA
 from biped_description.model import Biped
-from biped_description.sensors import Sensors, quaternion
+from biped_description.sensors import quaternion, Sensors
 from biped_sim.core.integrator import PlantState
+import numpy as np
+import pinocchio as pin
 
 
 def measure(biped: Biped, data, state: PlantState, ground_reaction) -> Sensors:
