@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from biped_bringup.scenario import scenario_from_dict, ScenarioError
-from biped_description.fields import FieldError
+from biped_description.fields import FieldError, mapping, number
 # The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
 from biped_description.yaml_file import parse, read_text
 from leader_node.parameters import LEADER_PARAMETERS
@@ -141,23 +141,8 @@ def _where(*parts) -> str:
 
 def _number(value, where: str, low: float, high: float, unit: str = "",
             low_open: bool = False) -> float:
-    unit_text = f" {unit}" if unit and unit != "-" else ""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SweepSpecError(f"{where}: expected a number{unit_text and f' [{unit}]'}, got "
-                             f"{value!r:.60}")
-    if not math.isfinite(value):
-        raise SweepSpecError(f"{where}: expected a finite number, got {value}")
-    if value < low or value > high or (low_open and value == low):
-        bracket = "(" if low_open else "["
-        raise SweepSpecError(f"{where}: {value:g}{unit_text} is outside "
-                             f"{bracket}{low:g}, {high:g}]{unit_text}")
-    return float(value)
-
-
-def _mapping(value, where: str) -> dict:
-    if not isinstance(value, dict):
-        raise SweepSpecError(f"{where}: expected a mapping, got {value!r:.60}")
-    return value
+    # A pure number's unit "-" is left out of the message, as for the scenario's fields.
+    return number(value, where, low, high, "" if unit == "-" else unit, low_open)
 
 
 def _known(section: dict, allowed, where: str) -> None:
@@ -196,7 +181,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     fixed: the parameters the grid sets apart from ``base`` without sweeping them.
     """
     where = f"grids[{index}]"
-    entry = _mapping(entry, where)
+    entry = mapping(entry, where)
     kinds = [kind for kind in ("grid", "latin_hypercube") if kind in entry]
     if len(kinds) != 1:
         raise SweepSpecError(f"{where}: expected exactly one of grid or latin_hypercube")
@@ -204,8 +189,8 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     _known(entry, ("name", "fixed", kind), where)
     name = _name(entry.get("name", f"grid{index}"), _where(where, "name"))
     fixed = {key: _parameter(key, value, f"{where}.fixed.{key}") for key, value in
-             _mapping(entry.get("fixed", {}), f"{where}.fixed").items()}
-    body = _mapping(entry[kind], _where(where, kind))
+             mapping(entry.get("fixed", {}), f"{where}.fixed").items()}
+    body = mapping(entry[kind], _where(where, kind))
     if kind == "grid":
         if not body:
             raise SweepSpecError(f"{where}.grid: expected at least one parameter")
@@ -240,7 +225,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
         raise SweepSpecError(f"{where}.latin_hypercube.seed: expected a non-negative "
                              f"integer, got {seed!r:.60}")
-    ranges = _mapping(body.get("ranges"), f"{where}.latin_hypercube.ranges")
+    ranges = mapping(body.get("ranges"), f"{where}.latin_hypercube.ranges")
     if not ranges:
         raise SweepSpecError(f"{where}.latin_hypercube.ranges: expected at least one "
                              "parameter")
@@ -378,7 +363,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
 
     Refuse it, naming the field, if anything is wrong, before any case runs.
     """
-    data = _mapping(data, "top level")
+    data = mapping(data, "top level")
     top = ("sweep", "gait", "duration", "control_rate", "follow", "base", "grids",
            "reference")
     _known(data, top, "")
@@ -395,7 +380,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
     duration = _number(data["duration"], "duration", 0.0, math.inf, "s", low_open=True)
     control_rate = _number(data.get("control_rate", 1000.0), "control_rate", 0.0, math.inf,
                            "Hz", low_open=True)
-    follow = _mapping(data.get("follow", {}), "follow")
+    follow = mapping(data.get("follow", {}), "follow")
     _known(follow, ("speed_tolerance", "heading_tolerance"), "follow")
     speed_tolerance = _number(follow.get("speed_tolerance", 0.05), "follow.speed_tolerance",
                               0.0, 10.0, low_open=True)
@@ -403,7 +388,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                                 "follow.heading_tolerance", 0.0, math.pi, "rad",
                                 low_open=True)
     base = {key: p.default for key, p in PARAMETERS.items()}
-    for key, value in _mapping(data.get("base", {}), "base").items():
+    for key, value in mapping(data.get("base", {}), "base").items():
         base[key] = _parameter(key, value, f"base.{key}")
     grids_data = data.get("grids")
     if not isinstance(grids_data, list) or not grids_data:
@@ -411,7 +396,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                              "latin_hypercube")
     reference = None
     if "reference" in data:
-        ref = _mapping(data["reference"], "reference")
+        ref = mapping(data["reference"], "reference")
         label = ref.get("label", "reference")
         if not isinstance(label, str) or not 0 < len(label) <= MAX_NAME_LENGTH:
             raise SweepSpecError(f"reference.label: expected a short text, got {label!r:.60}")
