@@ -1,6 +1,7 @@
 """Read and write gait files (YAML); the layout is documented in ``core/gait.py``."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from biped_controller.core.gait import Gait, gait_from_dict, GaitError
@@ -35,6 +36,18 @@ def load_gait(path: str | Path) -> Gait:
         return gait_from_dict(data)
     except GaitError as err:
         raise GaitError(f"{path}: {err}") from err
+
+
+def check_writable(path: str | Path) -> Path:
+    """
+    Return ``path`` if a gait file can be written there.
+
+    Checked before long work whose result is that file; OSError says why not.
+    """
+    path = Path(path)
+    if not path.parent.is_dir() or not os.access(path.parent, os.W_OK):
+        raise OSError(f"cannot write {path}: {path.parent} is not a writable directory")
+    return path
 
 
 def save_gait(gait: Gait, path: str | Path) -> None:

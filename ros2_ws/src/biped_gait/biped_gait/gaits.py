@@ -39,6 +39,22 @@ def gait_path(name: str) -> Path:
     return share_path("biped_controller", f"gaits/{name}.yaml")
 
 
+def gait_file_or_name(text: str) -> Path:
+    """
+    Return the gait file ``text`` names: a file, else a shipped gait by its name.
+
+    FileNotFoundError lists the shipped gaits when it is neither.
+    """
+    if Path(text).is_file():
+        return Path(text)
+    try:
+        return gait_path(text)
+    except FileNotFoundError:
+        names = sorted(p.stem for p in gait_path(NOMINAL).parent.glob("*.yaml"))
+        raise FileNotFoundError(f"{text}: no such file, nor a shipped gait "
+                                f"({', '.join(names)})") from None
+
+
 def default_gait_path() -> Path:
     return default_gait_file()
 

@@ -20,7 +20,7 @@ are sampled at fixed fractions of the step, so they are smooth in the unknowns.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 import sys
 import time
 
@@ -31,6 +31,7 @@ from biped_description.kinematics import mirror
 from biped_description.model import Biped, NQ
 from biped_gait.fhzd import ForcedZeroDynamics
 from biped_gait.margins import instant, StepSamples
+from biped_gait.poincare import GaitReport, verify
 from biped_gait.requirements import Requirements
 from biped_sim.core import constraints
 import numpy as np
@@ -273,6 +274,22 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
         "fixed_point_residual": float(np.linalg.norm(best.equality[:-1])),
         "worst_margin": float(best.inequality.min()),
     }
+
+
+def measured_gait(biped: Biped, gait: Gait, solve: dict, initial: Gait,
+                  requirements: Requirements, progress=None) -> tuple[Gait, GaitReport]:
+    """
+    Verify an optimized gait and return it with what was measured, and the report.
+
+    The gait's start state becomes the verified fixed point (on the orbit symmetric about
+    +x) and its ``measured`` block the report with the solve's (``optimize_gait``'s).
+    """
+    report = verify(biped, gait, progress=progress)
+    measured = {**report.as_dict(), "optimization": {
+        **solve, "initial_gait": initial.name, "requirements": asdict(requirements)}}
+    fixed = report.fixed_point
+    return replace(gait, measured=measured, start={
+        "stance": "left", "q": fixed[:NQ].copy(), "dq": fixed[NQ:].copy()}), report
 
 
 def print_progress(text: str) -> None:
