@@ -12,15 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent
 #: Files with ament_flake8 or ament_pep257 findings still to fix (relative to the root).
-LINT_PENDING = (
-    "bench/bench_optimize.py",
-    "ros2_ws/src/biped_bringup/biped_bringup/cli.py",
-    "tests/test_closed_loop.py",
-    "tests/test_fhzd.py",
-    "tests/test_gait_recipe.py",
-    "tests/test_plant_strike.py",
-    "tests/test_poincare.py",
-)
+LINT_PENDING = ()
 
 
 @pytest.fixture

@@ -1,4 +1,5 @@
-"""Wall time of the gait optimization (paper 20, 21) that regenerates the nominal gait.
+"""
+Wall time of the gait optimization (paper 20, 21) that regenerates the nominal gait.
 
 Run: .venv/bin/python bench/bench_optimize.py [--iterations N]
 From the shipped first_walk gait (the documented initial guess), the nominal requirements
@@ -13,12 +14,12 @@ import time
 
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.gaits import FIRST_WALK, NOMINAL_REQUIREMENTS, gait_path
+from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL_REQUIREMENTS
 from biped_gait.optimize import GaitProblem, optimize_gait
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--iterations", type=int, default=40, help="SLSQP iterations")
     args = parser.parse_args()
     biped, initial = load_biped(), load_gait(gait_path(FIRST_WALK))

@@ -1,13 +1,12 @@
 """The controller and the plant in closed loop, walking the shipped gait (paper III, IV)."""
-import numpy as np
-import pytest
-
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import theta
 from biped_description.model import load_biped
 from biped_gait.closed_loop import start_state, walk
 from biped_gait.gaits import default_gait_path
 from biped_sim.core.integrator import PlantState
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +41,7 @@ def test_leg_outputs_vanish_from_mid_step_to_impact(unforced, gait):
 
 
 def test_each_step_starts_on_the_corrected_constraints(unforced):
-    """beta is set at the first tick of a step (up to one tick after the impact)."""
+    """The correction beta is set at the first tick of a step (up to one tick after the impact)."""
     stance = unforced.series["stance"]
     first_ticks = np.flatnonzero(np.diff(stance) != 0) + 1
     assert len(first_ticks) >= 7

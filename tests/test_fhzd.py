@@ -1,14 +1,11 @@
-"""The forced hybrid zero dynamics (paper 19, 27) against the full closed loop (3), (12)-(16).
+"""
+The forced hybrid zero dynamics (paper 19, 27) against the full closed loop (3), (12)-(16).
 
 The FHZD is only useful if it *is* the full model on the zero dynamics: same accelerations
 at every lifted state, same step, same multipliers. Every check here compares with the
 full model (the law plus Pinocchio's ABA, or ``FullModel.step``), or with a conservation
 law the reduced equations must honour.
 """
-import numpy as np
-import pinocchio as pin
-import pytest
-
 from biped_controller.core.bezier import Cubic
 from biped_controller.core.law import HZDController
 from biped_controller.gait_file import load_gait
@@ -17,6 +14,9 @@ from biped_gait import fhzd, poincare
 from biped_gait.gaits import default_gait_path
 from biped_gait.step_map import FullModel
 from biped_sim.core.flow import acceleration
+import numpy as np
+import pinocchio as pin
+import pytest
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def start(gait):
 
 @pytest.fixture(scope="module")
 def right_start(full, start):
-    """A right-stance post-impact state off the cycle: where a forced full-model step lands."""
+    """Return a right-stance post-impact state off the cycle, where a forced full step lands."""
     return full.step("left", start, np.array([1.0, 0.5, 0.0]))
 
 
@@ -117,8 +117,11 @@ def test_the_lifted_trajectory_keeps_the_leg_outputs_at_zero(biped, gait, start,
 
 def test_unforced_the_vertical_angular_momentum_about_the_pivot_is_conserved(biped, gait,
                                                                              start):
-    """No actuator and no gravity moment act about the vertical through the stance pivot, so
-    q1's generalized momentum (D dq)[0] is constant along an unforced step."""
+    """
+    Along an unforced step, q1's generalized momentum (D dq)[0] is constant.
+
+    No actuator and no gravity moment act about the vertical through the stance pivot.
+    """
     dynamics = fhzd.ForcedZeroDynamics(biped, gait)
     reduced = dynamics.step("left", start)
     model, data = biped["left"].model, biped["left"].model.createData()
@@ -192,9 +195,13 @@ def test_no_strike_in_time_is_an_error(full, reduced, start):
 
 
 def test_fhzd_multipliers_at_the_shipped_fixed_point(gait, reduced, start):
-    """Newton (poincare.fixed_point) on the FHZD step map from the shipped start state, and
-    the multipliers of its Jacobian: -1 (yaw-neutral), then those the gait file records
-    (full-model Jacobian comparison in the slow test below)."""
+    """
+    Newton on the FHZD step map finds the fixed point; its multipliers are the recorded ones.
+
+    Newton (poincare.fixed_point) starts from the shipped start state; the multipliers of its
+    Jacobian are -1 (yaw-neutral), then those the gait file records (full-model Jacobian
+    comparison in the slow test below).
+    """
     x, residual, jac = poincare.fixed_point(reduced, start)
     assert residual < 1e-9
     values = poincare.multipliers(jac)

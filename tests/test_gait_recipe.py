@@ -4,12 +4,11 @@ import os
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.gaits import FIRST_WALK, design_first_walk, gait_path
+from biped_gait.gaits import design_first_walk, FIRST_WALK, gait_path
+import numpy as np
+import pytest
 
 
 @pytest.mark.slow

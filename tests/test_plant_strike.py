@@ -1,13 +1,15 @@
-"""A whole swing of the plant, tick by tick under the demonstration PD: the foot strike is
-located between control ticks to the accuracy of a reference integration."""
-import numpy as np
-import pytest
+"""
+A whole swing of the plant, tick by tick under the demonstration PD.
 
-from biped_bringup.demo import SwingPD, initial_state
+The foot strike is located between control ticks to the accuracy of a reference integration.
+"""
+from biped_bringup.demo import initial_state, SwingPD
 from biped_description.kinematics import swing_foot
 from biped_description.model import load_biped
 from biped_sim.core.checks import FailureReason
 from biped_sim.core.integrator import HybridPlant
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope="module")

@@ -1,18 +1,21 @@
-"""The shipped gaits at their fixed points: periodic, stable, within their limits, and what
-the heading term (21) buys (paper IV-B, V-A)."""
-import numpy as np
-import pytest
+"""
+The shipped gaits at their fixed points (paper IV-B, V-A).
 
+They are periodic, stable and within their limits; the tests also show what the heading
+term (21) buys.
+"""
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import swing_foot, swing_foot_height, update_frames
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
 from biped_gait.fhzd import Reduced
-from biped_gait.gaits import SETTLING_LIMITS, default_gait_path, gait_path
+from biped_gait.gaits import default_gait_path, gait_path, SETTLING_LIMITS
 from biped_gait.poincare import verify
 from biped_gait.requirements import Requirements
 from biped_gait.step_map import FullModel
 from biped_sim.core.integrator import PlantState
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +76,12 @@ def test_the_heading_term_makes_the_heading_at_least_three_times_less_sensitive(
 
 def test_over_strides_a_forward_force_turns_both_gaits_alike(biped, nominal,
                                                              without_heading_term):
-    """Mirror-image steps cancel (21)'s one-step yaw response over a stride: under a
-    constant forward push the heading stays put, under a pull it runs away, with or without
-    the heading term."""
+    """
+    Mirror-image steps cancel (21)'s one-step yaw response over a stride.
+
+    Under a constant forward push the heading stays put, under a pull it runs away, with or
+    without the heading term.
+    """
     def stride_headings(gait, force):
         steps = walk(biped, gait, 16, force=lambda t, state: np.array([force, 0.0, 0.0])).steps
         assert len(steps) == 16
@@ -122,13 +128,17 @@ def _hip(biped, q):
 
 @pytest.mark.parametrize("kind", ["velocity", "position"])
 def test_perturbed_fixed_points_return_to_the_cycle(biped, nominal, kind):
-    """0.1 rad/s (norm) or 1 cm (of the hip, by the joints) off x*, in random directions
-    along the impact surface: the unforced walk comes back. On the continuous closed loop
+    """
+    From 0.1 rad/s or 1 cm off x* along the impact surface, the unforced walk comes back.
+
+    The perturbation is 0.1 rad/s (norm) or 1 cm (of the hip, by the joints), in random
+    directions along the impact surface. On the continuous closed loop
     (the FHZD step map, exact after each impact) to 1e-3 of the perturbation in 30 steps;
     in the 1 kHz plant down to the scatter that the control ticks' phase at each impact
     leaves on the walk from x* itself. A 1 cm joint error needs more than the stance ankle roll's
     50 N m in the first tick (the correction term cancels it within half a step), so that
-    walk runs with only the fall checks."""
+    walk runs with only the fall checks.
+    """
     gait, report = nominal
     x_star = report.fixed_point
     q_star, dq_star = x_star[:12], x_star[12:]

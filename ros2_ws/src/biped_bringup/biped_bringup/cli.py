@@ -1,4 +1,5 @@
-"""``biped``: the project's command-line tool.
+"""
+``biped``: the project's command-line tool.
 
 ``biped run [SCENARIO]`` is the main job: the scenario's three ROS 2 nodes, recorded.
 ``biped walk`` runs the controller and the plant in one process.
@@ -6,16 +7,15 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict, replace
 import json
 import os
-import sys
-from dataclasses import asdict, replace
 from pathlib import Path
-
-import numpy as np
+import sys
 
 from biped_controller.core.law import Gains
-from biped_description.model import NQ, load_biped
+from biped_description.model import load_biped, NQ
+import numpy as np
 
 
 #: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
@@ -212,7 +212,7 @@ def sweep(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="biped", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="biped", description=__doc__.strip().splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser(
         "run", help="run a scenario: plant, controller and leader over DDS, recorded")
