@@ -7,14 +7,11 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import asdict, replace
 import json
-import os
-from pathlib import Path
 import sys
 
 from biped_controller.core.law import Gains
-from biped_description.model import load_biped, NQ
+from biped_description.model import load_biped
 import numpy as np
 
 
@@ -121,45 +118,30 @@ def gait_design(args) -> int:
 
 
 def gait_optimize(args) -> int:
-    from biped_controller.gait_file import load_gait, save_gait
-    from biped_gait.gaits import gait_path
-    from biped_gait.optimize import optimize_gait, print_progress
-    from biped_gait.poincare import verify
+    from biped_controller.gait_file import check_writable, load_gait, save_gait
+    from biped_gait.gaits import gait_file_or_name
+    from biped_gait.optimize import measured_gait, optimize_gait, print_progress
     from biped_gait.requirements import Requirements
 
-    out = Path(args.out)
-    if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
-        print(f"biped gait optimize: cannot write {out}: {out.parent} is not a writable "
-              "directory", file=sys.stderr)
+    out = check_writable(args.out)
+    try:
+        initial = load_gait(gait_file_or_name(args.initial))
+    except FileNotFoundError as err:
+        print(f"biped gait optimize: --initial {err}", file=sys.stderr)
         return 2
-    if Path(args.initial).is_file():
-        initial_file = Path(args.initial)
-    else:
-        try:
-            initial_file = gait_path(args.initial)
-        except FileNotFoundError:
-            names = sorted(p.stem for p in gait_path("nominal").parent.glob("*.yaml"))
-            print(f"biped gait optimize: --initial {args.initial}: no such file, nor a "
-                  f"shipped gait ({', '.join(names)})", file=sys.stderr)
-            return 2
     biped = load_biped(args.robot)
-    initial = load_gait(initial_file)
     try:
         requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight)
-        gait, report = optimize_gait(biped, initial, requirements, args.name or out.stem,
-                                     max_iterations=args.max_iterations,
-                                     progress=print_progress)
+        gait, solve = optimize_gait(biped, initial, requirements, args.name or out.stem,
+                                    max_iterations=args.max_iterations,
+                                    progress=print_progress)
     except ValueError as err:
         print(f"biped gait optimize: {err}", file=sys.stderr)
         return 2
-    print_progress(f"biped gait optimize: {report['message']} after {report['iterations']} "
-                   f"iterations, {report['wall_time']:.0f} s; measuring the gait")
-    verified = verify(biped, gait, progress=print_progress)
-    measured = {**verified.as_dict(), "optimization": {
-        **report, "initial_gait": initial.name, "requirements": asdict(requirements)}}
-    fixed = verified.fixed_point
-    gait = replace(gait, measured=measured, start={
-        "stance": "left", "q": fixed[:NQ].copy(), "dq": fixed[NQ:].copy()})
+    print_progress(f"biped gait optimize: {solve['message']} after {solve['iterations']} "
+                   f"iterations, {solve['wall_time']:.0f} s; measuring the gait")
+    gait, verified = measured_gait(biped, gait, solve, initial, requirements,
+                                   progress=print_progress)
     save_gait(gait, out)
     print_progress(f"biped gait optimize: wrote {out}: speed {verified.speed:.4f} m/s, "
                    f"residual {verified.residual:.1e}, largest multiplier "
@@ -372,13 +354,14 @@ def main(argv=None) -> int:
     from biped_description.params import ParameterError
 
     args = build_parser().parse_args(argv)
+    command = " ".join(filter(None, (args.command, getattr(args, "gait_command", None))))
     try:
         return args.handler(args)
     except (GaitError, ParameterError, RecordError, OSError, ValueError) as err:
-        print(f"biped {args.command}: {err}", file=sys.stderr)
+        print(f"biped {command}: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:        # a signal after the nodes were stopped: no traceback
-        print(f"biped {args.command}: interrupted", file=sys.stderr)
+        print(f"biped {command}: interrupted", file=sys.stderr)
         return 130
 
 

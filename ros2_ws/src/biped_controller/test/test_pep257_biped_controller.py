@@ -9,6 +9,6 @@ PACKAGE = Path(__file__).resolve().parents[1]
 
 @pytest.mark.linter
 @pytest.mark.pep257
-def test_pep257(lint_pending):
-    rc = main(argv=[str(PACKAGE), "--exclude", *lint_pending])
+def test_pep257():
+    rc = main(argv=[str(PACKAGE)])
     assert rc == 0, "Found code style errors / warnings"

@@ -9,8 +9,8 @@ PACKAGE = Path(__file__).resolve().parents[1]
 
 @pytest.mark.flake8
 @pytest.mark.linter
-def test_flake8(monkeypatch, lint_pending):
+def test_flake8(monkeypatch):
     # ament_flake8 looks for AMENT_IGNORE markers under the working directory.
     monkeypatch.chdir(PACKAGE)
-    rc, errors = main_with_errors(argv=[str(PACKAGE), "--exclude", *lint_pending])
+    rc, errors = main_with_errors(argv=[str(PACKAGE)])
     assert rc == 0, f"Found {len(errors)} code style errors / warnings:\n" + "\n".join(errors)
