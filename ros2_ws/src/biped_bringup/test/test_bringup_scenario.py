@@ -305,22 +305,6 @@ def test_a_malformed_scenario_is_refused_naming_the_file_and_the_field(tmp_path,
     assert re.search(message, text), text
 
 
-@pytest.fixture()
-def ros_domain(monkeypatch):
-    import rclpy
-
-    from biped_bringup.runner import DomainReservation
-
-    with DomainReservation() as reservation:
-        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        monkeypatch.setenv("ROS_DOMAIN_ID", str(reservation.domain_id))
-        rclpy.init()
-        try:
-            yield
-        finally:
-            rclpy.shutdown()
-
-
 def declared_range(node, name: str) -> tuple:
     declared = node.describe_parameter(name).floating_point_range[0]
     return declared.from_value, declared.to_value

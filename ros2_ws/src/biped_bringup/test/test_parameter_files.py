@@ -52,22 +52,6 @@ def test_what_the_plant_and_the_leader_share_has_one_range():
     assert PLANT_PARAMETERS["command_hold"].range == LEADER_PARAMETERS["command_hold"].range
 
 
-@pytest.fixture()
-def ros_domain(monkeypatch):
-    import rclpy
-
-    from biped_bringup.runner import DomainReservation
-
-    with DomainReservation() as reservation:
-        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        monkeypatch.setenv("ROS_DOMAIN_ID", str(reservation.domain_id))
-        rclpy.init()
-        try:
-            yield
-        finally:
-            rclpy.shutdown()
-
-
 def test_a_node_started_with_its_config_has_every_default(ros_domain):
     from rclpy.parameter import Parameter
 
