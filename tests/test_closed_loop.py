@@ -1,22 +1,9 @@
 """The controller and the plant in closed loop, walking the shipped gait (paper III, IV)."""
-from biped_controller.gait_file import load_gait
 from biped_description.kinematics import theta
-from biped_description.model import load_biped
 from biped_gait.closed_loop import start_state, walk
-from biped_gait.gaits import default_gait_path
 from biped_sim.core.integrator import PlantState
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return load_gait(default_gait_path())
 
 
 @pytest.fixture(scope="module")

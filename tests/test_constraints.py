@@ -6,11 +6,8 @@ The plant's checks, ``verify`` and the gait optimizer read the same margins
 """
 from dataclasses import replace
 
-from biped_controller.gait_file import load_gait
 from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.kinematics import theta_rate
-from biped_description.model import load_biped
-from biped_gait.gaits import default_gait_path
 from biped_gait.margins import full_model_samples, Margins
 from biped_gait.optimize import GaitProblem
 from biped_gait.poincare import GaitReport
@@ -22,16 +19,6 @@ import numpy as np
 import pytest
 
 NO_FORCE = np.zeros(3)
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return load_gait(default_gait_path())
 
 
 @pytest.fixture(scope="module")

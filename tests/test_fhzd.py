@@ -8,25 +8,12 @@ law the reduced equations must honour.
 """
 from biped_controller.core.bezier import Cubic
 from biped_controller.core.law import HZDController
-from biped_controller.gait_file import load_gait
-from biped_description.model import load_biped
 from biped_gait import fhzd, poincare
-from biped_gait.gaits import default_gait_path
 from biped_gait.step_map import FullModel
 from biped_sim.core.flow import acceleration
 import numpy as np
 import pinocchio as pin
 import pytest
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return load_gait(default_gait_path())
 
 
 @pytest.fixture(scope="module")

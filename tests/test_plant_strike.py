@@ -5,16 +5,9 @@ The foot strike is located between control ticks to the accuracy of a reference 
 """
 from biped_bringup.demo import initial_state, SwingPD
 from biped_description.kinematics import swing_foot
-from biped_description.model import load_biped
 from biped_sim.core.checks import FailureReason
 from biped_sim.core.integrator import HybridPlant
 import numpy as np
-import pytest
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
 
 
 def first_strike(biped, **plant_options):

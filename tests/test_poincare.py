@@ -6,7 +6,6 @@ term (21) buys.
 """
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import swing_foot, swing_foot_height, update_frames
-from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
 from biped_gait.fhzd import Reduced
 from biped_gait.gaits import default_gait_path, gait_path, SETTLING_LIMITS
@@ -16,11 +15,6 @@ from biped_gait.step_map import FullModel
 from biped_sim.core.integrator import PlantState
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
 
 
 @pytest.fixture(scope="module")

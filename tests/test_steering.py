@@ -18,7 +18,6 @@ from biped_bringup.scenario import load_scenario, scenario_from_dict
 from biped_bringup.workspace import clearance
 from biped_controller.gait_file import load_gait
 from biped_description.kinematics import theta, theta_rate
-from biped_description.model import load_biped
 from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
@@ -26,11 +25,6 @@ from biped_gait.gaits import default_gait_path
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope="module")
-def biped():
-    return load_biped()
 
 
 @pytest.fixture(scope="module")
