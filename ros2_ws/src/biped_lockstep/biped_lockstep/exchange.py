@@ -75,7 +75,8 @@ class TickExchange:
         self.on_arrival = None
         for topic in (*self.awaited, *self.arriving):
             node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                     t.QOS, raw=True)
+                                     t.ARRIVING_QOS if topic in self.arriving else t.QOS,
+                                     raw=True)
         self.current_ns = t.PROBE_NS
         #: The last tick whose awaited replies all came.
         self.completed_ns = t.PROBE_NS

@@ -69,6 +69,13 @@ def __getattr__(name: str):
         #: Reliable, keep last 50, volatile: the protocol never has more than one tick in
         #: flight.
         return QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    if name == "ARRIVING_QOS":
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        #: For the replies the plant records but does not wait for (the intended pose): no
+        #: re-request brings them back, so a deeper history keeps a flood of refused messages
+        #: from pushing a genuine one out before it is read.
+        return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     if name == "LATCHED_QOS":
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
