@@ -6,6 +6,10 @@
   <description>Parameters, URDF, Pinocchio models of both support charts, kinematics and relabelling of the leader-steered 3D biped.</description>
   <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
   <license>BSD-3-Clause</license>
+  <!-- The compiled chart kernels (src/chart_kernels.cpp). -->
+  <build_depend>pinocchio</build_depend>
+  <build_depend>eigen</build_depend>
+  <build_depend>pybind11-dev</build_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

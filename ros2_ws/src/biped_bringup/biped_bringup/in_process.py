@@ -39,7 +39,8 @@ def refuse_walk_options(options: dict) -> None:
 
 
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
-                  progress: bool = False, leader=None) -> tuple[WalkResult, Leader]:
+                  progress: bool = False, leader=None,
+                  fast: bool = True) -> tuple[WalkResult, Leader]:
     """
     Walk the scenario for its duration (or until a failure); return the walk and the leader.
 
@@ -49,10 +50,12 @@ def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool =
     leader: instead of the scenario's own leader, one built from it with something added
     (``biped_bringup.sweep_case.PushedLeader``: a constant push on top of its force); it must
     answer ``force(t, hand_position, hand_velocity)`` as ``Leader`` does.
+    fast: plant and law on the compiled chart kernels (as the nodes run); False: on their numpy
+    references.
     """
     biped = biped if biped is not None else load_biped(scenario.robot)
     leader = leader if leader is not None else scenario_leader(scenario)
     result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
                   dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,
-                  record=record, progress=progress, max_time=scenario.duration)
+                  record=record, progress=progress, max_time=scenario.duration, fast=fast)
     return result, leader

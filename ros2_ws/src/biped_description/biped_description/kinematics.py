@@ -7,6 +7,8 @@ axes unless a ``p_stance`` (the stance foot's position in odom, m) is given.
 """
 from __future__ import annotations
 
+import math
+
 from biped_description.model import Chart, MIRROR_SIGNS, NQ, other_side
 import numpy as np
 from numpy.linalg import _umath_linalg
@@ -24,10 +26,20 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
-    if not np.isfinite(array).all():
+    if not all_finite(array):
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise ValueError(f"{name}: not finite at index {bad}")
     return array
+
+
+def all_finite(array: np.ndarray) -> bool:
+    """
+    Return whether every element of a float vector is finite.
+
+    A finite sum of squares proves it at a third of ``np.isfinite(array).all()``'s cost per tick;
+    only a NaN, an infinity or an element beyond 1e154 takes the elementwise test.
+    """
+    return math.isfinite(array @ array) or bool(np.isfinite(array).all())
 
 
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:

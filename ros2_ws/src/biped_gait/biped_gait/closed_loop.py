@@ -92,7 +92,8 @@ def _hip(biped: Biped, state: PlantState) -> np.ndarray:
 def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
          leader=None, through_sensors: bool = False, start: PlantState | None = None,
          gains: Gains = Gains(), record: bool = False, progress: bool = False,
-         max_time: float | None = None, limits: CheckLimits | None = None) -> WalkResult:
+         max_time: float | None = None, limits: CheckLimits | None = None,
+         fast: bool = True) -> WalkResult:
     """
     Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
 
@@ -102,9 +103,10 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     through_sensors: the controller rebuilds its state from the plant's ``Sensors`` (as the
     ROS controller node does) instead of reading the plant's state.
     limits: the plant's checks (default: the robot's own limits).
+    fast: plant and law on the compiled chart kernels; False: on their numpy references.
     """
-    plant = HybridPlant(biped, dt=dt, limits=limits)
-    controller = HZDController(biped, gait, gains)
+    plant = HybridPlant(biped, dt=dt, limits=limits, fast=fast)
+    controller = HZDController(biped, gait, gains, fast=fast)
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0
     records, failure = [], None

@@ -18,13 +18,14 @@ F_t``. Gains are scalars times identity.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from biped_controller.core.bezier import Cubic
 from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_description.arm import hand_in_shoulder
-from biped_description.joints import joint_torque_limits, joint_torques, PHYSICAL_JOINTS
+from biped_description.joints import joint_torque_limits, joint_torques, NJ, PHYSICAL_JOINTS
+from biped_description.kernels import chart_kernel, PREPARED_LAYOUT, PREPARED_SIZE
 from biped_description.kinematics import as_vector, LWA, solve, theta, THETA_GRADIENT, theta_rate
 from biped_description.model import ARM, Biped, check_side, LEG_ACTUATED, NQ
 import numpy as np
@@ -78,31 +79,58 @@ class Command:
     saturated: tuple
 
 
+_SCALAR_TERMS = {"theta": PREPARED_LAYOUT["theta"][0], "s": PREPARED_LAYOUT["s"][0]}
+_ARRAY_TERMS = {name: (slice(start, start + int(np.prod(shape))), shape)
+                for name, (start, *shape) in PREPARED_LAYOUT.items() if name not in _SCALAR_TERMS}
+
+
+def _term(terms: np.ndarray, name: str) -> np.ndarray:
+    """One prepared term of the flat layout, as a view of its shape."""
+    where, shape = _ARRAY_TERMS[name]
+    return terms[where].reshape(shape)
+
+
+def _array_term(name: str) -> property:
+    return property(lambda self: _term(self.terms, name), doc=f"the prepared {name} (a view)")
+
+
 @dataclass(frozen=True)
 class Prepared:
     """
     The force-free part of one evaluation of the law (:meth:`HZDController.prepare`).
 
-    Outputs and rates, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of the hand
-    force into generalized forces, the torso's rotation in odom, J_h D^-1 and its actuated columns
-    (the decoupling matrix), and the force-free terms of v.
+    terms: one flat array in the chart kernel's layout (``biped_description.kernels``), with the
+    outputs and rates y, dy, the drift L_f^2 h, the generalized bias C dq + G [N m], the map of
+    the hand force into generalized forces, the torso's rotation in odom, J_h D^-1, and the
+    force-free terms of v; each is a property viewing it. theta [rad], s [-].
     """
 
     side: str
-    y: np.ndarray
-    dy: np.ndarray
     theta: float
     s: float
-    drift: np.ndarray
-    bias: np.ndarray
-    hand_force_map: np.ndarray
-    torso: np.ndarray
-    jm: np.ndarray
-    decoupling: np.ndarray
-    v_legs: np.ndarray
-    arm_damping: np.ndarray
-    arm_stiffness: np.ndarray
     condition: float
+    terms: np.ndarray
+
+    y = _array_term("y")
+    dy = _array_term("dy")
+    drift = _array_term("drift")
+    bias = _array_term("bias")
+    hand_force_map = _array_term("hand_force_map")
+    torso = _array_term("torso")
+    jm = _array_term("jm")
+    v_legs = _array_term("v_legs")
+    arm_damping = _array_term("arm_damping")
+    arm_stiffness = _array_term("arm_stiffness")
+
+    @property
+    def decoupling(self) -> np.ndarray:
+        """L_g L_f h = J_h D^-1 B, with B selecting q3..q12: the actuated columns of jm."""
+        return self.jm[:, 2:]
+
+    @classmethod
+    def of_terms(cls, side: str, terms: np.ndarray, condition: float) -> Prepared:
+        return cls(side, float(terms[_SCALAR_TERMS["theta"]]), float(terms[_SCALAR_TERMS["s"]]),
+                   condition, terms)
 
 
 class HZDController:
@@ -112,10 +140,13 @@ class HZDController:
     Call it each control tick with the stance side, the chart state and the measured hand
     force [N, odom axes]. When the stance side changes (a new step), the correction term's
     beta is reset from that state so the outputs and their rates start at zero.
+
+    fast: evaluate it on the compiled chart kernels (``biped_description.kernels``); False runs
+    the numpy reference, the same operations in Python.
     """
 
     def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains(),
-                 condition_every: int = 10):
+                 condition_every: int = 10, fast: bool = True):
         self.biped, self.gait, self.gains = biped, gait, gains
         self.condition_every = condition_every
         self._calls = 0
@@ -128,6 +159,13 @@ class HZDController:
                              .parentJoint for side in ("left", "right")}
         self.side = None
         self.correction = None
+        self._kernel, self._kernel_correction = None, {}
+        if fast:
+            self._kernel = {side: chart_kernel(biped[side]) for side in ("left", "right")}
+            for side, kernel in self._kernel.items():
+                kernel.set_law(gait.leg_alpha(side), gait.arm_alpha(side), gait.theta_plus,
+                               gait.theta_minus, asdict(gains), biped.params.upper_arm.length,
+                               biped.params.forearm.length, self._torque_limits)
 
     def start_step(self, side: str, q, dq) -> Correction:
         """Set beta so that the leg outputs and their rates vanish at (q, dq)."""
@@ -167,6 +205,8 @@ class HZDController:
         That is nearly all of its cost, so that a node can evaluate it while the force is still on
         its way.
         """
+        if self._kernel is not None:
+            return self._prepare_compiled(side, q, dq)
         q, dq = as_vector("q", q, NQ), as_vector("dq", dq, NQ)
         if side != self.side:
             self.start_step(side, q, dq)
@@ -200,30 +240,60 @@ class HZDController:
         # orientation is its joint's.
         torso = data.oMi[self._torso_joint[side]].rotation.copy(order="K")
         jm = jac @ m_inv
-        decoupling = jm[:, 2:]          # L_g L_f h = J_h D^-1 B, with B selecting q3..q12
         if self.condition_every and self._calls % self.condition_every == 0:
-            self._condition = float(np.linalg.cond(decoupling))
+            self._condition = float(np.linalg.cond(jm[:, 2:]))
         self._calls += 1
-        return Prepared(
-            side=side, y=y, dy=dy, theta=th, s=s, drift=drift, bias=bias,
-            hand_force_map=hand_jac[:3].T, torso=torso, jm=jm, decoupling=decoupling,
-            v_legs=-(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7],
-            arm_damping=(gains.N_m / gains.eps_m) * dy[7:],
-            arm_stiffness=(gains.K_m / gains.eps_m ** 2) * y[7:], condition=self._condition)
+        v_legs = -(gains.N_l / gains.eps_l) * dy[:7] - (gains.K_l / gains.eps_l ** 2) * y[:7]
+        terms = np.empty(PREPARED_SIZE)
+        for name, value in (("y", y), ("dy", dy), ("drift", drift), ("bias", bias),
+                            ("hand_force_map", hand_jac[:3].T), ("torso", torso), ("jm", jm),
+                            ("v_legs", v_legs),
+                            ("arm_damping", (gains.N_m / gains.eps_m) * dy[7:]),
+                            ("arm_stiffness", (gains.K_m / gains.eps_m ** 2) * y[7:])):
+            _term(terms, name)[...] = value
+        terms[_SCALAR_TERMS["theta"]], terms[_SCALAR_TERMS["s"]] = th, s
+        return Prepared.of_terms(side, terms, self._condition)
+
+    def _prepare_compiled(self, side: str, q, dq) -> Prepared:
+        if side != self.side:         # checked first, so that beta is never set from bad input
+            self.start_step(side, as_vector("q", q, NQ), as_vector("dq", dq, NQ))
+        try:
+            kernel = self._kernel[side]
+            if self._kernel_correction.get(side) is not self.correction:
+                c = self.correction
+                kernel.set_correction(c.theta_start, c.theta_mid, c.a, c.b)
+                self._kernel_correction[side] = c
+            terms = kernel.law_prepare(q, dq)
+        except (TypeError, ValueError):
+            as_vector("q", q, NQ), as_vector("dq", dq, NQ)     # names what is wrong
+            raise
+        if self.condition_every and self._calls % self.condition_every == 0:
+            self._condition = float(np.linalg.cond(_term(terms, "jm")[:, 2:]))
+        self._calls += 1
+        return Prepared.of_terms(side, terms, self._condition)
 
     def finish(self, prepared: Prepared, force) -> Command:
         """Return the law's torques once the hand force [N, odom axes] is known."""
-        force = as_vector("force", force, 3)
         p = prepared
-        bias = p.bias - p.hand_force_map @ force
-        force_torso = p.torso.T @ force
-        v = np.concatenate([
-            p.v_legs, (force_torso - p.arm_damping - p.arm_stiffness) / self.gains.M_m])
-        u = solve(p.decoupling, v - p.drift + p.jm @ bias)
-        torques = joint_torques(p.side, u)
-        over = np.abs(torques) > self._torque_limits
-        saturated = (tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o) if over.any()
-                     else ())
+        if self._kernel is not None:
+            try:
+                inputs = self._kernel[p.side].law_finish(p.terms, force)
+            except ValueError as err:
+                as_vector("force", force, 3)                    # names what is wrong
+                raise np.linalg.LinAlgError(str(err)) from None
+            u, torques = inputs[:10], inputs[10:10 + NJ]
+            over = inputs[11 + NJ:] if inputs[10 + NJ] else ()
+        else:
+            force = as_vector("force", force, 3)
+            bias = p.bias - p.hand_force_map @ force
+            force_torso = p.torso.T @ force
+            v = np.concatenate([
+                p.v_legs, (force_torso - p.arm_damping - p.arm_stiffness) / self.gains.M_m])
+            u = solve(p.decoupling, v - p.drift + p.jm @ bias)
+            torques = joint_torques(p.side, u)
+            over = np.abs(torques) > self._torque_limits
+            over = over if over.any() else ()
+        saturated = tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o)
         return Command(
             u=u, joint_torques=torques, y=p.y, dy=p.dy, theta=p.theta, s=p.s,
             condition=p.condition, saturated=saturated)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from functools import cached_property
 
 from biped_description.joints import joint_torque_limits, PHYSICAL_JOINTS
 from biped_description.params import RobotParams
@@ -50,6 +51,11 @@ class CheckLimits:
     friction_coefficient: float
     min_hip_height: float = 0.45
     max_step_duration: float = 3.0
+
+    @cached_property
+    def torque_array(self) -> np.ndarray:
+        """``torque`` as an array [N m], made once: the torque check reads it every tick."""
+        return np.asarray(self.torque, dtype=float)
 
     @classmethod
     def from_params(cls, params: RobotParams, **overrides) -> CheckLimits:
@@ -101,7 +107,7 @@ def check_swing_foot(swing_height: float, t: float):
 
 
 def check_torques(joint_torques, limits: CheckLimits, t: float):
-    margin = constraints.torque(joint_torques, np.asarray(limits.torque))
+    margin = constraints.torque(joint_torques, limits.torque_array)
     if (margin < 0.0).any():          # the method: np.any's dispatch costs more per tick
         i = int(np.argmin(margin))
         return Failure(FailureReason.TORQUE_LIMIT, t,

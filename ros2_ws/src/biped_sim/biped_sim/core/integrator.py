@@ -12,10 +12,12 @@ Runge-Kutta method, for Poincare maps and reference solutions.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 from biped_description.joints import chart_inputs, NJ
-from biped_description.kinematics import as_vector, theta_rate
-from biped_description.model import Biped, check_side, NQ, other_side
+from biped_description.kernels import chart_kernel
+from biped_description.kinematics import all_finite, as_vector, theta_rate
+from biped_description.model import Biped, check_side, NQ, other_side, SIDES
 from biped_sim.core import checks
 from biped_sim.core.checks import CheckLimits, Failure
 from biped_sim.core.flow import acceleration, actuation, held_state_derivative, state_derivative
@@ -63,6 +65,22 @@ class PlantState:
     def x(self) -> np.ndarray:
         return np.concatenate([self.q, self.dq])
 
+    @classmethod
+    def of_plant(cls, t: float, stance: str, x: np.ndarray, p_stance: np.ndarray,
+                 step_start: float, steps: int) -> PlantState:
+        """
+        Return a state the plant computed: (q, dq) = x (24,), stance already checked.
+
+        The checks of the constructor cost more than the rest of a tick; this keeps the one that
+        can fail on a computed state (finite values) and raises the constructor's error.
+        """
+        if not (all_finite(x) and math.isfinite(t)):
+            return cls(t, stance, x[:NQ], x[NQ:], p_stance, step_start, steps)
+        state = object.__new__(cls)
+        state.__dict__.update(t=t, stance=stance, q=x[:NQ], dq=x[NQ:], p_stance=p_stance,
+                              step_start=step_start, steps=steps)
+        return state
+
 
 @dataclass(frozen=True)
 class ImpactEvent:
@@ -103,11 +121,13 @@ class HybridPlant:
 
     dt [s]: the control period; substeps: Runge-Kutta steps per tick; method ``'rk4'``
     (classical fourth order, fixed step; the default) or ``'reference'`` (adaptive
-    DOP853 at 1e-12, for validation; slow).
+    DOP853 at 1e-12, for validation; slow). fast: run the RK4 tick on the compiled chart
+    kernels (``biped_description.kernels``); False runs the numpy reference, the same
+    operations in Python.
     """
 
     def __init__(self, biped: Biped, dt: float = 1e-3, substeps: int = 1,
-                 method: str = "rk4", limits: CheckLimits | None = None):
+                 method: str = "rk4", limits: CheckLimits | None = None, fast: bool = True):
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number of seconds, got {dt}")
         if int(substeps) != substeps or substeps < 1:
@@ -121,10 +141,18 @@ class HybridPlant:
         self.limits = limits or CheckLimits.from_params(biped.params)
         self._data = {s: biped[s].model.createData() for s in ("left", "right")}
         self._data_ext = {s: biped[s].model_ext.createData() for s in ("left", "right")}
+        self.fast = bool(fast) and method == "rk4"
+        self._kernel = {s: chart_kernel(biped[s]) for s in SIDES} if self.fast else None
 
     # -- the flow over a fraction of a tick ------------------------------------------------
     def flow(self, side: str, x: np.ndarray, u, force, duration: float) -> np.ndarray:
         """Return the state after ``duration`` [s] of swing, chart input u and force held."""
+        return self._flow(side, x, u, actuation(u), force, duration)
+
+    def _flow(self, side: str, x: np.ndarray, u, tau_u, force, duration: float) -> np.ndarray:
+        """``flow`` with the actuation ``tau_u = B u`` [N m] (12,) computed once a tick."""
+        if self._kernel is not None:
+            return self._kernel[side].flow(x, tau_u, force, duration, self.substeps)
         chart, data = self.biped[side], self._data[side]
         if duration <= 0.0:
             return x.copy()
@@ -136,7 +164,6 @@ class HybridPlant:
                 raise RuntimeError(f"reference integration failed: {solution.message}")
             return solution.y[:, -1]
         h = duration / self.substeps
-        tau_u = actuation(u)
         for _ in range(self.substeps):
             k1 = held_state_derivative(chart, data, x, tau_u, force)
             k2 = held_state_derivative(chart, data, x + 0.5 * h * k1, tau_u, force)
@@ -146,6 +173,8 @@ class HybridPlant:
         return x
 
     def _height(self, side: str, x: np.ndarray) -> float:
+        if self._kernel is not None:
+            return self._kernel[side].swing_height(x[:NQ])
         return swing_foot_height(self.biped[side], self._data[side], x[:NQ])
 
     # -- one tick -----------------------------------------------------------------------------
@@ -165,15 +194,16 @@ class HybridPlant:
         side, x, p_stance = state.stance, state.x, state.p_stance
         steps, step_start = state.steps, state.step_start
         t_end = state.t + self.dt
-        u = chart_inputs(side, joint_torques)
-        x_end = self.flow(side, x, u, hand_force, self.dt)
-        end = self._end_of_tick(side, x_end, u, hand_force)
+        x_end, end = self._tick(side, x, joint_torques, hand_force, self.dt)
         impacts = []
         # Only a foot on or under the ground at the tick's end can have struck in it.
         if end.swing_height <= 0.0 and crossed(self._height(side, x), end.swing_height):
-            tau = brentq(lambda s: self._height(side, self.flow(side, x, u, hand_force, s)),
+            u = chart_inputs(side, joint_torques)
+            tau_u = actuation(u)
+            tau = brentq(lambda s: self._height(side, self._flow(side, x, u, tau_u, hand_force,
+                                                                 s)),
                          0.0, self.dt, xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
-            x_minus = self.flow(side, x, u, hand_force, tau)
+            x_minus = self._flow(side, x, u, tau_u, hand_force, tau)
             t_impact = state.t + tau
             event, failure = self.strike(side, x_minus, p_stance, t_impact)
             impacts.append(event)
@@ -184,11 +214,9 @@ class HybridPlant:
             result = event.result
             side, p_stance = other_side(side), result.p_stance
             steps, step_start = steps + 1, t_impact
-            u = chart_inputs(side, joint_torques)
-            x_end = self.flow(side, np.concatenate([result.q, result.dq]), u, hand_force,
-                              t_end - t_impact)
-            end = self._end_of_tick(side, x_end, u, hand_force)
-        new_state = PlantState(t_end, side, x_end[:NQ], x_end[NQ:], p_stance, step_start, steps)
+            x_end, end = self._tick(side, np.concatenate([result.q, result.dq]), joint_torques,
+                                    hand_force, t_end - t_impact)
+        new_state = PlantState.of_plant(t_end, side, x_end, p_stance, step_start, steps)
         failure = (checks.check_hip_height(p_stance[2] + end.hip_height, limits, t_end)
                    or checks.check_ground_reaction(end.ground_reaction, limits, t_end)
                    or checks.check_swing_foot(end.swing_height, t_end)
@@ -196,8 +224,20 @@ class HybridPlant:
                                             limits, t_end))
         return TickResult(new_state, impacts, end.ground_reaction, failure)
 
-    def _end_of_tick(self, side: str, x, u, force) -> _TickEnd:
+    def _tick(self, side: str, x, joint_torques, force, duration: float):
+        """(x, end-of-tick terms) after ``duration`` [s] of the flow under held inputs."""
+        if self._kernel is not None:
+            out = self._kernel[side].tick(x, joint_torques, force, duration, self.substeps)
+            return out[:2 * NQ], _TickEnd(out[2 * NQ:2 * NQ + 3], out[-2], out[-1])
+        u = chart_inputs(side, joint_torques)
+        tau_u = actuation(u)
+        x_end = self._flow(side, x, u, tau_u, force, duration)
+        return x_end, self._end_of_tick(side, x_end, u, tau_u, force)
+
+    def _end_of_tick(self, side: str, x, u, tau_u, force) -> _TickEnd:
         """Ground reaction and the swing foot's and hip's heights at a state."""
+        if self._kernel is not None:
+            return _TickEnd(*self._kernel[side].end_of_tick(x, tau_u, force))
         chart, data = self.biped[side], self._data[side]
         q, dq = x[:NQ], x[NQ:]
         ddq = acceleration(chart, data, q, dq, u, force)
@@ -209,7 +249,7 @@ class HybridPlant:
     def ground_reaction(self, state: PlantState, joint_torques, hand_force) -> np.ndarray:
         """Force [N] from the ground on the stance foot at ``state`` under these inputs."""
         u = chart_inputs(state.stance, as_vector("joint_torques", joint_torques, NJ))
-        return self._end_of_tick(state.stance, state.x, u,
+        return self._end_of_tick(state.stance, state.x, u, actuation(u),
                                  as_vector("hand_force", hand_force, 3)).ground_reaction
 
     def strike(self, side: str, x_minus, p_stance, t: float):
