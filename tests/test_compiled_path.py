@@ -10,11 +10,13 @@ from __future__ import annotations
 from biped_bringup.in_process import walk_scenario
 from biped_bringup.scenario import load_scenario
 from biped_controller.core.law import HZDController
+from biped_controller.core.reconstruction import Reconstruction
 from biped_description.joints import chart_inputs
 from biped_description.resources import share_path
 from biped_gait.closed_loop import start_state
 from biped_sim.core.flow import actuation
 from biped_sim.core.integrator import HybridPlant
+from biped_sim.core.sensors import Measurement
 import numpy as np
 import pytest
 
@@ -84,6 +86,24 @@ def test_the_compiled_law_agrees_with_the_reference_term_by_term(biped, gait, st
                [fast.prepare(s.stance, s.q, s.dq) for s, _ in states])
 
 
+def test_the_compiled_sensors_and_reconstruction_agree_with_the_reference(biped, states):
+    plant = HybridPlant(biped)
+    measures = Measurement(biped), Measurement(biped, fast=False)
+    reconstructions = Reconstruction(biped), Reconstruction(biped, fast=False)
+    for state, torques in states:
+        ground = plant.ground_reaction(state, torques, FORCE)
+        fast, reference = (measure(state, ground) for measure in measures)
+        for name in reference.__dataclass_fields__:
+            _close(getattr(fast, name), getattr(reference, name))
+        (side, q, dq), (side_reference, q_reference, dq_reference) = (
+            reconstruct(reference) for reconstruct in reconstructions)
+        assert side == side_reference == state.stance
+        _close(q, q_reference)
+        _close(dq, dq_reference)
+        _close(q, state.q)                  # and the chart state is what was measured
+        np.testing.assert_allclose(dq, state.dq, atol=1e-10)
+
+
 def test_bad_input_is_named_on_the_compiled_path_as_on_the_reference(biped, gait):
     law, plant = HZDController(biped, gait), HybridPlant(biped)
     state = start_state(gait)
@@ -102,6 +122,10 @@ def test_bad_input_is_named_on_the_compiled_path_as_on_the_reference(biped, gait
         law.finish(prepared, [1.0, np.inf, 0.0])
     with pytest.raises(ValueError, match=r"hand_force: not finite"):
         plant.advance(state, np.zeros(11), [np.nan, 0.0, 0.0])
+    sensors = Measurement(biped)(state, plant.ground_reaction(state, np.zeros(11), np.zeros(3)))
+    sensors.joint_velocities[2] = np.inf
+    with pytest.raises(ValueError, match=r"joint_velocities: not finite at index \[2\]"):
+        Reconstruction(biped)(sensors)
 
 
 @pytest.fixture(scope="module")

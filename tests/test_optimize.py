@@ -65,8 +65,16 @@ def test_the_requirements_refuse_nonsense():
 
 
 @pytest.mark.slow
-def test_the_documented_command_regenerates_the_shipped_nominal_gait(tmp_path):
-    """README: ``biped gait optimize --speed 0.577 --out nominal.yaml`` from first_walk."""
+def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nominal(tmp_path):
+    """
+    README: ``biped gait optimize --speed 0.577 --out nominal.yaml`` from first_walk.
+
+    The optimizer stops at its iteration limit, not at an optimum, so its coefficients depend on
+    rounding (the compiled law's and the reference's differ in the last bits, and the gait by
+    some 0.05 in its coefficients). What it regenerates is checked by what the gait does: a fixed
+    point of the full model, the speed asked for, a stable orbit with the shipped multiplier,
+    the shipped margins and the shipped cost, each to a stated tolerance.
+    """
     out = tmp_path / "nominal.yaml"
     done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "gait", "optimize",
                            "--speed", "0.577", "--out", str(out)], capture_output=True,
@@ -75,8 +83,13 @@ def test_the_documented_command_regenerates_the_shipped_nominal_gait(tmp_path):
     assert "iteration  10:" in done.stderr        # progress while it runs
     regenerated, shipped = load_gait(out), load_gait(default_gait_path())
     assert regenerated.name == shipped.name == NOMINAL
-    np.testing.assert_allclose(regenerated.leg, shipped.leg, atol=1e-8)
-    np.testing.assert_allclose(regenerated.arm, shipped.arm, atol=1e-8)
-    np.testing.assert_allclose(regenerated.start["dq"], shipped.start["dq"], atol=1e-7)
-    assert regenerated.measured["heading_sensitivity"] == pytest.approx(
-        shipped.measured["heading_sensitivity"], rel=1e-3)
+    ours, theirs = regenerated.measured, shipped.measured
+    assert ours["residual"] < 1e-10                                   # full model, |P(x) - x|
+    assert ours["speed"] == pytest.approx(0.577, abs=1e-3)            # m/s
+    assert ours["largest_multiplier"] < 1.0
+    assert ours["largest_multiplier"] == pytest.approx(theirs["largest_multiplier"], abs=0.01)
+    assert abs(ours["heading_sensitivity"]) < 1e-5                    # rad/N: heading-neutral
+    for name, value in theirs["margins"].items():
+        assert ours["margins"][name] == pytest.approx(value, rel=0.05), name
+    assert ours["optimization"]["cost"] == pytest.approx(theirs["optimization"]["cost"],
+                                                         rel=0.02)

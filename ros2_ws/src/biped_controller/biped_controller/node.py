@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 from biped_controller.core.law import Gains, HZDController
-from biped_controller.core.reconstruction import state_from_sensors
+from biped_controller.core.reconstruction import Reconstruction
 from biped_controller.gait_file import default_gait_file, load_gait
 from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ
@@ -34,11 +34,10 @@ class ControllerNode(peer.ReplyingNode):
         self.gait = load_gait(p.gait or default_gait_file())
         self.law = HZDController(self.biped, self.gait,
                                  Gains(**{name: getattr(p, name) for name in GAIN_NAMES}))
-        self.data = {side: self.biped[side].model.createData() for side in ("left", "right")}
+        self.reconstruct = Reconstruction(self.biped)
 
     def _prepare_law(self, inputs: dict):
-        side, q, dq = state_from_sensors(self.biped, self.data,
-                                         messages.robot_sensors(inputs))
+        side, q, dq = self.reconstruct(messages.robot_sensors(inputs))
         return self.law.prepare(side, q, dq)
 
     def prepare(self, ns: int, inputs: dict):

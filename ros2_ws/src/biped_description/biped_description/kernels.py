@@ -43,5 +43,5 @@ def chart_kernel(chart: Chart) -> ChartKernel:
     """Return a kernel of ``chart`` (its own Pinocchio data: one per user, as ``pin.Data``)."""
     torso_joint = chart.model.frames[chart.frame["base_link"]].parentJoint
     return ChartKernel(describe(chart.model), describe(chart.model_ext), chart.frame["hand"],
-                       chart.swing_sole, chart.frame["base_link"], torso_joint,
+                       chart.swing_sole, chart.swing_shin, chart.frame["base_link"], torso_joint,
                        PHYSICAL_TO_CHART[chart.side])

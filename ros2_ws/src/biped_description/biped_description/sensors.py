@@ -8,6 +8,7 @@ makes a run over DDS and a run in one process do the same arithmetic.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -60,5 +61,19 @@ def quaternion(rotation_matrix: np.ndarray) -> np.ndarray:
 
 
 def rotation(xyzw) -> np.ndarray:
+    """
+    Return the rotation matrix of a quaternion (x, y, z, w), normalized first.
+
+    Eigen's ``normalized().toRotationMatrix()`` in Python floats: a tenth of its cost through the
+    bindings, which the controller and the leader pay every tick.
+    """
     x, y, z, w = (float(v) for v in xyzw)
-    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    return np.array([[1.0 - (tyy + tzz), txy - twz, txz + twy],
+                     [txy + twz, 1.0 - (txx + tzz), tyz - twx],
+                     [txz - twy, tyz + twx, 1.0 - (txx + tyy)]])

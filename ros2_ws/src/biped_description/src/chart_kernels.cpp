@@ -54,6 +54,35 @@ void check_size(const char *name, const VecRef &v, int n) {
                           " elements, got " + std::to_string(v.size()));
 }
 
+// kinematics.zyx_angles: (yaw, pitch, roll) with rotation = Rz(yaw) Ry(pitch) Rx(roll).
+Eigen::Vector3d zyx_angles(const Eigen::Matrix3d &r) {
+  return {std::atan2(r(1, 0), r(0, 0)), std::atan2(-r(2, 0), std::hypot(r(0, 0), r(1, 0))),
+          std::atan2(r(2, 1), r(2, 2))};
+}
+
+// kinematics.zyx_rate_matrix: omega = E d(yaw, pitch, roll)/dt.
+Eigen::Matrix3d zyx_rate_matrix(const Eigen::Vector3d &angles) {
+  const double cy = std::cos(angles[0]), sy = std::sin(angles[0]);
+  const double cp = std::cos(angles[1]), sp = std::sin(angles[1]);
+  Eigen::Matrix3d e;
+  e << 0.0, -sy, cy * cp, 0.0, cy, sy * cp, 1.0, 0.0, -sp;
+  return e;
+}
+
+Eigen::Matrix3d rotation_x(double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  Eigen::Matrix3d r;
+  r << 1.0, 0, 0, 0, c, -s, 0, s, c;
+  return r;
+}
+
+Eigen::Matrix3d rotation_y(double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  Eigen::Matrix3d r;
+  r << c, 0, s, 0, 1.0, 0, -s, 0, c;
+  return r;
+}
+
 void check_finite(const char *name, const VecRef &v) {
   if (!v.allFinite()) throw py::value_error(std::string(name) + ": not finite");
 }
@@ -127,9 +156,10 @@ class ChartKernel {
  public:
   // to_chart: the map of physical joint torques to chart inputs (10, NJ), joints.PHYSICAL_TO_CHART.
   ChartKernel(const py::dict &model, const py::dict &model_ext, int hand_frame,
-              int swing_sole, int base_frame, int torso_joint, const RowMat &to_chart)
-      : hand_(hand_frame), swing_sole_(swing_sole), base_(base_frame), torso_(torso_joint),
-        to_chart_(to_chart) {
+              int swing_sole, int swing_shin, int base_frame, int torso_joint,
+              const RowMat &to_chart)
+      : hand_(hand_frame), swing_sole_(swing_sole), swing_shin_(swing_shin), base_(base_frame),
+        torso_(torso_joint), to_chart_(to_chart) {
     if (to_chart.rows() != N_OUT)
       throw py::value_error("ChartKernel: expected a torque map of 10 rows");
     model_ = build_model(model);
@@ -206,6 +236,83 @@ class ChartKernel {
     out.segment<3>(NX) = grf;
     out[NX + 3] = swing;
     out[NX + 4] = hip;
+    return out;
+  }
+
+  // -- sensing ---------------------------------------------------------------------------
+  // biped_sim.core.sensors.measure, relative to the stance foot at p_stance [m]: joint
+  // positions and velocities (NJ each), then base_link's and the hand's position, orientation
+  // (x, y, z, w; w >= 0), linear and angular velocity in their own axes, as one array.
+  Vec sensors(const VecRef &q, const VecRef &dq, const VecRef &p_stance, int swing_ankle) {
+    check_size("q", q, NQ);
+    check_size("dq", dq, NQ);
+    check_size("p_stance", p_stance, 3);
+    const long nj = to_chart_.cols();
+    if (swing_ankle < 0 || swing_ankle >= nj) throw py::value_error("sensors: swing_ankle");
+    Vec out(2 * nj + 2 * 16);
+    // joints.joint_states
+    out.head(nj) = to_chart_.transpose() * q.tail<N_OUT>();
+    out.segment(nj, nj) = to_chart_.transpose() * dq.tail<N_OUT>();
+    q_ = q;
+    dq_ = dq;
+    {
+      const Eigen::Ref<const Vec> rq(q_), rdq(dq_);
+      pinocchio::forwardKinematics(model_, data_, rq, rdq);
+    }
+    pinocchio::updateFramePlacements(model_, data_);
+    const Eigen::Vector3d angles = zyx_angles(data_.oMf[swing_shin_].rotation());
+    const Eigen::Vector3d omega =
+        pinocchio::getFrameVelocity(model_, data_, swing_shin_, LWA).angular();
+    out[swing_ankle] = -angles[2];
+    out[nj + swing_ankle] = -zyx_rate_matrix(angles).partialPivLu().solve(omega)[2];
+    long at = 2 * nj;
+    for (const auto frame : {base_, hand_}) {
+      const auto &pose = data_.oMf[frame];
+      const pinocchio::Motion twist = pinocchio::getFrameVelocity(model_, data_, frame, LWA);
+      out.segment<3>(at) = pose.translation() + p_stance;
+      Eigen::Quaterniond orientation(pose.rotation());
+      Eigen::Vector4d xyzw = orientation.coeffs();
+      if (xyzw[3] < 0) xyzw = -xyzw;
+      out.segment<4>(at + 3) = xyzw;
+      out.segment<3>(at + 7) = pose.rotation().transpose() * twist.linear();
+      out.segment<3>(at + 10) = pose.rotation().transpose() * twist.angular();
+      at += 16;   // 3 + 4 + 3 + 3 and three spare: a fixed stride the Python side slices
+    }
+    return out;
+  }
+
+  // biped_controller.core.reconstruction.state_from_sensors once the side is known: (q, dq)
+  // (24,) from the joint encoders (NJ each) and base_link's pose and twist (odometry: the
+  // twist in base_link axes). The base's position and linear velocity are only checked.
+  Vec chart_state(const VecRef &joint_positions, const VecRef &joint_velocities,
+                  const VecRef &base_position, const Eigen::Matrix3d &base_rotation,
+                  const VecRef &base_linear_velocity, const VecRef &base_angular_velocity) {
+    const long nj = to_chart_.cols();
+    check_size("joint_positions", joint_positions, nj);
+    check_size("joint_velocities", joint_velocities, nj);
+    check_size("base_position", base_position, 3);
+    check_size("base_linear_velocity", base_linear_velocity, 3);
+    check_size("base_angular_velocity", base_angular_velocity, 3);
+    for (const auto *v : {&joint_positions, &joint_velocities, &base_position,
+                          &base_linear_velocity, &base_angular_velocity})
+      check_finite("chart_state", *v);
+    if (!base_rotation.allFinite()) throw py::value_error("chart_state: rotation not finite");
+    const Eigen::Vector3d omega = base_rotation * base_angular_velocity;
+    Vec q = Vec::Zero(NQ), dq = Vec::Zero(NQ);
+    q.tail<N_OUT>() = to_chart_ * joint_positions;
+    dq.tail<N_OUT>() = to_chart_ * joint_velocities;
+    // The stance shin: torso -> hip roll -> hip pitch -> knee (physical order).
+    const Eigen::Matrix3d shin = ((base_rotation * rotation_x(-q[5])) * rotation_y(-q[4])) *
+                                 rotation_y(-q[3]);
+    q.head<3>() = zyx_angles(shin);
+    q_ = q;
+    jac_.setZero();
+    pinocchio::computeFrameJacobian(model_, data_, q_, base_, LWA, jac_);
+    const Eigen::Matrix<double, 3, NQ> angular = jac_.bottomRows<3>();
+    const Eigen::Vector3d rhs = omega - angular.rightCols<NQ - 3>() * dq.tail<NQ - 3>();
+    dq.head<3>() = angular.leftCols<3>().partialPivLu().solve(rhs);
+    Vec out(NX);
+    out << q, dq;
     return out;
   }
 
@@ -414,7 +521,7 @@ class ChartKernel {
   pinocchio::Data::Matrix6x jac_;
   Mat m_inv_ = Mat::Zero(NQ, NQ);
   Vec q_ = Vec::Zero(NQ), dq_ = Vec::Zero(NQ), tau_ = Vec::Zero(NQ);
-  pinocchio::FrameIndex hand_, swing_sole_, base_;
+  pinocchio::FrameIndex hand_, swing_sole_, swing_shin_, base_;
   pinocchio::JointIndex torso_;
   RowMat to_chart_;
   Cubic leg_, arm_;
@@ -443,10 +550,16 @@ PYBIND11_MODULE(_chart_kernels, m) {
       py::arg("arm_stiffness") = py::make_tuple(P_STIFF, N_ARM),
       py::arg("theta") = py::make_tuple(P_THETA, 1), py::arg("s") = py::make_tuple(P_S, 1));
   py::class_<ChartKernel>(m, "ChartKernel")
-      .def(py::init<const py::dict &, const py::dict &, int, int, int, int, const RowMat &>(),
+      .def(py::init<const py::dict &, const py::dict &, int, int, int, int, int,
+                    const RowMat &>(),
            py::arg("model"), py::arg("model_ext"), py::arg("hand_frame"),
-           py::arg("swing_sole_frame"), py::arg("base_frame"), py::arg("torso_joint"),
-           py::arg("to_chart"))
+           py::arg("swing_sole_frame"), py::arg("swing_shin_frame"), py::arg("base_frame"),
+           py::arg("torso_joint"), py::arg("to_chart"))
+      .def("sensors", &ChartKernel::sensors, py::arg("q"), py::arg("dq"), py::arg("p_stance"),
+           py::arg("swing_ankle"))
+      .def("chart_state", &ChartKernel::chart_state, py::arg("joint_positions"),
+           py::arg("joint_velocities"), py::arg("base_position"), py::arg("base_rotation"),
+           py::arg("base_linear_velocity"), py::arg("base_angular_velocity"))
       .def("flow", &ChartKernel::flow, py::arg("x"), py::arg("tau_u"), py::arg("force"),
            py::arg("duration"), py::arg("substeps"))
       .def("end_of_tick", &ChartKernel::end_of_tick, py::arg("x"), py::arg("tau_u"),

@@ -14,6 +14,7 @@ from biped_description.kinematics import (hand_jacobian, link_poses, link_veloci
                                           mirror_vector, relabel, swing_foot)
 from biped_description.model import LINK_FRAMES, load_biped
 from biped_description.params import load_params
+from biped_description.sensors import quaternion, rotation
 from biped_description.urdf import generate_urdf
 import independent_kinematics as ik
 import numpy as np
@@ -252,3 +253,16 @@ def test_hand_in_shoulder_matches_the_model(biped):
         h = 1e-4
         second = (relative(q + h * arm_rate) - 2 * relative(q) + relative(q - h * arm_rate)) / h**2
         np.testing.assert_allclose(drift, second, atol=1e-6)
+
+
+def test_a_quaternions_rotation_is_eigens_and_orthonormal():
+    rng = np.random.default_rng(7)
+    for xyzw in rng.normal(size=(500, 4)) * rng.uniform(0.1, 3.0, size=(500, 1)):
+        matrix = rotation(xyzw)
+        x, y, z, w = xyzw
+        eigen = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+        np.testing.assert_allclose(matrix, eigen, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(matrix @ matrix.T, np.eye(3), atol=1e-14)
+        assert np.linalg.det(matrix) == pytest.approx(1.0, abs=1e-14)
+        np.testing.assert_allclose(quaternion(matrix), np.sign(w) * xyzw / np.linalg.norm(xyzw),
+                                   atol=1e-14)

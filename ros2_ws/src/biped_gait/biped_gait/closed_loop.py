@@ -14,13 +14,13 @@ import time
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import Gains, HZDController
-from biped_controller.core.reconstruction import state_from_sensors
+from biped_controller.core.reconstruction import Reconstruction
 from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
-from biped_sim.core.sensors import measure
+from biped_sim.core.sensors import Measurement
 import numpy as np
 
 
@@ -116,15 +116,14 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     zero = np.zeros(3)
     sensing = leader is not None or through_sensors
     if sensing:
-        data = biped[state.stance].model.createData()
-        chart_data = {side: biped[side].model.createData() for side in ("left", "right")}
+        measure, reconstruct = Measurement(biped, fast), Reconstruction(biped, fast)
         ground = plant.ground_reaction(state, np.zeros(NJ), zero)
     period_ns = round(dt * 1e9)
     tick = 0
     wall_start = time.perf_counter()
     while len(records) < steps and state.t < max_time:
         if sensing:
-            sensors = measure(biped, data, state, ground)
+            sensors = measure(state, ground)
         if leader is not None:
             # The time the ROS leader reads from the tick's stamp.
             hand_force = leader.force(tick * period_ns * 1e-9, sensors.hand_position,
@@ -132,7 +131,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         else:
             hand_force = zero if force is None else np.asarray(force(state.t, state), float)
         if through_sensors:
-            side, q, dq = state_from_sensors(biped, chart_data, sensors)
+            side, q, dq = reconstruct(sensors)
             command = controller(side, q, dq, hand_force)
         else:
             command = controller(state.stance, state.q, state.dq, hand_force)

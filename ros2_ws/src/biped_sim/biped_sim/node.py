@@ -32,7 +32,7 @@ from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.trust import Trust
 from biped_sim.core.integrator import HybridPlant, PlantState
-from biped_sim.core.sensors import measure
+from biped_sim.core.sensors import Measurement
 from biped_sim.parameters import PLANT_PARAMETERS
 import numpy as np
 import rclpy
@@ -106,7 +106,7 @@ class PlantNode(Node):
         self.obstacles = read_obstacles(scenario) if scenario else ()
         self.state = load_start(start)
         self.plant = HybridPlant(self.biped, dt=self.period)
-        self.data = self.biped[self.state.stance].model.createData()
+        self.measure = Measurement(self.biped)
         embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
         # What can fail comes before the record is opened, so that no record is left open.
         self.trust = Trust.from_environment(self._refusing)
@@ -262,7 +262,7 @@ class PlantNode(Node):
         Exit codes: 0 finished, 2 failed, 3 a peer silent, 4 bad input.
         """
         ground = self.plant.ground_reaction(self.state, np.zeros(NJ), np.zeros(3))
-        sensors = measure(self.biped, self.data, self.state, ground)
+        sensors = self.measure(self.state, ground)
         silent = self.link.handshake(messages.sensor_messages(sensors, t.PROBE_NS),
                                      self.handshake_timeout)
         if silent:
@@ -283,7 +283,7 @@ class PlantNode(Node):
                 self.check_stop()
                 self.pacer.wait(k)
                 started = time.perf_counter()
-                sensors = measure(self.biped, self.data, self.state, ground)
+                sensors = self.measure(self.state, ground)
                 self.compute_time += time.perf_counter() - started
                 stale = self.input_stale()
                 if self.state.steps != last_status_steps or k % 100 == 0 or stale != was_stale:

@@ -32,6 +32,18 @@ def test_velocity_and_acceleration_are_the_derivatives_and_continuous():
     assert end.acceleration == pytest.approx(np.zeros(3))
 
 
+def test_the_trajectory_equals_its_scipy_evaluation_to_rounding():
+    trajectory = IntendedTrajectory(WAYPOINTS, PROFILE, 1.0)
+    # Before the start, across every knot, at the profile's end and far past the path's end.
+    times = np.r_[-0.5, np.linspace(0.0, 14.0, 2801), PROFILE[-1][0] + 1.0, 40.0]
+    for t in times:
+        fast, scipy = trajectory(t), trajectory.reference(t)
+        for name in ("position", "velocity", "acceleration"):
+            np.testing.assert_allclose(getattr(fast, name), getattr(scipy, name), rtol=0,
+                                       atol=1e-13, err_msg=f"{name} at t = {t}")
+        assert fast.heading == pytest.approx(scipy.heading, abs=1e-14)
+
+
 def test_distance_along_the_path_is_the_integral_of_the_speed():
     trajectory = IntendedTrajectory([[0, 0], [10, 0]], [[0, 0.5], [4, 1.0]], 0.0)
     # Straight path: x(t) is the distance travelled.

@@ -8,8 +8,9 @@ axes), and which foot is in contact (from the foot force sensors).
 from __future__ import annotations
 
 from biped_description.joints import NJ, PHYSICAL_TO_CHART
+from biped_description.kernels import chart_kernel
 from biped_description.kinematics import as_vector, LWA, solve, update_frames, zyx_angles
-from biped_description.model import Chart, NQ
+from biped_description.model import Biped, Chart, NQ, SIDES
 import numpy as np
 import pinocchio as pin
 
@@ -76,3 +77,33 @@ def state_from_sensors(biped, data: dict, sensors):
         sensors.base_position, rotation, rotation @ sensors.base_linear_velocity,
         rotation @ sensors.base_angular_velocity, with_position=False)
     return side, q, dq
+
+
+class Reconstruction:
+    """
+    ``state_from_sensors`` on the chart kernels: ``Reconstruction(biped)(sensors)``.
+
+    Returns (stance side, q, dq) as the reference does; fast=False runs the reference itself.
+    Input it refuses is named by the reference's checks.
+    """
+
+    def __init__(self, biped: Biped, fast: bool = True):
+        self.biped = biped
+        self._data = {side: biped[side].model.createData() for side in SIDES}
+        self._kernel = {side: chart_kernel(biped[side]) for side in SIDES} if fast else None
+
+    def __call__(self, sensors):
+        if self._kernel is None:
+            return state_from_sensors(self.biped, self._data, sensors)
+        left, right = sensors.left_sole_force, sensors.right_sole_force
+        # The squared norms decide as the norms do, at a third of their cost.
+        side = contact_side(float(left @ left), float(right @ right))
+        try:
+            x = self._kernel[side].chart_state(
+                sensors.joint_positions, sensors.joint_velocities, sensors.base_position,
+                sensors.base_rotation, sensors.base_linear_velocity,
+                sensors.base_angular_velocity)
+        except (TypeError, ValueError):
+            state_from_sensors(self.biped, self._data, sensors)     # names what is wrong
+            raise
+        return side, x[:NQ], x[NQ:]

@@ -8,10 +8,12 @@ traversed by arc length; past its end it continues straight along the last tange
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
+import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator
+from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 
 SAMPLES_PER_SEGMENT = 400
 
@@ -28,6 +30,40 @@ class Sample:
     velocity: np.ndarray
     acceleration: np.ndarray
     heading: float
+
+
+class Piecewise:
+    """
+    A SciPy piecewise polynomial evaluated in Python floats, one scalar output.
+
+    The polynomial of the interval holding x (the first and last extrapolate, as SciPy's do) by
+    Horner's rule, without the per-call cost of SciPy's array machinery, which was most of a
+    leader's tick. It agrees with SciPy's evaluation to rounding.
+    """
+
+    def __init__(self, polynomial: PPoly, column: int = 0):
+        coefficients = np.asarray(polynomial.c, dtype=float)
+        rows = coefficients.reshape(coefficients.shape[0], coefficients.shape[1], -1)
+        self.breaks = [float(x) for x in polynomial.x]
+        self.last = rows.shape[1] - 1
+        # Per derivative order 0, 1, 2: each interval's coefficients, highest power first.
+        degree = rows.shape[0] - 1
+        self.derivatives = []
+        for nu in range(3):
+            self.derivatives.append([
+                [float(rows[degree - k, i, column]) * math.perm(k, nu)
+                 for k in range(degree, nu - 1, -1)] or [0.0] for i in range(rows.shape[1])])
+
+    def __call__(self, x: float, nu: int = 0) -> float:
+        """Return the nu-th derivative (0, 1 or 2) at x."""
+        i = bisect_right(self.breaks, x) - 1
+        i = 0 if i < 0 else (self.last if i > self.last else i)
+        s = x - self.breaks[i]
+        coefficients = self.derivatives[nu][i]
+        result = coefficients[0]
+        for c in coefficients[1:]:
+            result = result * s + c
+        return result
 
 
 class IntendedTrajectory:
@@ -78,6 +114,9 @@ class IntendedTrajectory:
         self._distance = self._speed.antiderivative()
         self._distance_zero = float(self._distance(0.0))
         self._distance_end = float(self._distance(self._t_end)) - self._distance_zero
+        self._fast = (Piecewise(self._speed), Piecewise(self._distance),
+                      Piecewise(self._parameter), Piecewise(self._path, 0),
+                      Piecewise(self._path, 1))
 
     def _along(self, t: float):
         """Distance along the path [m], speed [m/s] and its rate [m/s^2] at time t [s]."""
@@ -87,6 +126,37 @@ class IntendedTrajectory:
                 float(self._speed(t, 1)))
 
     def __call__(self, t: float) -> Sample:
+        """Return the intended sample at time t [s]; :meth:`reference` computes it by SciPy."""
+        speed, distance, parameter, x, y = self._fast
+        t = float(t)
+        if t >= self._t_end:
+            s, v, dv = self._distance_end + self._v_end * (t - self._t_end), self._v_end, 0.0
+        else:
+            s, v, dv = distance(t) - self._distance_zero, speed(t), speed(t, 1)
+        if s <= self.length:
+            u = parameter(s)
+            tangent, curve = (x(u, 1), y(u, 1)), (x(u, 2), y(u, 2))
+            norm = math.sqrt(tangent[0] * tangent[0] + tangent[1] * tangent[1])
+            unit = (tangent[0] / norm, tangent[1] / norm)
+            along = unit[0] * curve[0] + unit[1] * curve[1]
+            curvature = ((curve[0] - unit[0] * along) / norm ** 2,
+                         (curve[1] - unit[1] * along) / norm ** 2)
+            point = (x(u), y(u))
+        else:
+            end = self._end_parameter
+            tangent = (x(end, 1), y(end, 1))
+            norm = math.sqrt(tangent[0] * tangent[0] + tangent[1] * tangent[1])
+            unit = (tangent[0] / norm, tangent[1] / norm)
+            curvature = (0.0, 0.0)
+            point = (x(end) + unit[0] * (s - self.length), y(end) + unit[1] * (s - self.length))
+        return Sample(np.array([point[0], point[1], self.height]),
+                      np.array([unit[0] * v, unit[1] * v, 0.0]),
+                      np.array([unit[0] * dv + curvature[0] * v * v,
+                                unit[1] * dv + curvature[1] * v * v, 0.0]),
+                      math.atan2(unit[1], unit[0]))
+
+    def reference(self, t: float) -> Sample:
+        """Return the intended sample at time t [s] by SciPy's evaluation: the reference."""
         s, v, dv = self._along(t)
         if s <= self.length:
             u = float(self._parameter(s))
