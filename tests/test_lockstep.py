@@ -80,6 +80,28 @@ def test_pacing_holds_each_tick_to_the_wall_clock_and_counts_late_ones():
     assert time.perf_counter() - started < 0.1 and free.overruns == 0
 
 
+def test_the_pacer_reports_lateness_percentiles_and_says_when_a_run_is_behind(monkeypatch):
+    clock = [100.0]
+    monkeypatch.setattr(time, "perf_counter", lambda: clock[0])
+    pacer = Pacer(0.001, realtime=True)
+    pacer.start()
+    # 985 ticks on time, 14 late by 5 ms, then one that ends 0.4 s late.
+    for k in range(1000):
+        late = 0.4 if k == 999 else 0.005 if k >= 985 else -0.0002
+        clock[0] = 100.0 + (k + 1) * 0.001 + late
+        pacer.done(k)
+        assert pacer.is_behind == (k == 999)
+    report = pacer.report()
+    assert report["ticks"] == 1000 and report["overruns"] == 15
+    assert report["lateness_p50"] == report["lateness_p90"] == 0.0
+    assert report["lateness_p99"] == pytest.approx(0.005, abs=2e-4)
+    assert report["lateness_p999"] == pytest.approx(0.005, abs=2e-4)
+    assert report["worst_lateness"] == report["drift"] == pytest.approx(0.4)
+    clock[0] = 100.0 + 1001 * 0.001 + 0.1          # caught up to within 0.1 s
+    pacer.done(1000)
+    assert not pacer.is_behind and pacer.report()["drift"] == pytest.approx(0.1)
+
+
 @pytest.fixture()
 def rclpy_context():
     import rclpy

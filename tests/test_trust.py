@@ -202,9 +202,15 @@ def test_dds_listens_on_loopback_only(scenario, tmp_path):
     seen = {}
 
     def inspect(processes):
-        time.sleep(4.0)          # past the handshake: every transport is open
-        for name, process in processes.items():
-            seen[name] = udp_sockets(process.pid)
+        # Every socket a node holds at any time of its life, sampled until the nodes exit:
+        # no wait guesses when the transports are open, however fast or slow the run.
+        while any(process.poll() is None for process in processes.values()):
+            for name, process in processes.items():
+                try:
+                    seen.setdefault(name, set()).update(udp_sockets(process.pid))
+                except OSError:
+                    pass                     # it has just exited
+            time.sleep(0.02)
     result = run_scenario(scenario, tmp_path, duration=DURATION, domain_id=domain_id,
                           on_start=inspect)
     assert result.plant_code == 0

@@ -205,8 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
                             "scenario's)")
     run_parser.add_argument("--realtime", action="store_true", help="pace the ticks to the "
-                            "wall clock (real-time factor 1); overruns are counted, printed "
-                            "and reported in summary.json")
+                            "wall clock (real-time factor 1); a lag of more than 0.25 s is "
+                            "told at once; lateness and drift go to summary.json")
     run_parser.add_argument("--compose", action="store_true", help="run the three nodes in "
                             "one process (as a component container): the same topics and "
                             "record, faster on few cores")

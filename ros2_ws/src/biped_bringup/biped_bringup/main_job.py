@@ -94,6 +94,10 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
          f"{rtf if rtf is None else format(rtf, '.2f')}); wrote {out}")
     if summary["realtime"] is not None:
         late = summary["realtime"]
+        percentiles = ("" if "lateness_p99" not in late else
+                       f" (99% within {1e3 * late['lateness_p99']:.2f} ms)")
+        drift = ("" if "drift" not in late else
+                 f"; it ended {1e3 * late['drift']:.1f} ms behind the wall clock")
         _say(f"paced to the wall clock; {late['overruns']} of {late['ticks']} ticks ended "
-             f"late, the worst by {1e3 * late['worst_lateness']:.2f} ms")
+             f"late{percentiles}, the worst by {1e3 * late['worst_lateness']:.2f} ms{drift}")
     return 0 if summary["completed"] else 1

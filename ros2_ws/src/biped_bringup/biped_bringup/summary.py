@@ -91,15 +91,20 @@ def _statistics(values: np.ndarray) -> dict | None:
 
 def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
     """
-    Return the overruns of a run paced to the wall clock (from the plant's last status).
+    Return how a run paced to the wall clock kept pace (from the plant's last status).
 
-    Return None for a run that was not paced.
+    The ticks, the late ones, the lateness percentiles and the worst [s], and the drift: how far
+    behind the wall clock the run ended [s]. Return None for a run that was not paced.
     """
     if not status or "overruns" not in status:
         return None
-    return {"ticks": round(sim_time * scenario.control_rate),
-            "overruns": int(status["overruns"]),
-            "worst_lateness": float(status["worst_lateness"])}
+    pacing = {"ticks": round(sim_time * scenario.control_rate),
+              "overruns": int(status["overruns"]),
+              "worst_lateness": float(status["worst_lateness"])}
+    for key in ("lateness_p50", "lateness_p90", "lateness_p99", "lateness_p999", "drift"):
+        if key in status:
+            pacing[key] = float(status[key])
+    return pacing
 
 
 def _refused(status: dict | None) -> dict:

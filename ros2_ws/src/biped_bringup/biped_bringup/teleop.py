@@ -4,7 +4,8 @@
 Publishes ``geometry_msgs/Twist`` on ``/cmd_vel`` at a steady rate (the convention of
 teleop_twist_keyboard and joystick teleop nodes: ``linear.x`` [m/s], ``angular.z`` [rad/s])
 and shows, live, the commanded speed and turn rate beside the biped's last step speed
-(from ``/footstep``) and the hand force (``/leader/wrench``). Keys: up/w and down/s change
+(from ``/footstep``), the hand force (``/leader/wrench``) and the run's state
+(``/biped/status``: how far its sim time lags the wall clock when it cannot keep pace). Keys: up/w and down/s change
 the speed, left/a and right/d the turn rate, space stops turning, q (or Ctrl-C) quits.
 """
 from __future__ import annotations
@@ -14,6 +15,8 @@ import math
 import os
 from pathlib import Path
 import time
+
+from biped_lockstep.pacing import BEHIND_THRESHOLD
 
 SPEED_STEP = 0.05        # m/s per key press
 TURN_STEP = 0.05         # rad/s per key press
@@ -51,12 +54,39 @@ class Command:
 
 
 class Observer:
-    """What the run shows of itself: the last step speed [m/s] and the hand force [N]."""
+    """
+    What the run shows of itself.
+
+    The last step speed [m/s], the hand force [N], and the plant's state, sim time [s], lag
+    behind the wall clock [s] and status text.
+    """
 
     def __init__(self):
         self.step_speed = math.nan
         self.hand_force = (math.nan, math.nan, math.nan)
+        self.state, self.sim_time, self.behind, self.text = "", math.nan, 0.0, ""
         self._last_step = None
+
+    def on_status(self, message) -> None:
+        for status in message.status[:1]:
+            values = {kv.key: kv.value for kv in status.values}
+            self.state, self.text = values.get("state", ""), status.message
+            try:
+                self.sim_time = float(values.get("sim_time", "nan"))
+                self.behind = float(values.get("behind", "0"))
+            except ValueError:
+                self.sim_time, self.behind = math.nan, 0.0
+
+    def run_line(self) -> str:
+        """Return the run's state in a line: sim time and, when it lags, by how much."""
+        if not self.state:
+            return "(not heard yet)"
+        line = f"{self.state}, sim t = {self.sim_time:.1f} s"
+        if self.behind > BEHIND_THRESHOLD:
+            line += f": BEHIND REAL TIME BY {self.behind:.1f} s (commands act that much later)"
+        elif self.text and self.text != self.state:
+            line += f": {self.text}"
+        return line
 
     def on_footstep(self, message) -> None:
         t = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
@@ -86,6 +116,7 @@ def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
         f"{command.max_turn_rate:g})",
         f"  last step speed      {step} m/s",
         f"  hand force           {force}",
+        f"  run                  {observer.run_line()}",
     ]
     screen.erase()
     for row, line in enumerate(lines):
@@ -100,6 +131,7 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
            max_speed: float = 1.0, max_turn_rate: float = 0.6) -> int:
     """Run the keyboard teleop until q or Ctrl-C; the number of Twists sent."""
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
 
     from biped_lockstep import topics
@@ -114,6 +146,7 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
     # The run's messages carry a tag after their CDR payload, which a typed reader skips.
     node.create_subscription(PoseStamped, topics.FOOTSTEP, observer.on_footstep, 10)
     node.create_subscription(WrenchStamped, topics.LEADER_WRENCH, observer.on_wrench, 10)
+    node.create_subscription(DiagnosticArray, topics.STATUS, observer.on_status, 10)
     command = Command(speed, max_speed, max_turn_rate)
     sent = 0
 

@@ -59,3 +59,24 @@ def test_the_run_settings_are_the_live_leaders_parameters_with_or_without_compos
     assert run_settings(tmp_path) == {
         "domain_id": 42, "topic": "/cmd_vel", "speed": limits.fallback_speed,
         "max_speed": limits.max_speed, "max_turn_rate": limits.max_turn_rate}
+
+
+def _status(values: dict, text: str):
+    from biped_lockstep.messages import status_message
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    return deserialize_message(status_message(12_300_000_000, values, False, text),
+                               DiagnosticArray)
+
+
+def test_the_screen_says_when_the_run_lags_the_wall_clock_and_by_how_much():
+    observer = Observer()
+    assert observer.run_line() == "(not heard yet)"
+    observer.on_status(_status({"state": "running", "sim_time": "12.300000",
+                                "behind": "1.312000"}, "behind real time by 1.3 s"))
+    assert observer.run_line() == ("running, sim t = 12.3 s: BEHIND REAL TIME BY 1.3 s "
+                                   "(commands act that much later)")
+    observer.on_status(_status({"state": "running", "sim_time": "14.000000",
+                                "behind": "0.010000"}, "leader input stale"))
+    assert observer.run_line() == "running, sim t = 14.0 s: leader input stale"

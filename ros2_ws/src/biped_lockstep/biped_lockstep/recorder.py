@@ -175,7 +175,11 @@ class Recorder:
                 # What came before this interval goes to the OS now: a kill loses no more.
                 self._storage.writer.flush()
                 self._flush_at = (time_ns // FLUSH_INTERVAL_NS + 1) * FLUSH_INTERVAL_NS
-            self._writer.write(self._connections[topic], int(time_ns), data)
+            # The storage's own write: the writer's checks compare the connection against
+            # every connection of the bag, per message, and these are the bag's own.
+            connection = self._connections[topic]
+            self._storage.write(connection, int(time_ns), data)
+            self._writer.counts[connection.id] += 1
         self.counts[topic] += 1
         if self.mirror is not None:
             self.mirror(topic, data, int(time_ns))

@@ -70,6 +70,11 @@ def load_start(path: str) -> PlantState:
                       np.array(start["dq"], float))
 
 
+def behind_text(behind: float) -> str:
+    """How a paced run says it lags the wall clock by ``behind`` [s]."""
+    return f"behind real time by {behind:.1f} s"
+
+
 class RunEnded(Exception):
     """The run ends before its duration: exit code, status state, failure, message."""
 
@@ -176,7 +181,13 @@ class PlantNode(Node):
             values["refused"] = self.trust.refused_text()
         if self.realtime:
             values.update(overruns=self.pacer.overruns,
-                          worst_lateness=f"{self.pacer.worst_lateness:.6f}")
+                          worst_lateness=f"{self.pacer.worst_lateness:.6f}",
+                          behind=f"{self.pacer.behind:.6f}")
+            if state in t.FINAL_STATES:
+                values.update({key: f"{value:.6f}" for key, value in self.pacer.report().items()
+                               if key.startswith("lateness_") or key == "drift"})
+            if self.pacer.is_behind and state == "running" and not text:
+                text = behind_text(self.pacer.behind)
         self.link.publish(t.STATUS, messages.status_message(max(ns, 0), values, bool(failure),
                                                             text or state), max(ns, 0))
 
@@ -273,7 +284,7 @@ class PlantNode(Node):
         self.get_logger().info("handshake done: controller and leader answer")
         self._static_scene()
         ticks = round(self.duration / self.period)
-        last_status_steps, was_stale = -1, None
+        last_status_steps, was_stale, was_behind = -1, None, False
         step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
         wall_start = time.perf_counter()
         self.pacer.start()
@@ -306,6 +317,9 @@ class PlantNode(Node):
                     step_start = (event.time, sensors.base_position[:2])
                 self.state, ground = result.state, result.ground_reaction
                 self.pacer.done(k)
+                if self.pacer.is_behind != was_behind:
+                    was_behind = self.pacer.is_behind
+                    self._tell_lag(ns)
                 if (k + 1) % round(1.0 / self.period) == 0:
                     self._progress(sensors, step_speed, hand_force)
                 if result.failure is not None:
@@ -337,10 +351,22 @@ class PlantNode(Node):
             self.get_logger().warning(f"the record lacks some intended poses: "
                                       f"{self.link.arrived} arrived")
 
+    def _tell_lag(self, ns: int) -> None:
+        """Say at once that the run fell behind the wall clock, or caught up again."""
+        if self.pacer.is_behind:
+            self.get_logger().warning(f"{behind_text(self.pacer.behind)} (sim t = "
+                                      f"{ns * 1e-9:.3f} s): this machine does not keep pace; "
+                                      "what the leader commands now acts that much later")
+        else:
+            self.get_logger().info(f"back in real time (sim t = {ns * 1e-9:.3f} s)")
+        self.status(ns, "running")
+
     def _progress(self, sensors, step_speed: float, hand_force) -> None:
         hip = sensors.base_position
         late = (f"  overruns = {self.pacer.overruns} (worst "
                 f"{1e3 * self.pacer.worst_lateness:.2f} ms)" if self.realtime else "")
+        if self.realtime and self.pacer.is_behind:
+            late += f"  {behind_text(self.pacer.behind)}"
         self.get_logger().info(
             f"t = {self.state.t:6.2f} s  steps = {self.state.steps:3d}  "
             f"last step {step_speed:5.3f} m/s  "
@@ -356,8 +382,14 @@ class PlantNode(Node):
             f"{(wall - self.compute_time - waiting) * us:.0f} us per tick, waiting "
             f"{waiting * us:.0f} us per tick")
         if self.realtime:
-            self.get_logger().info(f"realtime: {self.pacer.overruns} overruns, worst "
-                                   f"lateness {1e3 * self.pacer.worst_lateness:.3f} ms")
+            report = self.pacer.report()
+            self.get_logger().info(
+                f"realtime: {self.pacer.overruns} overruns in {report['ticks']} ticks; lateness "
+                + ", ".join(f"p{key[9:].replace('999', '99.9')} {1e3 * report[key]:.3f} ms"
+                            for key in ("lateness_p50", "lateness_p90", "lateness_p99",
+                                        "lateness_p999"))
+                + f", worst {1e3 * report['worst_lateness']:.3f} ms; drift at the end "
+                f"{1e3 * report['drift']:.3f} ms")
         if self.trust.refused:
             self.get_logger().warning(f"refused messages not signed with this run's key: "
                                       f"{self.trust.refused_text()}")
