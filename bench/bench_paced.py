@@ -34,7 +34,7 @@ FIELDS = ("overruns", "ticks", "p50", "p90", "p99", "p99.9", "worst", "drift")
 
 @contextmanager
 def busy_neighbour(on: bool):
-    """A CPU-bound process for the duration of the block (when ``on``)."""
+    """Keep a CPU-bound process running for the duration of the block (when ``on``)."""
     process = (subprocess.Popen([sys.executable, "-c", "while True: pass"]) if on else None)
     try:
         yield

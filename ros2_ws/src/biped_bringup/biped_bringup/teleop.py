@@ -5,8 +5,9 @@ Publishes ``geometry_msgs/Twist`` on ``/cmd_vel`` at a steady rate (the conventi
 teleop_twist_keyboard and joystick teleop nodes: ``linear.x`` [m/s], ``angular.z`` [rad/s])
 and shows, live, the commanded speed and turn rate beside the biped's last step speed
 (from ``/footstep``), the hand force (``/leader/wrench``) and the run's state
-(``/biped/status``: how far its sim time lags the wall clock when it cannot keep pace). Keys: up/w and down/s change
-the speed, left/a and right/d the turn rate, space stops turning, q (or Ctrl-C) quits.
+(``/biped/status``: how far its sim time lags the wall clock when it cannot keep pace).
+Keys: up/w and down/s change the speed, left/a and right/d the turn rate, space stops
+turning, q (or Ctrl-C) quits.
 """
 from __future__ import annotations
 
