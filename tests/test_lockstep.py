@@ -102,6 +102,23 @@ def test_the_pacer_reports_lateness_percentiles_and_says_when_a_run_is_behind(mo
     assert not pacer.is_behind and pacer.report()["drift"] == pytest.approx(0.1)
 
 
+def test_the_local_bus_delivers_in_order_and_never_inside_a_publish():
+    from biped_lockstep.bus import LocalBus
+
+    bus, heard = LocalBus(), []
+    bus.subscribe("/a", lambda data: (heard.append(("a", data)), bus.publish("/b", data + b"!")))
+    bus.subscribe("/b", lambda data: heard.append(("b", data)))
+    bus.subscribe("/b", lambda data: heard.append(("b2", data)))
+    bus.publish("/a", b"1")
+    bus.publish("/a", b"2")
+    bus.publish("/nobody", b"x")                 # no node of the process takes it
+    assert heard == [] and bus.takes("/a") and not bus.takes("/nobody")
+    assert bus.deliver() == 4                     # the two, and the two they published
+    assert heard == [("a", b"1"), ("a", b"2"), ("b", b"1!"), ("b2", b"1!"), ("b", b"2!"),
+                     ("b2", b"2!")]
+    assert bus.deliver() == 0
+
+
 @pytest.fixture()
 def rclpy_context():
     import rclpy

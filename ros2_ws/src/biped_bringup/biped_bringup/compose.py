@@ -1,10 +1,11 @@
 """
 The plant, the controller and the leader as three nodes in one process.
 
-As in a ROS 2 component container: the same nodes, parameters, topics and protocol, with
-one executor for the three, so that the messages between them are delivered by DDS within
-the process instead of between processes (any other process still sees every topic). The
-run is the same to the last bit; a crash of one node ends all three.
+As in a ROS 2 component container with intra-process communication: the same nodes,
+parameters, topics and protocol, with one executor for the three, and the tick's messages
+between them handed over within the process (``biped_lockstep.bus``) instead of through DDS;
+every topic is still published on DDS for any other process. The run is the same to the last
+bit; a crash of one node ends all three.
 
 Run: python -m biped_bringup.compose --ros-args --params-file FILE (a file with a
 section per node name: biped_sim, biped_controller, leader).

@@ -16,6 +16,7 @@ from functools import partial
 import time
 
 from biped_lockstep import topics as t
+from biped_lockstep.bus import LocalBus
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import PEERS, silent_peers
 from biped_lockstep.trust import Trust
@@ -25,6 +26,9 @@ from biped_lockstep.trust import Trust
 FLOOD_RETRIES = 120
 #: Refusals within one wait that make it a flood: a reader's history depth (topics.QOS).
 FLOOD_MESSAGES = 50
+#: With the peers in this process (a bus), the ticks between two spins of the executor for
+#: what other processes send: 10 ms at 1 kHz, against a person's commands at 20 Hz.
+OTHERS_EVERY = 10
 
 
 class PeerSilent(Exception):
@@ -44,13 +48,16 @@ class TickExchange:
     """
 
     def __init__(self, node, executor, recorder=None, reply_timeout: float = 0.25,
-                 max_retries: int = 8, peers=PEERS, stop=None, trust: Trust | None = None):
+                 max_retries: int = 8, peers=PEERS, stop=None, trust: Trust | None = None,
+                 bus: LocalBus | None = None):
         """
         Make the publishers and subscriptions of a run on ``node``.
 
         stop: called between two spins of every wait, to end a run at a safe point (it raises).
+        bus: the peers run in this process (``biped_lockstep.bus``): their replies come from it,
+        and what the plant publishes goes to it as well as to DDS.
         """
-        self.executor, self.recorder = executor, recorder
+        self.executor, self.recorder, self.bus = executor, recorder, bus
         self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
@@ -74,13 +81,17 @@ class TickExchange:
         #: on_arrival(topic, data, ns): called with each of those replies as it comes.
         self.on_arrival = None
         for topic in (*self.awaited, *self.arriving):
-            node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                     t.ARRIVING_QOS if topic in self.arriving else t.QOS,
-                                     raw=True)
+            if bus is not None:
+                bus.subscribe(topic, partial(self._on, topic))
+            else:
+                node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
+                                         t.ARRIVING_QOS if topic in self.arriving else t.QOS,
+                                         raw=True)
         self.current_ns = t.PROBE_NS
         #: The last tick whose awaited replies all came.
         self.completed_ns = t.PROBE_NS
         self.wait_time = 0.0
+        self._waits = 0
         self._unrecorded = []                           # (topic, bytes, ns)
 
     # -- replies ---------------------------------------------------------------------------
@@ -117,15 +128,32 @@ class TickExchange:
         spin_once = self.executor.spin_once
         try:
             while True:
+                if self.bus is not None:
+                    self.bus.deliver()
                 missing = self._missing(ns, topics)
                 remaining = deadline - time.monotonic()
-                if not missing or remaining <= 0:
+                if not missing:
+                    if self.bus is not None:
+                        self._serve_others()
+                    return missing
+                if remaining <= 0:
                     return missing
                 if stoppable:
                     self.stop()
                 spin_once(timeout_sec=min(remaining, 0.05))
         finally:
             self.wait_time += time.perf_counter() - started
+
+    def _serve_others(self) -> None:
+        """
+        Take, every ``OTHERS_EVERY`` ticks, what other processes sent (a person's commands).
+
+        With the peers on the bus no reply waits on the executor, and one spin of it costs a
+        tenth of a tick even with nothing to take.
+        """
+        self._waits += 1
+        if self._waits % OTHERS_EVERY == 0:
+            self.executor.spin_once(timeout_sec=0.0)
 
     # -- publishing ------------------------------------------------------------------------
     def publish(self, topic: str, data: bytes, ns: int) -> None:
@@ -134,11 +162,15 @@ class TickExchange:
 
         It is published where the topic's type imports.
         """
-        publisher = self._publishers.get(topic)
-        if publisher is not None:
-            publisher.publish(self.trust.sign(topic, data))
+        if topic in self._publishers:
+            self._send(topic, self.trust.sign(topic, data))
         if self.recorder is not None and ns >= 0:
             self.recorder.write_serialized(topic, data, ns)
+
+    def _send(self, topic: str, signed: bytes) -> None:
+        self._publishers[topic].publish(signed)
+        if self.bus is not None:
+            self.bus.publish(topic, signed)
 
     def record_queued(self) -> None:
         """Write the replies accepted but not yet recorded."""
@@ -160,7 +192,7 @@ class TickExchange:
         try:
             while time.monotonic() < deadline:
                 for topic, data in signed.items():
-                    self._publishers[topic].publish(data)
+                    self._send(topic, data)
                 if not self._wait(t.PROBE_NS, everything, 0.05):
                     return []
             return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
@@ -179,7 +211,7 @@ class TickExchange:
                 del box[old]
         signed = {topic: self.trust.sign(topic, data) for topic, data in sensors.items()}
         for topic, data in signed.items():
-            self._publishers[topic].publish(data)
+            self._send(topic, data)
         self._unrecorded.extend((topic, data, ns) for topic, data in sensors.items())
         self.record_queued()
         missing = self._wait(ns, self.awaited, self.reply_timeout)
@@ -187,7 +219,7 @@ class TickExchange:
         while missing and retries < self.max_retries:
             refused = sum(self.trust.refused.values())
             for topic, data in signed.items():         # replies are idempotent
-                self._publishers[topic].publish(data)
+                self._send(topic, data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
             # Under a flood of unsigned messages a reply can be pushed out of a reader's
             # history (keep last FLOOD_MESSAGES): while the plant refuses that many in a

@@ -17,6 +17,7 @@ import signal
 import time
 
 from biped_lockstep import topics as t
+from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.parameters import PEER_PARAMETERS
@@ -37,9 +38,17 @@ class ReplyingNode(Node):
     ``kwargs`` go to ``rclpy.node.Node`` (e.g. ``parameter_overrides`` in a test).
     """
 
-    def __init__(self, reply: Reply, trust: Trust | None = None, **kwargs):
-        """trust: the run's key (default: from the environment)."""
+    def __init__(self, reply: Reply, trust: Trust | None = None, bus: LocalBus | None = None,
+                 **kwargs):
+        """
+        Make the node's publishers and subscriptions.
+
+        trust: the run's key (default: from the environment); bus: the nodes of this process
+        (``biped_lockstep.bus``), which then deliver its inputs and take its outputs instead of
+        DDS (every other process still hears its outputs over DDS).
+        """
         super().__init__(reply.node, **kwargs)
+        self.bus = bus
         self.reply = reply
         self.trust = trust if trust is not None else Trust.from_environment(
             self.refusing)
@@ -50,9 +59,8 @@ class ReplyingNode(Node):
         self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, t.QOS)
                          for topic in reply.outputs}
         for topic in reply.inputs:
-            self.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                     t.QOS, raw=True)
-        self.create_subscription(DiagnosticArray, t.STATUS, self._on_status, t.QOS, raw=True)
+            self._subscribe(topic, partial(self._on, topic))
+        self._subscribe(t.STATUS, self._on_status)
         self._pending, self._prepared = {}, {}
         self._answered_ns, self._answer = None, {}
         self.finished = False
@@ -84,9 +92,18 @@ class ReplyingNode(Node):
         finally:
             self.compute_time += time.perf_counter() - started
 
+    def _subscribe(self, topic: str, callback) -> None:
+        if self.bus is not None:
+            self.bus.subscribe(topic, callback)
+        else:
+            self.create_subscription(t.message_class(topic), topic, callback, t.QOS, raw=True)
+
     def _publish(self, replies: dict) -> None:
         for topic, data in replies.items():
-            self._outputs[topic].publish(self.trust.sign(topic, data))
+            signed = self.trust.sign(topic, data)
+            self._outputs[topic].publish(signed)
+            if self.bus is not None:
+                self.bus.publish(topic, signed)
 
     def _on(self, topic: str, data: bytes) -> None:
         started = time.perf_counter()

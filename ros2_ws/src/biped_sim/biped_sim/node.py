@@ -25,6 +25,7 @@ from biped_description.urdf import generate_urdf
 from biped_description.yaml_file import read_yaml
 from biped_lockstep import messages, scene
 from biped_lockstep import topics as t
+from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
@@ -90,8 +91,14 @@ class PlantNode(Node):
     ``kwargs`` go to ``rclpy.node.Node`` (e.g. ``parameter_overrides``).
     """
 
-    def __init__(self, stop=None, **kwargs):
-        """stop: called between ticks and between waits; raises to end the run (Ctrl-C)."""
+    def __init__(self, stop=None, bus: LocalBus | None = None, **kwargs):
+        """
+        Declare the parameters, load the robot, open the record, set up the exchange.
+
+        stop: called between ticks and between waits; raises to end the run (Ctrl-C). bus: the
+        peers run in this process and exchange the tick's messages through it
+        (``biped_lockstep.bus``).
+        """
         super().__init__("biped_sim", **kwargs)
         self.check_stop = stop or (lambda: None)
         p = declare(self, PLANT_PARAMETERS)
@@ -130,6 +137,7 @@ class PlantNode(Node):
         self.events.add_node(self)
         self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
                                  self.max_retries, stop=self.check_stop, trust=self.trust,
+                                 bus=bus,
                                  peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
         self.link.on_arrival = self._on_arrival
         self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
@@ -431,9 +439,11 @@ def main(args=None, peers=()) -> int:
     code = 1
     composed = []
     try:
-        node = PlantNode(stop=stop.check)
+        # Composed, the nodes hand each other the tick's messages within the process.
+        bus = LocalBus() if peers else None
+        node = PlantNode(stop=stop.check, bus=bus)
         for peer in peers:
-            composed.append(peer())
+            composed.append(peer(bus=bus))
             node.events.add_node(composed[-1])
         code = node.run()
     except RecordWriteError as err:
