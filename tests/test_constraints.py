@@ -60,7 +60,10 @@ def test_the_plant_and_verify_read_the_same_margins_along_a_step(biped, gait, st
         ours = plant_margins(plant, t, x, samples.joint_torques[k])
         for name, plants, verifys in zip(("torque", "friction", "normal_force", "theta_rate"),
                                          ours, per_sample):
-            np.testing.assert_array_equal(plants, verifys[k], err_msg=f"{name}, sample {k}")
+            # The same definitions; the plant's ground reaction comes from its compiled tick,
+            # whose ABA (Pinocchio's world convention) rounds otherwise than verify's.
+            np.testing.assert_allclose(plants, verifys[k], rtol=1e-12, atol=1e-12,
+                                       err_msg=f"{name}, sample {k}")
     worst = Margins.of(samples, limits, mu)
     assert worst.torque == np.min(per_sample[0]) and worst.friction == np.min(per_sample[1])
     assert worst.impulse == constraints.impulse(samples.strike_impulse, mu) > 0

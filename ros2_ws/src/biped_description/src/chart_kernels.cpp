@@ -228,6 +228,9 @@ class ChartKernel {
            int substeps) {
     if (joint_torques.size() != to_chart_.cols())
       throw py::value_error("tick: expected a torque for each physical joint");
+    check_finite("joint_torques", joint_torques);
+    check_size("force", force, 3);
+    check_finite("force", force);
     Vec tau_u = Vec::Zero(NQ);
     tau_u.tail<N_OUT>() = to_chart_ * joint_torques;
     Vec out(NX + 5);
@@ -501,7 +504,7 @@ class ChartKernel {
   // this file compiles none of them again.
   const Vec &aba(const Vec &q, const Vec &dq, const Vec &tau) {
     const Eigen::Ref<const Vec> rq(q), rdq(dq), rtau(tau);
-    return pinocchio::aba(model_, data_, rq, rdq, rtau, pinocchio::Convention::LOCAL);
+    return pinocchio::aba(model_, data_, rq, rdq, rtau, pinocchio::Convention::WORLD);
   }
 
   // B u + J_E^T F at q_: the hand's Jacobian only where there is a force, as the reference does.

@@ -82,6 +82,11 @@ class PlantState:
         return state
 
 
+def _is_vector(value, size: int) -> bool:
+    """Whether ``value`` is already a float vector of ``size`` (finite or not)."""
+    return type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,)
+
+
 @dataclass(frozen=True)
 class ImpactEvent:
     """A foot strike: the pre-impact state (old chart) and what the impact map did."""
@@ -184,8 +189,11 @@ class HybridPlant:
 
         The physical joint torques are (NJ,) [N m], the hand force (3,) [N, odom axes].
         """
-        joint_torques = as_vector("joint_torques", joint_torques, NJ)
-        hand_force = as_vector("hand_force", hand_force, 3)
+        if not (self._kernel is not None and _is_vector(joint_torques, NJ)
+                and _is_vector(hand_force, 3)):
+            # The kernel checks that they are finite; this names what is wrong where not.
+            joint_torques = as_vector("joint_torques", joint_torques, NJ)
+            hand_force = as_vector("hand_force", hand_force, 3)
         limits = self.limits
         failure = checks.check_torques(joint_torques, limits, state.t)
         if failure is not None:
@@ -227,7 +235,12 @@ class HybridPlant:
     def _tick(self, side: str, x, joint_torques, force, duration: float):
         """(x, end-of-tick terms) after ``duration`` [s] of the flow under held inputs."""
         if self._kernel is not None:
-            out = self._kernel[side].tick(x, joint_torques, force, duration, self.substeps)
+            try:
+                out = self._kernel[side].tick(x, joint_torques, force, duration, self.substeps)
+            except ValueError:
+                as_vector("joint_torques", joint_torques, NJ)      # names what is wrong
+                as_vector("hand_force", force, 3)
+                raise
             return out[:2 * NQ], _TickEnd(out[2 * NQ:2 * NQ + 3], out[-2], out[-1])
         u = chart_inputs(side, joint_torques)
         tau_u = actuation(u)
