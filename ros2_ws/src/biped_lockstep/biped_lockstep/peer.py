@@ -13,6 +13,7 @@ with the run's key (``biped_lockstep.trust``).
 from __future__ import annotations
 
 from functools import partial
+import gc
 import signal
 import time
 
@@ -64,6 +65,7 @@ class ReplyingNode(Node):
         self._pending, self._prepared = {}, {}
         self._answered_ns, self._answer = None, {}
         self.finished = False
+        self._settled = False
         self.last_heard = None
         self.ticks, self.compute_time, self.busy_time = 0, 0.0, 0.0
 
@@ -140,6 +142,12 @@ class ReplyingNode(Node):
         if ns >= 0:
             self.ticks += 1
             self.busy_time += time.perf_counter() - started
+        elif not self._settled and self.bus is None:
+            # The handshake's probe answered, start-up is over: later collections leave its
+            # objects out (a long pause in a tick otherwise). Composed, the plant does it.
+            self._settled = True
+            gc.collect()
+            gc.freeze()
 
     def _on_status(self, data: bytes) -> None:
         data = self.trust.accept(t.STATUS, data)

@@ -9,6 +9,7 @@ ticks to the wall clock and counts the ticks that end late.
 """
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import struct
@@ -69,6 +70,18 @@ def load_start(path: str) -> PlantState:
         raise ValueError(f"{path}: no 'start' block with stance, q and dq")
     return PlantState(0.0, start["stance"], np.array(start["q"], float),
                       np.array(start["dq"], float))
+
+
+def settle_memory() -> None:
+    """
+    Collect once, then leave everything made so far out of later garbage collections.
+
+    A full collection over all of start-up's objects (the models, the scipy and rclpy modules)
+    takes tens of milliseconds, a late tick for a paced run; after the freeze a collection
+    visits only what the ticks made.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def behind_text(behind: float) -> str:
@@ -291,6 +304,7 @@ class PlantNode(Node):
             return 3
         self.get_logger().info("handshake done: controller and leader answer")
         self._static_scene()
+        settle_memory()
         ticks = round(self.duration / self.period)
         last_status_steps, was_stale, was_behind = -1, None, False
         step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
@@ -393,7 +407,7 @@ class PlantNode(Node):
             report = self.pacer.report()
             self.get_logger().info(
                 f"realtime: {self.pacer.overruns} overruns in {report['ticks']} ticks; lateness "
-                + ", ".join(f"p{key[9:].replace('999', '99.9')} {1e3 * report[key]:.3f} ms"
+                + ", ".join(f"{key[9:].replace('999', '99.9')} {1e3 * report[key]:.3f} ms"
                             for key in ("lateness_p50", "lateness_p90", "lateness_p99",
                                         "lateness_p999"))
                 + f", worst {1e3 * report['worst_lateness']:.3f} ms; drift at the end "

@@ -44,15 +44,18 @@ class Piecewise:
     def __init__(self, polynomial: PPoly, column: int = 0):
         coefficients = np.asarray(polynomial.c, dtype=float)
         rows = coefficients.reshape(coefficients.shape[0], coefficients.shape[1], -1)
-        self.breaks = [float(x) for x in polynomial.x]
+        self.breaks = np.asarray(polynomial.x, dtype=float).tolist()
         self.last = rows.shape[1] - 1
         # Per derivative order 0, 1, 2: each interval's coefficients, highest power first.
         degree = rows.shape[0] - 1
+        powers = np.arange(degree, -1, -1)                  # of the rows, highest first
         self.derivatives = []
         for nu in range(3):
-            self.derivatives.append([
-                [float(rows[degree - k, i, column]) * math.perm(k, nu)
-                 for k in range(degree, nu - 1, -1)] or [0.0] for i in range(rows.shape[1])])
+            keep = powers >= nu
+            factors = np.array([math.perm(int(k), nu) for k in powers[keep]], dtype=float)
+            table = rows[keep, :, column].T * factors        # (intervals, terms)
+            self.derivatives.append(table.tolist() if keep.any()
+                                    else [[0.0]] * rows.shape[1])
 
     def __call__(self, x: float, nu: int = 0) -> float:
         """Return the nu-th derivative (0, 1 or 2) at x."""
