@@ -2,10 +2,11 @@
 Intra-process delivery between the nodes of one process, beside DDS.
 
 When the plant, the controller and the leader run in one process (``biped run --compose``),
-what one of them publishes to the others is handed over here as the very bytes it publishes
-(signed), as a component container's intra-process communication does; it is still
-published on DDS for every other process (a viewer, ``biped teleop``, a recorder). The nodes
-of the process then do not also subscribe to each other over DDS.
+what one of them publishes to the others is handed over here, as a component container's
+intra-process communication does: the message itself, without the run key's tag, since
+nothing outside the process reaches the bus. It is still published on DDS, signed, for every
+other process (a viewer, ``biped teleop``, a recorder). The nodes of the process then do not
+also subscribe to each other over DDS.
 
 Delivery is in order of publication and never inside ``publish``: ``deliver`` runs the queued
 messages' callbacks, and the messages they publish, until the queue is empty. The one who

@@ -81,8 +81,8 @@ class TickExchange:
         #: on_arrival(topic, data, ns): called with each of those replies as it comes.
         self.on_arrival = None
         for topic in (*self.awaited, *self.arriving):
-            if bus is not None:
-                bus.subscribe(topic, partial(self._on, topic))
+            if bus is not None:     # from this process: no tag to check
+                bus.subscribe(topic, partial(self._take, topic))
             else:
                 node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
                                          t.ARRIVING_QOS if topic in self.arriving else t.QOS,
@@ -96,9 +96,11 @@ class TickExchange:
 
     # -- replies ---------------------------------------------------------------------------
     def _on(self, topic: str, data: bytes) -> None:
-        data = self.trust.accept(topic, data)
-        if data is None:
-            return
+        payload = self.trust.accept(topic, data)
+        if payload is not None:
+            self._take(topic, payload)
+
+    def _take(self, topic: str, data: bytes) -> None:
         ns = stamp_of(data)
         if topic in self._last_arrived:
             # Delivery is in order per writer: a stamp not above the last is a repeat.
@@ -163,14 +165,14 @@ class TickExchange:
         It is published where the topic's type imports.
         """
         if topic in self._publishers:
-            self._send(topic, self.trust.sign(topic, data))
+            self._send(topic, data, self.trust.sign(topic, data))
         if self.recorder is not None and ns >= 0:
             self.recorder.write_serialized(topic, data, ns)
 
-    def _send(self, topic: str, signed: bytes) -> None:
+    def _send(self, topic: str, payload: bytes, signed: bytes) -> None:
         self._publishers[topic].publish(signed)
         if self.bus is not None:
-            self.bus.publish(topic, signed)
+            self.bus.publish(topic, payload)
 
     def record_queued(self) -> None:
         """Write the replies accepted but not yet recorded."""
@@ -192,7 +194,7 @@ class TickExchange:
         try:
             while time.monotonic() < deadline:
                 for topic, data in signed.items():
-                    self._send(topic, data)
+                    self._send(topic, probe[topic], data)
                 if not self._wait(t.PROBE_NS, everything, 0.05):
                     return []
             return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
@@ -211,7 +213,7 @@ class TickExchange:
                 del box[old]
         signed = {topic: self.trust.sign(topic, data) for topic, data in sensors.items()}
         for topic, data in signed.items():
-            self._send(topic, data)
+            self._send(topic, sensors[topic], data)
         self._unrecorded.extend((topic, data, ns) for topic, data in sensors.items())
         self.record_queued()
         missing = self._wait(ns, self.awaited, self.reply_timeout)
@@ -219,7 +221,7 @@ class TickExchange:
         while missing and retries < self.max_retries:
             refused = sum(self.trust.refused.values())
             for topic, data in signed.items():         # replies are idempotent
-                self._send(topic, data)
+                self._send(topic, sensors[topic], data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
             # Under a flood of unsigned messages a reply can be pushed out of a reader's
             # history (keep last FLOOD_MESSAGES): while the plant refuses that many in a

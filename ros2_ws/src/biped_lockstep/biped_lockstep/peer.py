@@ -94,24 +94,27 @@ class ReplyingNode(Node):
         finally:
             self.compute_time += time.perf_counter() - started
 
-    def _subscribe(self, topic: str, callback) -> None:
+    def _subscribe(self, topic: str, take) -> None:
+        """Call ``take(payload)`` with each message on ``topic``: from the bus, or over DDS."""
         if self.bus is not None:
-            self.bus.subscribe(topic, callback)
+            self.bus.subscribe(topic, take)     # this process's own messages: no tag to check
         else:
-            self.create_subscription(t.message_class(topic), topic, callback, t.QOS, raw=True)
+            self.create_subscription(t.message_class(topic), topic,
+                                     partial(self._accept, topic, take), t.QOS, raw=True)
+
+    def _accept(self, topic: str, take, data: bytes) -> None:
+        payload = self.trust.accept(topic, data)
+        if payload is not None:
+            take(payload)
 
     def _publish(self, replies: dict) -> None:
         for topic, data in replies.items():
-            signed = self.trust.sign(topic, data)
-            self._outputs[topic].publish(signed)
+            self._outputs[topic].publish(self.trust.sign(topic, data))
             if self.bus is not None:
-                self.bus.publish(topic, signed)
+                self.bus.publish(topic, data)
 
     def _on(self, topic: str, data: bytes) -> None:
         started = time.perf_counter()
-        data = self.trust.accept(topic, data)
-        if data is None:
-            return
         ns = stamp_of(data)
         if ns >= 0:
             self.last_heard = time.monotonic()
@@ -150,9 +153,6 @@ class ReplyingNode(Node):
             gc.freeze()
 
     def _on_status(self, data: bytes) -> None:
-        data = self.trust.accept(t.STATUS, data)
-        if data is None:
-            return
         for status in deserialize_message(data, DiagnosticArray).status:
             if {kv.key: kv.value for kv in status.values}.get("state") in t.FINAL_STATES:
                 self.finished = True
