@@ -299,9 +299,10 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
 
     def kill(processes):
         def act():
-            log = tmp_path / "logs" / "biped_sim.log"
+            # Past 1 s of sim time as the listener hears it: it may discover the plant late,
+            # however fast the run.
             deadline = time.monotonic() + 120
-            while time.monotonic() < deadline and "t =   1.00 s" not in log.read_text():
+            while time.monotonic() < deadline and not (seen and max(seen) >= 1000):
                 time.sleep(0.05)
             processes["biped_controller"].send_signal(signal.SIGSTOP)
             time.sleep(1.0)    # below the 2 s after which the plant gives up on it
