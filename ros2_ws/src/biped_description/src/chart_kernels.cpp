@@ -2,11 +2,15 @@
 //
 // Each function is the same sequence of operations as its numpy reference, named beside it,
 // without Python's per-call overhead:
-//   flow, end_of_tick, swing_height   biped_sim.core.integrator.HybridPlant (rk4), flow.py,
-//                                     ground.py, guard.py
-//   law_prepare, law_finish           biped_controller.core.law.HZDController
-// Rounding differs from the reference only where a library sums in another order
-// (matrix products, the LU solve); the equivalence tests bound the difference.
+//   tick, flow, end_of_tick,       biped_sim.core.integrator.HybridPlant (rk4), flow.py,
+//   swing_height                   ground.py, guard.py
+//   law_prepare, law_finish        biped_controller.core.law.HZDController
+//   sensors                        biped_sim.core.sensors.measure
+//   chart_state                    biped_controller.core.reconstruction.state_from_sensors
+// Rounding differs from the reference where ABA runs in Pinocchio's world convention (the
+// reference's is local), where D^-1 comes from a Cholesky solve of the mass matrix (the
+// reference calls computeMinverse) and where Eigen sums in another order; the equivalence
+// tests (tests/test_compiled_path.py) bound the difference.
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
