@@ -3,9 +3,12 @@ The compiled 1 kHz path (``biped_description.kernels``) against its numpy refere
 
 The two run the same operations; rounding differs only where a library sums in another order.
 Per tick they agree to 1e-9 in the state over the main job's 60 steps, and every shipped
-scenario keeps its outcome, step count and failure reason, failing within one tick.
+scenario and every failure mode of the plant's checks keeps its outcome, step count and
+failure reason, failing within one tick.
 """
 from __future__ import annotations
+
+import dataclasses
 
 from biped_bringup.in_process import walk_scenario
 from biped_bringup.scenario import load_scenario
@@ -13,7 +16,8 @@ from biped_controller.core.law import HZDController
 from biped_controller.core.reconstruction import Reconstruction
 from biped_description.joints import chart_inputs
 from biped_description.resources import share_path
-from biped_gait.closed_loop import start_state
+from biped_gait.closed_loop import start_state, walk
+from biped_sim.core.checks import CheckLimits
 from biped_sim.core.flow import actuation
 from biped_sim.core.integrator import HybridPlant
 from biped_sim.core.sensors import Measurement
@@ -156,3 +160,34 @@ def test_every_shipped_scenario_keeps_its_outcome_on_the_compiled_path(biped, na
         return
     assert fast.failure is not None and fast.failure.reason == reference.failure.reason
     assert abs(fast.failure.time - reference.failure.time) <= 1.0 / scenario.control_rate
+
+
+def _limits(biped, **changes):
+    return dataclasses.replace(CheckLimits.from_params(biped.params), **changes)
+
+
+FAILURES = {    # name -> (what makes the walk fail, the reason expected)
+    "a slippery floor at once": (lambda b: {"limits": _limits(b, friction_coefficient=0.12)},
+                                 "friction_cone"),
+    "a slippery floor at the first strike": (
+        lambda b: {"limits": _limits(b, friction_coefficient=0.4)}, "impact_impulse"),
+    "a hip held higher than it walks": (lambda b: {"limits": _limits(b, min_hip_height=0.79)},
+                                        "fall"),
+    "steps that may not last": (lambda b: {"limits": _limits(b, max_step_duration=0.3)},
+                                "theta_stalled"),
+    "weak motors": (lambda b: {"limits": _limits(b, torque=tuple(
+        0.4 * np.asarray(CheckLimits.from_params(b.params).torque)))}, "torque_limit"),
+    "a sideways push after 1 s": (lambda b: {"force": lambda t, _s: np.array(
+        [0.0, 8.0, 0.0]) * (t > 1.0)}, "torque_limit"),
+}
+
+
+@pytest.mark.parametrize("name", FAILURES)
+def test_every_failure_mode_keeps_its_reason_steps_and_time_on_the_compiled_path(biped, gait,
+                                                                                name):
+    make, reason = FAILURES[name]
+    fast, reference = (walk(biped, gait, 8, fast=fast, **make(biped)) for fast in (True, False))
+    assert reference.failure is not None and reference.failure.reason.value == reason
+    assert fast.failure is not None and fast.failure.reason == reference.failure.reason
+    assert len(fast.steps) == len(reference.steps)
+    assert abs(fast.failure.time - reference.failure.time) <= 1e-3      # one tick
