@@ -183,8 +183,8 @@ FAILURES = {    # name -> (what makes the walk fail, the reason expected)
 
 
 @pytest.mark.parametrize("name", FAILURES)
-def test_every_failure_mode_keeps_its_reason_steps_and_time_on_the_compiled_path(biped, gait,
-                                                                                name):
+def test_every_failure_mode_keeps_its_reason_steps_and_time_on_the_compiled_path(
+        biped, gait, name):
     make, reason = FAILURES[name]
     fast, reference = (walk(biped, gait, 8, fast=fast, **make(biped)) for fast in (True, False))
     assert reference.failure is not None and reference.failure.reason.value == reason
