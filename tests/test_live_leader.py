@@ -78,10 +78,11 @@ def stride_headings_and_speeds(footsteps) -> tuple:
 def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_path):
     scenario = load_scenario(live_scenario(tmp_path, 24.0))
     turn_rate, turn_time, slow = 0.1, 5.0, 0.52            # a 0.5 rad left turn
-    # Half a second of bad commands (not finite, then absurd) on the way: refused.
+    # Half a second of bad commands (not finite, then absurd) on the way: refused. They come
+    # 10 s in, long after the script has discovered the run's /clock, however fast it starts.
     fallback = scenario.leader.commands.limits.fallback_speed
-    phases = [f"0:{fallback}:0", "2:nan:0", "2.25:0.577:50", "2.5:0.577:0", f"4:0.577:{turn_rate}",
-              f"{4 + turn_time}:{slow}:0"]
+    phases = [f"0:{fallback}:0", "2:0.577:0", f"4:0.577:{turn_rate}", f"{4 + turn_time}:{slow}:0",
+              "10:nan:0", f"10.25:{slow}:50", f"10.5:{slow}:0"]
     script = []
 
     def start(_):

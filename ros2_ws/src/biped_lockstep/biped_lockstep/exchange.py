@@ -27,7 +27,7 @@ FLOOD_RETRIES = 120
 #: Refusals within one wait that make it a flood: a reader's history depth (topics.QOS).
 FLOOD_MESSAGES = 50
 #: With the peers in this process (a bus), the ticks between two spins of the executor for
-#: what other processes send: 10 ms at 1 kHz, against a person's commands at 20 Hz.
+#: its other work (services, timers): 10 ms at 1 kHz.
 OTHERS_EVERY = 10
 
 
@@ -92,6 +92,7 @@ class TickExchange:
         self.completed_ns = t.PROBE_NS
         self.wait_time = 0.0
         self._waits = 0
+        self._subscriptions = None                      # served without the executor (a bus)
         self._unrecorded = []                           # (topic, bytes, ns)
 
     # -- replies ---------------------------------------------------------------------------
@@ -148,11 +149,21 @@ class TickExchange:
 
     def _serve_others(self) -> None:
         """
-        Take, every ``OTHERS_EVERY`` ticks, what other processes sent (a person's commands).
+        Take what other processes sent (a person's commands) every tick; spin now and then.
 
         With the peers on the bus no reply waits on the executor, and one spin of it costs a
-        tenth of a tick even with nothing to take.
+        tenth of a tick and runs one callback. So each tick takes every message waiting on the
+        process's own DDS subscriptions and calls their callbacks, as an executor does, and
+        the executor spins every ``OTHERS_EVERY`` ticks for the rest.
         """
+        if self._subscriptions is None:          # the composed peers are added after us
+            self._subscriptions = [subscription for node in self.executor.get_nodes()
+                                   for subscription in node.subscriptions]
+        for subscription in self._subscriptions:
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(
+                        subscription.msg_type, subscription.raw)) is not None:
+                    subscription.callback(taken[0])
         self._waits += 1
         if self._waits % OTHERS_EVERY == 0:
             self.executor.spin_once(timeout_sec=0.0)
