@@ -14,11 +14,12 @@ from __future__ import annotations
 
 from biped_description._chart_kernels import ChartKernel, PREPARED_LAYOUT, PREPARED_SIZE
 from biped_description.joints import PHYSICAL_TO_CHART
-from biped_description.model import Chart
+from biped_description.model import Biped, Chart, SIDES
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["chart_kernel", "ChartKernel", "describe", "PREPARED_LAYOUT", "PREPARED_SIZE"]
+__all__ = ["chart_kernel", "chart_kernels", "ChartKernel", "describe", "PREPARED_LAYOUT",
+           "PREPARED_SIZE"]
 
 
 def describe(model: pin.Model) -> dict:
@@ -45,3 +46,8 @@ def chart_kernel(chart: Chart) -> ChartKernel:
     return ChartKernel(describe(chart.model), describe(chart.model_ext), chart.frame["hand"],
                        chart.swing_sole, chart.swing_shin, chart.frame["base_link"], torso_joint,
                        PHYSICAL_TO_CHART[chart.side])
+
+
+def chart_kernels(biped: Biped) -> dict:
+    """Return side -> a kernel of that chart, for one user (each has its own data)."""
+    return {side: chart_kernel(biped[side]) for side in SIDES}

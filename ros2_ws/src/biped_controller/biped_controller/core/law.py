@@ -25,7 +25,7 @@ from biped_controller.core.correction import Correction
 from biped_controller.core.gait import Gait
 from biped_description.arm import hand_in_shoulder
 from biped_description.joints import joint_torque_limits, joint_torques, NJ, PHYSICAL_JOINTS
-from biped_description.kernels import chart_kernel, PREPARED_LAYOUT, PREPARED_SIZE
+from biped_description.kernels import chart_kernels, PREPARED_LAYOUT, PREPARED_SIZE
 from biped_description.kinematics import as_vector, LWA, solve, theta, THETA_GRADIENT, theta_rate
 from biped_description.model import ARM, Biped, check_side, LEG_ACTUATED, NQ
 import numpy as np
@@ -161,7 +161,7 @@ class HZDController:
         self.correction = None
         self._kernel, self._kernel_correction = None, {}
         if fast:
-            self._kernel = {side: chart_kernel(biped[side]) for side in ("left", "right")}
+            self._kernel = chart_kernels(biped)
             for side, kernel in self._kernel.items():
                 kernel.set_law(gait.leg_alpha(side), gait.arm_alpha(side), gait.theta_plus,
                                gait.theta_minus, asdict(gains), biped.params.upper_arm.length,

@@ -8,7 +8,7 @@ axes), and which foot is in contact (from the foot force sensors).
 from __future__ import annotations
 
 from biped_description.joints import NJ, PHYSICAL_TO_CHART
-from biped_description.kernels import chart_kernel
+from biped_description.kernels import chart_kernels
 from biped_description.kinematics import as_vector, LWA, solve, update_frames, zyx_angles
 from biped_description.model import Biped, Chart, NQ, SIDES
 import numpy as np
@@ -90,7 +90,7 @@ class Reconstruction:
     def __init__(self, biped: Biped, fast: bool = True):
         self.biped = biped
         self._data = {side: biped[side].model.createData() for side in SIDES}
-        self._kernel = {side: chart_kernel(biped[side]) for side in SIDES} if fast else None
+        self._kernel = chart_kernels(biped) if fast else None
 
     def __call__(self, sensors):
         if self._kernel is None:

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import math
 
 from biped_description.joints import chart_inputs, NJ
-from biped_description.kernels import chart_kernel
+from biped_description.kernels import chart_kernels
 from biped_description.kinematics import all_finite, as_vector, theta_rate
-from biped_description.model import Biped, check_side, NQ, other_side, SIDES
+from biped_description.model import Biped, check_side, NQ, other_side
 from biped_sim.core import checks
 from biped_sim.core.checks import CheckLimits, Failure
 from biped_sim.core.flow import acceleration, actuation, held_state_derivative, state_derivative
@@ -146,8 +146,7 @@ class HybridPlant:
         self.limits = limits or CheckLimits.from_params(biped.params)
         self._data = {s: biped[s].model.createData() for s in ("left", "right")}
         self._data_ext = {s: biped[s].model_ext.createData() for s in ("left", "right")}
-        self.fast = bool(fast) and method == "rk4"
-        self._kernel = {s: chart_kernel(biped[s]) for s in SIDES} if self.fast else None
+        self._kernel = chart_kernels(biped) if fast and method == "rk4" else None
 
     # -- the flow over a fraction of a tick ------------------------------------------------
     def flow(self, side: str, x: np.ndarray, u, force, duration: float) -> np.ndarray:

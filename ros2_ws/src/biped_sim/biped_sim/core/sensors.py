@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from biped_description.joints import joint_states, PHYSICAL_JOINTS
-from biped_description.kernels import chart_kernel
+from biped_description.kernels import chart_kernels
 from biped_description.kinematics import LWA
 from biped_description.model import Biped, SIDES
 from biped_description.sensors import quaternion, Sensors
@@ -46,7 +46,7 @@ class Measurement:
     def __init__(self, biped: Biped, fast: bool = True):
         self.biped = biped
         self._data = biped[SIDES[0]].model.createData()
-        self._kernel = {side: chart_kernel(biped[side]) for side in SIDES} if fast else None
+        self._kernel = chart_kernels(biped) if fast else None
         self._swing_ankle = {side: PHYSICAL_JOINTS.index(f"{biped[side].swing}_ankle_roll")
                              for side in SIDES}
 
