@@ -207,3 +207,23 @@ def test_fhzd_and_full_model_step_jacobians_agree_at_the_fixed_point(full, reduc
     ours, theirs = poincare.multipliers(jac)[:9], poincare.multipliers(full_jac)
     for value in ours:
         assert np.min(np.abs(theirs - value)) < 1e-5, value
+
+
+def test_the_compiled_vector_field_is_the_numpy_reference_on_both_charts(biped, gait, start,
+                                                                         right_start):
+    # The compiled field reorders sums and solves by another LU: rounding, bounded per
+    # evaluation at 1e-12 rad/s^2 and over a step at 1e-11 in the post-impact state.
+    fast, reference = fhzd.ForcedZeroDynamics(biped, gait), fhzd.ForcedZeroDynamics(
+        biped, gait, fast=False)
+    for side, x in (("left", start), ("right", right_start.x)):
+        for force in (np.zeros(3), np.array([3.0, -5.0, 1.5])):
+            ours, theirs = fast.step(side, x, force, dense=True), reference.step(
+                side, x, force, dense=True)
+            np.testing.assert_allclose(ours.outcome.x, theirs.outcome.x, rtol=0, atol=1e-11)
+            assert ours.outcome.side == theirs.outcome.side
+            assert ours.t_impact == pytest.approx(theirs.t_impact, abs=1e-12)
+            for t in np.linspace(0.0, theirs.t_impact, 9):
+                z = theirs.dense(t)
+                np.testing.assert_allclose(fast.acceleration(z, force),
+                                           reference.acceleration(z, force), rtol=0,
+                                           atol=1e-12)

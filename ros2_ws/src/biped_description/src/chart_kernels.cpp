@@ -7,6 +7,7 @@
 //   law_prepare, law_finish        biped_controller.core.law.HZDController
 //   sensors                        biped_sim.core.sensors.measure
 //   chart_state                    biped_controller.core.reconstruction.state_from_sensors
+//   fhzd_acceleration              biped_gait.fhzd.ForcedZeroDynamics.acceleration
 // Rounding differs from the reference where ABA runs in Pinocchio's world convention (the
 // reference's is local), where D^-1 comes from a Cholesky solve of the mass matrix (the
 // reference calls computeMinverse) and where Eigen sums in another order; the equivalence
@@ -330,6 +331,83 @@ class ChartKernel {
     return data_.oMf[swing_sole_].translation()[2];
   }
 
+  // -- the forced hybrid zero dynamics ---------------------------------------------------
+  // biped_gait.fhzd.ForcedZeroDynamics.acceleration: ddq_z = (ddq1, ddtheta, ddq_m) (5,)
+  // [rad/s^2] at z = (q1, theta, q_m, dq1, dtheta, dq_m) (10,) under a hand force [N, odom],
+  // on the outputs of set_law and set_correction.
+  Vec fhzd_acceleration(const VecRef &z, const VecRef &force) {
+    if (!law_set_) throw py::value_error("fhzd_acceleration: set_law first");
+    check_size("z", z, 10);
+    check_size("force", force, 3);
+    const double th = z[1], dth = z[6];
+    Vec h_l, h_l_1, h_l_2, h_m, h_m_1, h_m_2;
+    leg_outputs(th, h_l, h_l_1, h_l_2);
+    const double s = (th - theta_plus_) / (theta_minus_ - theta_plus_);
+    const double ds = 1.0 / (theta_minus_ - theta_plus_);
+    arm_(s, h_m, h_m_1, h_m_2);
+    h_m_1 *= ds;
+    h_m_2 *= ds * ds;
+
+    // The lift: q, dq = a_theta dtheta (+ q1, q_m rates), b = ddq - A ddq_z.
+    Vec a_theta = Vec::Zero(NQ), b = Vec::Zero(NQ);
+    q_[0] = z[0];
+    q_.segment<N_LEG>(2) = h_l;
+    q_[1] = -th - 0.5 * q_[3];
+    q_.segment<3>(9) = z.segment<3>(2);
+    a_theta.segment<N_LEG>(2) = h_l_1;
+    a_theta[1] = -1.0 - 0.5 * a_theta[3];
+    dq_ = a_theta * dth;
+    dq_[0] = z[5];
+    dq_.segment<3>(9) = z.segment<3>(7);
+    b.segment<N_LEG>(2) = h_l_2 * (dth * dth);
+    b[1] = -0.5 * b[3];
+
+    {
+      const Eigen::Ref<const Vec> rq(q_);
+      pinocchio::crba(model_, data_, rq, pinocchio::Convention::WORLD);
+    }
+    const Mat &mass = data_.M;     // upper triangle
+    Eigen::Matrix<double, 5, 5> system;
+    Eigen::Matrix<double, 5, 1> rhs;
+    system(0, 0) = mass(0, 0);
+    system(1, 0) = mass(0, 1);
+    system(0, 1) = mass.row(0).dot(a_theta);
+    system(1, 1) = mass.row(1).tail<NQ - 1>().dot(a_theta.tail<NQ - 1>());
+    system.block<2, 3>(0, 2) = mass.block<2, 3>(0, 9);
+    const Eigen::Vector3d f = force;
+    const bool forced = f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0;
+    Eigen::Vector3d torso_force = Eigen::Vector3d::Zero();
+    double moment_z = 0.0, moment_y = 0.0;
+    if (forced) {
+      torso_force = data_.oMi[torso_].rotation().transpose() * f;
+      pinocchio::updateFramePlacement(model_, data_, hand_);
+      const Eigen::Vector3d moment = data_.oMf[hand_].translation().cross(f);
+      moment_z = moment[2];
+      moment_y = std::cos(z[0]) * moment[1] - std::sin(z[0]) * moment[0];
+    }
+    {
+      const Eigen::Ref<const Vec> rq(q_), rdq(dq_), rb(b);
+      const Vec &bias = pinocchio::rnea(model_, data_, rq, rdq, rb);
+      rhs[0] = -bias[0] + moment_z;
+      rhs[1] = -bias[1] + moment_y;
+    }
+
+    // The arm outputs obey the law's impedance: y_m'' = v_m.
+    const Eigen::Vector3d dz_m = z.segment<3>(7);
+    Eigen::Vector3d hand, drift_hand;
+    Eigen::Matrix3d jac_hand;
+    hand_in_shoulder(z.segment<3>(2), dz_m, hand, jac_hand, drift_hand);
+    const Eigen::Vector3d dy_m = jac_hand * dz_m - h_m_1 * dth;
+    Eigen::Vector3d v_m = -(N_m_ / eps_m_) * dy_m - (K_m_ / (eps_m_ * eps_m_)) * (hand - h_m);
+    if (forced) v_m += torso_force;
+    system.block<3, 1>(2, 1) = -h_m_1;
+    system.block<3, 3>(2, 2) = jac_hand;
+    rhs.tail<3>() = v_m / M_m_ - drift_hand + h_m_2 * (dth * dth);
+    const Eigen::FullPivLU<Eigen::Matrix<double, 5, 5>> lu(system);
+    if (!lu.isInvertible()) throw py::value_error("FHZD: singular reduced mass matrix");
+    return lu.solve(rhs);
+  }
+
   // -- the law ---------------------------------------------------------------------------
   // The gait's Bezier coefficients of this chart, its theta range [rad], the gains (law.Gains),
   // the arm's link lengths [m] and the physical joints' torque limits [N m].
@@ -403,27 +481,9 @@ class ChartKernel {
     const Vec slope_m = h_m_s * ds;
     const Vec curve_m = h_m_ss * ds * ds;
 
-    // arm.hand_in_shoulder
-    const double yaw = q[9], pitch = q[10], elbow = q[11];
-    const double c_yaw = std::cos(yaw), s_yaw = std::sin(yaw);
-    const double c1 = std::cos(pitch), s1 = std::sin(pitch);
-    const double c12 = std::cos(pitch + elbow), s12 = std::sin(pitch + elbow);
-    const double reach = l1_ * c1 + l2_ * c12;
-    const double height = -(l1_ * s1 + l2_ * s12);
-    const double dr0 = -l1_ * s1 - l2_ * s12, dr1 = -l2_ * s12;
-    const double dh0 = -l1_ * c1 - l2_ * c12, dh1 = -l2_ * c12;
-    const Eigen::Vector3d hand(reach * c_yaw, reach * s_yaw, height);
+    Eigen::Vector3d hand, drift_hand;
     Eigen::Matrix3d jac_hand;
-    jac_hand << -reach * s_yaw, dr0 * c_yaw, dr1 * c_yaw, reach * c_yaw, dr0 * s_yaw,
-        dr1 * s_yaw, 0.0, dh0, dh1;
-    const double w_yaw = dq[9], w1 = dq[10], w2 = dq[11], w12 = w1 + w2;
-    const double reach_rate = dr0 * w1 + dr1 * w2;
-    const double reach_curv = -l1_ * c1 * (w1 * w1) - l2_ * c12 * (w12 * w12);
-    const double height_curv = l1_ * s1 * (w1 * w1) + l2_ * s12 * (w12 * w12);
-    const Eigen::Vector3d drift_hand(
-        reach_curv * c_yaw - 2 * reach_rate * s_yaw * w_yaw - reach * c_yaw * (w_yaw * w_yaw),
-        reach_curv * s_yaw + 2 * reach_rate * c_yaw * w_yaw - reach * s_yaw * (w_yaw * w_yaw),
-        height_curv);
+    hand_in_shoulder(q.segment<3>(9), dq.segment<3>(9), hand, jac_hand, drift_hand);
 
     auto y = out.segment<N_OUT>(P_Y);
     y.head<N_LEG>() = (q.segment<N_LEG>(2) - h_d) - h_c;
@@ -504,6 +564,52 @@ class ChartKernel {
   }
 
  private:
+  // The leg outputs h_bar = h_d + h_c and their first and second theta-derivatives.
+  void leg_outputs(double th, Vec &value, Vec &d1, Vec &d2) const {
+    const double s = (th - theta_plus_) / (theta_minus_ - theta_plus_);
+    const double ds = 1.0 / (theta_minus_ - theta_plus_);
+    leg_(s, value, d1, d2);
+    d1 *= ds;
+    d2 *= ds * ds;
+    const double span = theta_mid_ - theta_start_;
+    const double w = th - theta_start_;
+    const double sigma = w / span;
+    if (!(sigma >= 1.0)) {
+      const double g = std::pow(1.0 - sigma, 4);
+      const double dg = -4.0 * std::pow(1.0 - sigma, 3) / span;
+      const double ddg = 12.0 * std::pow(1.0 - sigma, 2) / (span * span);
+      const Vec line = a_ + b_ * w;
+      value += line * g;
+      d1 += b_ * g + line * dg;
+      d2 += 2.0 * b_ * dg + line * ddg;
+    }
+  }
+
+  // arm.hand_in_shoulder: the hand [m] in shoulder axes, its Jacobian and drift (dJ/dt) dq_m.
+  void hand_in_shoulder(const Eigen::Vector3d &q_m, const Eigen::Vector3d &dq_m,
+                        Eigen::Vector3d &hand, Eigen::Matrix3d &jac_hand,
+                        Eigen::Vector3d &drift_hand) const {
+    const double yaw = q_m[0], pitch = q_m[1], elbow = q_m[2];
+    const double c_yaw = std::cos(yaw), s_yaw = std::sin(yaw);
+    const double c1 = std::cos(pitch), s1 = std::sin(pitch);
+    const double c12 = std::cos(pitch + elbow), s12 = std::sin(pitch + elbow);
+    const double reach = l1_ * c1 + l2_ * c12;
+    const double height = -(l1_ * s1 + l2_ * s12);
+    const double dr0 = -l1_ * s1 - l2_ * s12, dr1 = -l2_ * s12;
+    const double dh0 = -l1_ * c1 - l2_ * c12, dh1 = -l2_ * c12;
+    hand << reach * c_yaw, reach * s_yaw, height;
+    jac_hand << -reach * s_yaw, dr0 * c_yaw, dr1 * c_yaw, reach * c_yaw, dr0 * s_yaw,
+        dr1 * s_yaw, 0.0, dh0, dh1;
+    const double w_yaw = dq_m[0], w1 = dq_m[1], w2 = dq_m[2], w12 = w1 + w2;
+    const double reach_rate = dr0 * w1 + dr1 * w2;
+    const double reach_curv = -l1_ * c1 * (w1 * w1) - l2_ * c12 * (w12 * w12);
+    const double height_curv = l1_ * s1 * (w1 * w1) + l2_ * s12 * (w12 * w12);
+    drift_hand << reach_curv * c_yaw - 2 * reach_rate * s_yaw * w_yaw -
+                      reach * c_yaw * (w_yaw * w_yaw),
+        reach_curv * s_yaw + 2 * reach_rate * c_yaw * w_yaw - reach * s_yaw * (w_yaw * w_yaw),
+        height_curv;
+  }
+
   // Pinocchio's algorithms called with the argument types its library instantiates, so that
   // this file compiles none of them again.
   const Vec &aba(const Vec &q, const Vec &dq, const Vec &tau) {
@@ -577,5 +683,6 @@ PYBIND11_MODULE(_chart_kernels, m) {
       .def("set_law", &ChartKernel::set_law)
       .def("set_correction", &ChartKernel::set_correction)
       .def("law_prepare", &ChartKernel::law_prepare, py::arg("q"), py::arg("dq"))
-      .def("law_finish", &ChartKernel::law_finish, py::arg("prepared"), py::arg("force"));
+      .def("law_finish", &ChartKernel::law_finish, py::arg("prepared"), py::arg("force"))
+      .def("fhzd_acceleration", &ChartKernel::fhzd_acceleration, py::arg("z"), py::arg("force"));
 }

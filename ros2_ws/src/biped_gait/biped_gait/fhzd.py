@@ -163,11 +163,15 @@ class ForcedZeroDynamics:
     is bit-for-bit the one the full closed loop uses); :meth:`lift`, :meth:`acceleration`
     and the rest then work in that step. Pinocchio data and work arrays are made once and
     reused, so one instance is not for concurrent use.
+
+    fast: evaluate the reduced vector field on the compiled chart kernels (the law's own,
+    ``biped_description.kernels``); False runs the numpy reference below.
     """
 
-    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
+    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains(), fast: bool = True):
         self.biped, self.gait, self.gains = biped, gait, gains
-        self._controller = HZDController(biped, gait, gains, condition_every=0)
+        self._controller = HZDController(biped, gait, gains, condition_every=0, fast=fast)
+        self._kernels = self._controller.kernels
         self._data = {side: biped[side].model.createData() for side in SIDES}
         self._data_ext = {side: biped[side].model_ext.createData() for side in SIDES}
         self._outputs = {side: _Outputs(gait, side) for side in SIDES}
@@ -198,8 +202,10 @@ class ForcedZeroDynamics:
         """
         side = check_side(side)
         x = np.asarray(x, dtype=float)
-        self.correction = self._controller.start_step(side, x[:NQ], x[NQ:])
-        self._outputs[side].set_correction(self.correction)
+        self.correction = c = self._controller.start_step(side, x[:NQ], x[NQ:])
+        self._outputs[side].set_correction(c)
+        if self._kernels is not None:
+            self._kernels[side].set_correction(c.theta_start, c.theta_mid, c.a, c.b)
         self.side = side
         return reduce(x)
 
@@ -234,9 +240,15 @@ class ForcedZeroDynamics:
         """
         Return ddq_z = (ddq1, ddtheta, ddq_m) (5,) [rad/s^2] at z under a hand force.
 
-        The hand force is (3,) [N, odom axes].
+        The hand force is (3,) [N, odom axes]. The compiled path leaves the lift's work
+        arrays as they were.
         """
         self._evaluations += 1
+        if self._kernels is not None:
+            try:
+                return self._kernels[self.side].fhzd_acceleration(z, force)
+            except ValueError as err:
+                raise np.linalg.LinAlgError(f"{err} at z = {z}") from None
         self._lift_in_place(z)
         side = self.side
         model, data = self.biped[side].model, self._data[side]
@@ -288,7 +300,9 @@ class ForcedZeroDynamics:
 
     def full_acceleration(self, z: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Return ddq (12,) [rad/s^2] of the lifted state: ``A ddq_z + b``."""
-        ddq_z = self.acceleration(np.asarray(z, dtype=float), np.asarray(force, dtype=float))
+        z = np.asarray(z, dtype=float)
+        ddq_z = self.acceleration(z, np.asarray(force, dtype=float))
+        self._lift_in_place(z)
         ddq = self._b + self._a_theta * ddq_z[1]
         ddq[0] += ddq_z[0]
         ddq[_ARM] += ddq_z[2:]
@@ -355,9 +369,9 @@ class Reduced(StepMap):
     so one instance is not for concurrent use.
     """
 
-    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains()):
+    def __init__(self, biped: Biped, gait: Gait, gains: Gains = Gains(), fast: bool = True):
         super().__init__(biped, gait, gains)
-        self.dynamics = ForcedZeroDynamics(biped, gait, gains)
+        self.dynamics = ForcedZeroDynamics(biped, gait, gains, fast=fast)
 
     def step(self, side: str, x: np.ndarray, force=np.zeros(3),
              t_max: float = 3.0) -> StepOutcome:

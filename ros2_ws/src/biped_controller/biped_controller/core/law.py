@@ -167,6 +167,11 @@ class HZDController:
                                gait.theta_minus, asdict(gains), biped.params.upper_arm.length,
                                biped.params.forearm.length, self._torque_limits)
 
+    @property
+    def kernels(self) -> dict | None:
+        """The compiled chart kernels by side, with this gait's law set; None on numpy."""
+        return self._kernel
+
     def start_step(self, side: str, q, dq) -> Correction:
         """Set beta so that the leg outputs and their rates vanish at (q, dq)."""
         side = check_side(side)
