@@ -67,7 +67,9 @@ def test_the_requirements_refuse_nonsense():
 @pytest.mark.slow
 def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nominal(tmp_path):
     """
-    README: ``biped gait optimize --speed 0.577 --out nominal.yaml`` from first_walk.
+    README: ``biped gait optimize --speed 0.577 --max-iterations 40 --out nominal.yaml``.
+
+    From first_walk, the default initial gait.
 
     The optimizer stops at its iteration limit, not at an optimum, so its coefficients depend on
     rounding (the compiled law's and the reference's differ in the last bits, and the gait by
@@ -77,8 +79,8 @@ def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nom
     """
     out = tmp_path / "nominal.yaml"
     done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "gait", "optimize",
-                           "--speed", "0.577", "--out", str(out)], capture_output=True,
-                          text=True, timeout=1800)
+                           "--speed", "0.577", "--max-iterations", "40", "--out", str(out)],
+                          capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "iteration  10:" in done.stderr        # progress while it runs
     regenerated, shipped = load_gait(out), load_gait(default_gait_path())

@@ -120,7 +120,7 @@ def gait_design(args) -> int:
 def gait_optimize(args) -> int:
     from biped_controller.gait_file import check_writable, load_gait, save_gait
     from biped_gait.gaits import gait_file_or_name
-    from biped_gait.optimize import measured_gait, optimize_gait, print_progress
+    from biped_gait.optimize import Freedom, measured_gait, optimize_gait, print_progress
     from biped_gait.requirements import Requirements
 
     out = check_writable(args.out)
@@ -131,10 +131,12 @@ def gait_optimize(args) -> int:
         return 2
     biped = load_biped(args.robot)
     try:
-        requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight)
+        requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight,
+                                    reference_push=args.reference_push)
         gait, solve = optimize_gait(biped, initial, requirements, args.name or out.stem,
                                     max_iterations=args.max_iterations,
-                                    progress=print_progress)
+                                    progress=print_progress,
+                                    freedom=Freedom(args.free_blend, args.free_poses))
     except ValueError as err:
         print(f"biped gait optimize: {err}", file=sys.stderr)
         return 2
@@ -294,8 +296,17 @@ def build_parser() -> argparse.ArgumentParser:
                                  help="initial guess: a gait file or the name of a shipped "
                                       "gait (default first_walk)")
     optimize_parser.add_argument("--name", help="the gait's name (default: from --out)")
-    optimize_parser.add_argument("--max-iterations", type=lambda t: max(1, int(t)), default=40,
-                                 help="SLSQP iterations (default 40)")
+    optimize_parser.add_argument("--max-iterations", type=lambda t: max(1, int(t)), default=200,
+                                 help="SLSQP iterations at most (default 200)")
+    optimize_parser.add_argument("--free-blend", action="store_true",
+                                 help="make the correction term's blend an unknown")
+    optimize_parser.add_argument("--free-poses", action="store_true",
+                                 help="make the impact poses unknowns (step length, width, "
+                                      "torso lean, stance knee), so the step can change")
+    optimize_parser.add_argument("--reference-push", type=float, default=0.0,
+                                 help="lateral hand force [N] over one step, either way, under "
+                                      "which the stance ankle roll's demand after the next "
+                                      "impact stays within its limit (default 0: none)")
     optimize_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped "
                                  "one)")
     optimize_parser.set_defaults(handler=gait_optimize)

@@ -8,7 +8,7 @@ from the sensors, as the node does, so the numbers equal the three-process run's
 from __future__ import annotations
 
 from biped_bringup.scenario import Scenario
-from biped_controller.gait_file import load_gait
+from biped_controller.gait_file import load_library
 from biped_description.model import Biped, load_biped
 from biped_gait.closed_loop import walk, WalkResult
 from leader_node.core.impedance import LeaderImpedance
@@ -55,7 +55,7 @@ def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool =
     """
     biped = biped if biped is not None else load_biped(scenario.robot)
     leader = leader if leader is not None else scenario_leader(scenario)
-    result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
+    result = walk(biped, load_library(scenario.gait), steps=10 ** 9,
                   dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,
                   record=record, progress=progress, max_time=scenario.duration, fast=fast)
     return result, leader

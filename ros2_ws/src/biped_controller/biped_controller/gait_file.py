@@ -5,11 +5,12 @@ import os
 from pathlib import Path
 
 from biped_controller.core.gait import Gait, gait_from_dict, GaitError
+from biped_controller.core.schedule import GaitLibrary, HYSTERESIS, LIBRARY_FORMAT
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
 
-__all__ = ["load_gait", "save_gait", "default_gait_file", "GaitError"]
+__all__ = ["load_gait", "load_library", "save_gait", "default_gait_file", "GaitError"]
 
 #: The shipped nominal gait (optimized with the heading term; biped_gait.gaits has its recipe).
 DEFAULT_GAIT = "gaits/nominal.yaml"
@@ -21,21 +22,70 @@ def default_gait_file() -> Path:
     return share_path("biped_controller", DEFAULT_GAIT)
 
 
+def _read(path: Path):
+    try:
+        return read_yaml(path)
+    except FieldError as err:
+        raise GaitError(f"{path}: {err}") from None
+
+
 def load_gait(path: str | Path) -> Gait:
     """
     Read a gait file as every file the project is given is read.
 
-    YAML 1.2, duplicate keys refused, size capped: ``biped_description.yaml_file``.
+    YAML 1.2, duplicate keys refused, size capped: ``biped_description.yaml_file``. A gait
+    library file gives the gait its walks start with (its start state, its measured speed).
     """
     path = Path(path)
-    try:
-        data = read_yaml(path)
-    except FieldError as err:
-        raise GaitError(f"{path}: {err}") from None
+    data = _read(path)
+    if isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT:
+        return load_library(path).start_gait
     try:
         return gait_from_dict(data)
     except GaitError as err:
         raise GaitError(f"{path}: {err}") from err
+
+
+def load_library(path: str | Path) -> GaitLibrary:
+    """
+    Read a gait library file, or a gait file as a library of one.
+
+    A library file (YAML) names gait files beside it, slowest first, and the one a walk
+    starts with::
+
+        format: biped-gait-library/1
+        name: follow
+        gaits: [follow_0.25, follow_0.40, follow_0.58]   # files NAME.yaml beside this one
+        start: follow_0.58
+        hysteresis: 0.2        # [-] of the gap between two cycles' cues; default 0.2
+    """
+    path = Path(path)
+    data = _read(path)
+    if not (isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT):
+        return GaitLibrary.of(load_gait(path))
+    unknown = sorted(set(map(str, data)) - {"format", "name", "gaits", "start", "hysteresis"})
+    if unknown:
+        raise GaitError(f"{path}: unknown field(s) {', '.join(unknown)}")
+    names = data.get("gaits")
+    if not (isinstance(names, list) and names and len(names) <= 32
+            and all(isinstance(n, str) and n and "/" not in n for n in names)):
+        raise GaitError(f"{path}: gaits: expected a list of 1 to 32 gait file names beside it")
+    if data.get("start") not in names:
+        raise GaitError(f"{path}: start: expected one of the gaits {names}")
+    hysteresis = data.get("hysteresis", HYSTERESIS)
+    if isinstance(hysteresis, bool) or not isinstance(hysteresis, (int, float)):
+        raise GaitError(f"{path}: hysteresis: expected a number in [0, 0.5)")
+    gaits = []
+    for name in names:
+        file = path.parent / (name if name.endswith(".yaml") else f"{name}.yaml")
+        if _read(file).get("format") == LIBRARY_FORMAT:
+            raise GaitError(f"{path}: gaits: {name} is a library, not a gait")
+        gaits.append(load_gait(file))
+    try:
+        return GaitLibrary(str(data.get("name", path.stem)), tuple(gaits),
+                           names.index(data["start"]), float(hysteresis))
+    except ValueError as err:
+        raise GaitError(f"{path}: {err}") from None
 
 
 def check_writable(path: str | Path) -> Path:

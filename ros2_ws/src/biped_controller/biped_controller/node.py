@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import sys
 
-from biped_controller.core.law import Gains, HZDController
+from biped_controller.core.law import Gains
+from biped_controller.core.schedule import controller_for
 from biped_controller.core.reconstruction import Reconstruction
-from biped_controller.gait_file import default_gait_file, load_gait
+from biped_controller.gait_file import default_gait_file, load_library
 from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ
 from biped_description.model import load_biped
@@ -31,9 +32,9 @@ class ControllerNode(peer.ReplyingNode):
         super().__init__(CONTROLLER, **kwargs)
         p = declare(self, CONTROLLER_PARAMETERS)
         self.biped = load_biped(p.robot or None)
-        self.gait = load_gait(p.gait or default_gait_file())
-        self.law = HZDController(self.biped, self.gait,
-                                 Gains(**{name: getattr(p, name) for name in GAIN_NAMES}))
+        self.gaits = load_library(p.gait or default_gait_file())
+        self.law = controller_for(self.biped, self.gaits,
+                                  Gains(**{name: getattr(p, name) for name in GAIN_NAMES}))
         self.reconstruct = Reconstruction(self.biped)
 
     def _prepare_law(self, inputs: dict):

@@ -13,7 +13,8 @@ import sys
 import time
 
 from biped_controller.core.gait import Gait
-from biped_controller.core.law import Gains, HZDController
+from biped_controller.core.law import Gains
+from biped_controller.core.schedule import controller_for, GaitLibrary
 from biped_controller.core.reconstruction import Reconstruction
 from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
@@ -34,7 +35,8 @@ class StepRecord:
     displacement (signed, + to the left); heading [rad]: q1 at the impact; speed [m/s]:
     horizontal distance the hip moved during the step over its duration; foot [m]: where the
     swing foot struck, in odom; q_minus, dq_minus: the pre-impact state; max_condition: the
-    largest condition number of L_g L_f h in the step; failure: a reason, or None.
+    largest condition number of L_g L_f h in the step; failure: a reason, or None; gait:
+    the name of the gait the law ran the step on.
     """
 
     step: int
@@ -50,6 +52,7 @@ class StepRecord:
     dq_minus: np.ndarray
     max_condition: float
     failure: str | None = None
+    gait: str = ""
 
     def as_json(self) -> dict:
         return {"step": self.step, "stance": self.stance, "start": self.start,
@@ -76,7 +79,9 @@ class WalkResult:
     wall_time: float = 0.0
 
 
-def start_state(gait: Gait) -> PlantState:
+def start_state(gait: Gait | GaitLibrary) -> PlantState:
+    if isinstance(gait, GaitLibrary):
+        gait = gait.start_gait
     if gait.start is None:
         raise ValueError(f"gait {gait.name!r} has no start state")
     return PlantState(0.0, gait.start["stance"], gait.start["q"], gait.start["dq"])
@@ -89,13 +94,15 @@ def _hip(biped: Biped, state: PlantState) -> np.ndarray:
     return state.p_stance + data.oMf[chart.frame["base_link"]].translation
 
 
-def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
+def walk(biped: Biped, gait: Gait | GaitLibrary, steps: int, *, dt: float = 1e-3, force=None,
          leader=None, through_sensors: bool = False, start: PlantState | None = None,
          gains: Gains = Gains(), record: bool = False, progress: bool = False,
          max_time: float | None = None, limits: CheckLimits | None = None,
          fast: bool = True) -> WalkResult:
     """
     Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
+
+    gait: one gait, or a library whose gaits the law moves between (``ScheduledController``).
 
     force: None, or ``force(t, state) -> (3,)`` hand force [N] in odom, held over each tick.
     leader: instead, an object whose ``force(t, hand_position, hand_velocity)`` answers the
@@ -106,7 +113,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     fast: plant and law on the compiled chart kernels; False: on their numpy references.
     """
     plant = HybridPlant(biped, dt=dt, limits=limits, fast=fast)
-    controller = HZDController(biped, gait, gains, fast=fast)
+    controller = controller_for(biped, gait, gains, fast=fast)
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0
     records, failure = [], None
@@ -163,7 +170,8 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                 speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
                 foot=event.result.p_stance.copy(), q_minus=event.q_minus,
                 dq_minus=event.dq_minus, max_condition=max_condition,
-                failure=result.failure.reason.value if result.failure else None))
+                failure=result.failure.reason.value if result.failure else None,
+                gait=controller.gait.name))
             step_start, hip_start, max_condition = event.time, hip, 0.0
             if progress:
                 r = records[-1]

@@ -67,7 +67,7 @@ def arm_pose(biped: Biped, hand) -> np.ndarray:
     return np.array([yaw, pitch, elbow])
 
 
-def pre_impact_pose(biped: Biped, design: GaitDesign) -> np.ndarray:
+def pre_impact_pose(biped: Biped, design: GaitDesign, xtol: float = 1.49012e-08) -> np.ndarray:
     """
     Return the pose at impact (left stance).
 
@@ -96,10 +96,53 @@ def pre_impact_pose(biped: Biped, design: GaitDesign) -> np.ndarray:
         middle = data.oMf[chart.frame["base_link"]].translation
         return [middle[1] + design.step_width / 2, foot[1] + design.step_width, foot[2]]
 
-    solution, _, ok, message = fsolve(residual, [0.0, 0.0, -0.3], full_output=True)
+    solution, _, ok, message = fsolve(residual, [0.0, 0.0, -0.3], full_output=True, xtol=xtol)
     if ok != 1:
         raise ValueError(f"no pre-impact pose for {design}: {message}")
     return pose(solution)
+
+
+def impact_poses(biped: Biped, design: GaitDesign,
+                 xtol: float = 1.49012e-08) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the post- and pre-impact poses (q_plus, q_minus) of ``design`` (left chart).
+
+    q_plus is q_minus seen from the other leg (relabelled, then mirrored into the left
+    chart), so the constraints they end are impact-consistent in position.
+    """
+    q_minus = pre_impact_pose(biped, design, xtol)
+    left, right = biped["left"], biped["right"]
+    q_right, _, _ = relabel(left, right, left.model.createData(), q_minus, np.zeros(NQ),
+                            np.zeros(3))
+    return mirror(q_right), q_minus
+
+
+def pose_design(biped: Biped, gait: Gait, tolerance: float = 1e-9) -> GaitDesign:
+    """
+    Return the design whose impact poses are the gait's (a0, a3, theta+/-), for its hand.
+
+    ValueError if the gait's poses are not of this family (``impact_poses``) to
+    ``tolerance`` [rad].
+    """
+    q_minus = np.zeros(NQ)
+    q_minus[LEG_ACTUATED] = gait.leg[:, 3]
+    q_minus[1] = -gait.theta_minus - q_minus[3] / 2
+    chart = biped["left"]
+    data = chart.model.createData()
+    update_frames(chart, data, q_minus)
+    design = GaitDesign(theta_minus=float(gait.theta_minus), stance_knee=float(-q_minus[3]),
+                        swing_knee_impact=float(q_minus[8]),
+                        torso_lean=float(q_minus[1] + q_minus[3] + q_minus[4]),
+                        step_width=float(-data.oMf[chart.swing_sole].translation[1]),
+                        hand=tuple(float(v) for v in gait.arm[:, 3]))
+    q_plus, q_minus_again = impact_poses(biped, design, xtol=1e-13)
+    off = max(np.abs(q_plus[LEG_ACTUATED] - gait.leg[:, 0]).max(),
+              np.abs(q_minus_again[LEG_ACTUATED] - gait.leg[:, 3]).max(),
+              abs(theta(q_plus) - gait.theta_plus))
+    if not off < tolerance:
+        raise ValueError(f"gait {gait.name}: its impact poses are not those of a design "
+                         f"(off by {off:.2e} rad)")
+    return design
 
 
 def zero_dynamics_pose(alpha, theta_plus, theta_minus, arm, s: float) -> np.ndarray:
@@ -149,11 +192,7 @@ def shape_swing(biped, alpha, theta_plus, theta_minus, arm, design) -> np.ndarra
 
 def design_gait(biped: Biped, design: GaitDesign = GaitDesign(), name: str = "hand-designed"):
     """Return the Gait and its start state (left stance, on the zero dynamics)."""
-    q_minus = pre_impact_pose(biped, design)
-    left, right = biped["left"], biped["right"]
-    q_right, _, _ = relabel(left, right, left.model.createData(), q_minus, np.zeros(NQ),
-                            np.zeros(3))
-    q_plus = mirror(q_right)                    # the same pose, seen from the left leg
+    q_plus, q_minus = impact_poses(biped, design)
     alpha = np.linspace(q_plus[LEG_ACTUATED], q_minus[LEG_ACTUATED], 4).T.copy()
     theta_plus, theta_minus = theta(q_plus), theta(q_minus)
     alpha = shape_swing(biped, alpha, theta_plus, theta_minus, q_minus[ARM], design)

@@ -18,8 +18,8 @@ FIRST_WALK = "first_walk"
 NOMINAL = "nominal"
 NO_HEADING_TERM = "no_heading_term"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
-#: without the heading term (21). ``biped gait optimize --speed 0.577 --out nominal.yaml``
-#: (add ``--heading-weight 0`` for the other) regenerates them.
+#: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40
+#: --out nominal.yaml`` (add ``--heading-weight 0`` for the other) regenerates them.
 NOMINAL_REQUIREMENTS = Requirements(speed=0.577, heading_weight=1.0)
 NO_HEADING_TERM_REQUIREMENTS = Requirements(speed=0.577, heading_weight=0.0)
 #: Offsets found by a Nelder-Mead search (objective: the worst ratio of torque, friction and

@@ -34,7 +34,10 @@ class Requirements:
     through the step and in the impact impulse; min_normal_force [N]; min_clearance [m] of
     the swing foot at mid-step; min_theta_rate [rad/s] of -dtheta/dt; max_condition [-] of
     L_g L_f h; force_step [N] of the central difference giving S (small: S is small and
-    the response's cubic term is not); samples per step.
+    the response's cubic term is not); samples per step; reference_push [N]: a constant
+    lateral hand force over one step from the cycle, either way, under which the stance
+    ankle roll's demand right after the next impact (where the correction term's spike
+    falls) must stay ``torque_margin`` below its limit (0: no such constraint).
     """
 
     speed: float
@@ -47,6 +50,7 @@ class Requirements:
     max_condition: float = 2000.0
     force_step: float = HEADING_FORCE_STEP
     samples: int = 41
+    reference_push: float = 0.0
 
     def __post_init__(self):
         if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
@@ -62,6 +66,8 @@ class Requirements:
             raise ValueError(f"max_condition must exceed 1, got {self.max_condition}")
         if not (np.isfinite(self.force_step) and self.force_step > 0):
             raise ValueError(f"force_step must be a positive force [N], got {self.force_step}")
+        if not (np.isfinite(self.reference_push) and 0.0 <= self.reference_push <= 50.0):
+            raise ValueError(f"reference_push must lie in [0, 50] N, got {self.reference_push}")
         if self.samples < 5:
             raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 

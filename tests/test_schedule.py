@@ -1,0 +1,100 @@
+"""
+The gait library and the law that moves between its gaits at impacts.
+
+The scheduler reads only the robot's own post-impact state: a leader who pulls harder makes
+the hip faster, and the law moves up the library; the correction term starts each switched
+step on the new gait's constraints, so the outputs start at zero there as after any impact.
+"""
+import shutil
+
+from biped_controller.core.law import HZDController
+from biped_controller.core.schedule import controller_for, GaitLibrary, hip_speed, \
+    ScheduledController
+from biped_controller.gait_file import GaitError, load_gait, load_library
+from biped_gait.closed_loop import walk
+from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+
+@pytest.fixture(scope="module")
+def two_gaits():
+    """first_walk and nominal: their cycles' post-impact hip speeds differ by 0.05 m/s."""
+    return GaitLibrary("pair", (load_gait(gait_path(FIRST_WALK)), load_gait(gait_path(NOMINAL))),
+                       start=0)
+
+
+def test_the_cue_is_the_hips_horizontal_speed_from_the_stance_foot(biped, gait):
+    q, dq = gait.start["q"], gait.start["dq"]
+    chart = biped["left"]
+    data = chart.model.createData()
+    # A finite difference of the hip's position along the state's own velocity.
+    h = 1e-7
+    pin.framesForwardKinematics(chart.model, data, q)
+    before = data.oMf[chart.frame["base_link"]].translation.copy()
+    pin.framesForwardKinematics(chart.model, data, q + h * dq)
+    after = data.oMf[chart.frame["base_link"]].translation.copy()
+    assert hip_speed(biped, "left", q, dq) == pytest.approx(
+        np.hypot(*((after - before)[:2] / h)), rel=1e-6)
+
+
+def test_a_library_of_one_gait_is_the_plain_law(biped, gait):
+    assert isinstance(controller_for(biped, GaitLibrary.of(gait)), HZDController)
+
+
+def pull(_t, _state):
+    return np.array([3.0, 0.0, 0.0])       # N, forward: the hip speeds up
+
+
+def test_a_forward_pull_moves_the_law_up_the_library_and_none_keeps_it(biped, two_gaits):
+    controller = ScheduledController(biped, two_gaits)
+    assert controller.cues[1] > controller.cues[0]
+    pulled = walk(biped, two_gaits, 10, force=pull)
+    alone = walk(biped, two_gaits, 10)
+    assert pulled.failure is None and alone.failure is None
+    assert {r.gait for r in alone.steps} == {FIRST_WALK}
+    ran = [r.gait for r in pulled.steps]
+    assert ran[0] == FIRST_WALK and NOMINAL in ran, ran
+    # Once up, it stays up while the pull lasts: the hysteresis holds it.
+    assert ran[ran.index(NOMINAL):] == [NOMINAL] * (len(ran) - ran.index(NOMINAL)), ran
+
+
+def test_a_switched_step_starts_on_the_new_gaits_constraints(biped, two_gaits):
+    result = walk(biped, two_gaits, 10, force=pull, record=True)
+    assert result.failure is None
+    series = result.series
+    firsts = np.flatnonzero(np.diff(series["stance"]) != 0) + 1
+    switched = [k for k, r in zip(firsts, result.steps[1:])
+                if r.gait != result.steps[0].gait][:1]
+    assert switched, [r.gait for r in result.steps]
+    # At the first tick of every step, switched or not, the leg outputs and their rates are
+    # zero: the correction term cancels the difference to the step's gait.
+    assert np.abs(series["y"][firsts][:, :7]).max() < 1e-9
+    assert np.abs(series["dy"][firsts][:, :7]).max() < 1e-6
+
+
+def test_a_library_file_names_gait_files_beside_it_and_is_checked(tmp_path):
+    for name in (FIRST_WALK, NOMINAL):
+        shutil.copy(gait_path(name), tmp_path / f"{name}.yaml")
+    path = tmp_path / "pair.yaml"
+    path.write_text(yaml.safe_dump({"format": "biped-gait-library/1", "name": "pair",
+                                    "gaits": [FIRST_WALK, NOMINAL], "start": NOMINAL}))
+    library = load_library(path)
+    assert [g.name for g in library.gaits] == [FIRST_WALK, NOMINAL] and library.start == 1
+    assert load_gait(path).name == NOMINAL          # what a walk starts with
+    for bad, field in (({"start": "other"}, "start"), ({"gaits": []}, "gaits"),
+                       ({"gaits": ["../x"]}, "gaits"), ({"hysteresis": 0.7}, "hysteresis"),
+                       ({"extra": 1}, "extra")):
+        path.write_text(yaml.safe_dump({"format": "biped-gait-library/1", "name": "pair",
+                                        "gaits": [FIRST_WALK, NOMINAL], "start": NOMINAL,
+                                        **bad}))
+        with pytest.raises(GaitError, match=field):
+            load_library(path)
+
+
+def test_a_library_out_of_speed_order_is_refused(biped, two_gaits):
+    reversed_library = GaitLibrary("reversed", two_gaits.gaits[::-1])
+    with pytest.raises(ValueError, match="must increase"):
+        ScheduledController(biped, reversed_library)
