@@ -5,7 +5,8 @@ A grid over two parameters is drawn as a map of cells, speed ratio across when i
 them: on the left the outcome of each case, coloured by what ended it (the plant's check
 that fired) or green where the biped followed, with the sim time of the failure written in
 the cell; on the right the smallest margin of each check over the case (torque, friction,
-normal force, theta rate), blue where it stayed inside its limit and red where it crossed.
+normal force, theta rate), blue where it stayed inside its limit and red where it crossed,
+on a scale centred on the limit (white).
 The spec's reference point (by default the steering scenario's leader) is marked with a
 star. A Latin hypercube is drawn as points over its first two parameters.
 """
@@ -32,6 +33,8 @@ CLASS_COLOURS = {
     "worker_died": "#000000",
 }
 CRASHED_COLOUR = "#444444"
+#: The diverging colour map of the margins: red past the limit, white at it, blue inside.
+MARGIN_COLOURS = "RdBu"
 
 #: The margins drawn, with their titles and units.
 MARGINS = (
@@ -64,17 +67,20 @@ def _position(values: list, value: float) -> float | None:
     return float(np.interp(value, values, np.arange(len(values))))
 
 
-def _margin_norm(values: np.ndarray):
-    from matplotlib.colors import Normalize, TwoSlopeNorm
+def margin_norm(values: np.ndarray):
+    """
+    Return the colour scale of a margin map: linear, centred on zero margin.
 
-    finite = values[np.isfinite(values)]
-    if finite.size == 0:
-        return Normalize(-1.0, 1.0)
-    low, high = float(finite.min()), float(finite.max())
-    if low < 0.0 < high:
-        return TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high)
-    # All on one side of the limit: shade from the limit (0) to the farthest value.
-    return Normalize(min(low, 0.0), max(high, 0.0)) if low >= 0.0 else Normalize(low, 0.0)
+    Zero (the limit) is the middle of the diverging map, a violation is on the red side and
+    a margin on the blue side, and equal distances from the limit get equally strong
+    colours on both sides, whatever values the map holds: a map whose cells are all past
+    their limit is all red, its least violated cell the palest.
+    """
+    from matplotlib.colors import CenteredNorm
+
+    finite = np.abs(values[np.isfinite(values)])
+    reach = float(finite.max()) if finite.size else 0.0
+    return CenteredNorm(vcenter=0.0, halfrange=reach if reach > 0.0 else 1.0)
 
 
 def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
@@ -162,8 +168,8 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
             if row is not None:
                 values[j, i] = row[column]
         mesh = a.pcolormesh(np.arange(len(xs) + 1) - 0.5, np.arange(len(ys) + 1) - 0.5,
-                            np.ma.masked_invalid(values), cmap="RdBu",
-                            norm=_margin_norm(values), edgecolors="white", linewidth=0.5)
+                            np.ma.masked_invalid(values), cmap=MARGIN_COLOURS,
+                            norm=margin_norm(values), edgecolors="white", linewidth=0.5)
         figure.colorbar(mesh, ax=a, shrink=0.9)
         if mark is not None:
             a.plot(*mark, marker="*", markersize=12, color="gold", markeredgecolor="black")
@@ -196,7 +202,7 @@ def _scatter_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
     torque = np.array([r["min_torque_margin"] for r in rows])
     points = ax_margin.scatter([r[x_name] for r in rows],
                                [r[y_name] if y_name else 0.0 for r in rows], s=30,
-                               c=torque, cmap="RdBu", norm=_margin_norm(torque),
+                               c=torque, cmap=MARGIN_COLOURS, norm=margin_norm(torque),
                                edgecolors="black", linewidths=0.3)
     figure.colorbar(points, ax=ax_margin, label="smallest torque margin [N m]")
     reference = spec.reference
