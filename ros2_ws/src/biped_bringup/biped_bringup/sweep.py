@@ -428,55 +428,99 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
 
 def describe_envelope(spec: SweepSpec, rows: list) -> list:
     """
-    Describe the envelope in lines of text.
+    Describe the envelope of every grid of ``spec`` in lines of text.
 
-    For each grid over speed_ratio and one other parameter: the band of speed ratios
-    followed at each value of the other, and what ended the cases just outside it; and for
-    each value of speed_ratio, the other parameter's followed range.
+    Each grid gets a heading (its axes, its fixed parameters, how many cases ended each
+    way), then:
+
+    - one axis: the band of values followed, and what ended the cases just outside it;
+    - two axes of a full grid: that band along one axis (speed_ratio if swept, else the
+      first) at each value of the other;
+    - more axes, or a Latin hypercube: the range of each axis over the followed cases.
     """
     by_id = {row["case_id"]: row for row in rows}
     lines = []
     for grid in spec.grids:
-        if grid.kind != "grid" or len(grid.axes) != 2 or "speed_ratio" not in grid.axes:
-            continue
-        other = grid.axes[1] if grid.axes[0] == "speed_ratio" else grid.axes[0]
-        unit = PARAMETERS[other].unit
         cells = [(spec.by_id[i].parameters, by_id.get(i)) for i in grid.case_ids]
-        lines.append(f"{grid.name}: speed_ratio x {other}")
-        for value in sorted({p[other] for p, _ in cells}):
-            line = sorted((p["speed_ratio"], row) for p, row in cells if p[other] == value
-                          and row is not None)
-            followed = [ratio for ratio, row in line if row["followed"]]
-            text = f"  {other} = {value:g} {unit}: "
-            if not followed:
-                text += "followed at no speed ratio (" + ", ".join(
-                    f"{ratio:g}: {outcome_class(row)}" for ratio, row in line) + ")"
-            else:
-                low, high = min(followed), max(followed)
-                below = [row for ratio, row in line if ratio < low]
-                above = [row for ratio, row in line if ratio > high]
-                gaps = [ratio for ratio, row in line if low < ratio < high
-                        and not row["followed"]]
-                text += (f"followed for speed ratios {low:g} to {high:g} ("
-                         f"{low * spec.gait_speed:.3f} to {high * spec.gait_speed:.3f} m/s)"
-                         if low < high else f"followed at speed ratio {low:g} only")
-                if below:
-                    text += f"; below, {_edge(below[-1])}"
-                if above:
-                    text += f"; above, {_edge(above[0])}"
-                if gaps:
-                    text += f"; not followed inside the band at {', '.join(map(str, gaps))}"
-            lines.append(text)
+        ran = [(p, row) for p, row in cells if row is not None]
+        lines.append(_grid_heading(grid, cells, ran))
+        if not ran:
+            continue
+        if grid.kind == "grid" and len(grid.axes) == 1:
+            lines.append("  " + _band(spec, grid.axes[0], ran))
+        elif grid.kind == "grid" and len(grid.axes) == 2:
+            line_axis = "speed_ratio" if "speed_ratio" in grid.axes else grid.axes[0]
+            other = grid.axes[1] if grid.axes[0] == line_axis else grid.axes[0]
+            for value in sorted({p[other] for p, _ in ran}):
+                lines.append(f"  {other} = {_value(other, value)}: " + _band(
+                    spec, line_axis, [(p, row) for p, row in ran if p[other] == value]))
+        else:
+            followed = [p for p, row in ran if row["followed"]]
+            for axis in grid.axes:
+                lines.append(f"  {axis}: " + (
+                    f"followed from {_value(axis, min(p[axis] for p in followed))} to "
+                    f"{_value(axis, max(p[axis] for p in followed))} (sampled "
+                    f"{_value(axis, min(p[axis] for p, _ in ran))} to "
+                    f"{_value(axis, max(p[axis] for p, _ in ran))})"
+                    if followed else "followed nowhere"))
     return lines
 
 
-def _edge(row: dict) -> str:
+def _value(axis: str, value: float) -> str:
+    unit = PARAMETERS[axis].unit
+    return f"{value:g}" if unit == "-" else f"{value:g} {unit}"
+
+
+def _grid_heading(grid, cells: list, ran: list) -> str:
+    counts = {}
+    for _, row in ran:
+        counts[outcome_class(row)] = counts.get(outcome_class(row), 0) + 1
+    fixed = "".join(f", {name} = {_value(name, value)}" for name, value in grid.fixed.items())
+    kind = "" if grid.kind == "grid" else f"{grid.kind}, "
+    outcomes = ", ".join(f"{count} {name}" for name, count in
+                         sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+    missing = len(cells) - len(ran)
+    return (f"{grid.name}: {' x '.join(grid.axes)} ({kind}{len(cells)} cases{fixed}): "
+            + (outcomes or "none run") + (f"; {missing} not run" if missing and ran else ""))
+
+
+def _band(spec: SweepSpec, axis: str, cells: list) -> str:
+    """
+    Return the band of ``axis`` over which ``cells`` (parameters, row) were followed.
+
+    With what ended the cases just below and above it and any inside it that were not.
+    """
+    line = sorted(((p[axis], row) for p, row in cells), key=lambda cell: cell[0])
+    followed = [value for value, row in line if row["followed"]]
+    if not followed:
+        return f"followed at no {axis} (" + ", ".join(
+            f"{value:g}: {outcome_class(row)}" for value, row in line) + ")"
+    low, high = min(followed), max(followed)
+    if low < high:
+        text = f"followed for {axis} {_value(axis, low)} to {_value(axis, high)}"
+        if axis == "speed_ratio":
+            text += f" ({low * spec.gait_speed:.3f} to {high * spec.gait_speed:.3f} m/s)"
+    else:
+        text = f"followed at {axis} {_value(axis, low)} only"
+    below = [(value, row) for value, row in line if value < low]
+    above = [(value, row) for value, row in line if value > high]
+    gaps = [value for value, row in line if low < value < high and not row["followed"]]
+    if below:
+        text += f"; below, {_edge(*below[-1])}"
+    if above:
+        text += f"; above, {_edge(*above[0])}"
+    if gaps:
+        text += f"; not followed inside the band at {', '.join(f'{v:g}' for v in gaps)}"
+    return text
+
+
+def _edge(value: float, row: dict) -> str:
     what = outcome_class(row)
     if row["outcome"] == "failed":
         where = row["failure_message"].split(" torque")[0] if what == "torque_limit" else ""
-        return (f"{row['speed_ratio']:g}: {what}{f' ({where})' if where else ''} at "
+        return (f"{value:g}: {what}{f' ({where})' if where else ''} at "
                 f"{row['failure_time']:.2f} s")
-    return f"{row['speed_ratio']:g}: {what}"
+    return f"{value:g}: {what}"
 
 
 # -- the command ------------------------------------------------------------------------------
