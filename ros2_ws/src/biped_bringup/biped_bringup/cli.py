@@ -107,17 +107,20 @@ def walk(args) -> int:
 
 
 def gait_design(args) -> int:
+    from biped_controller.core.gait import with_measured
     from biped_controller.gait_file import save_gait
     from biped_gait.gaits import FIRST_WALK, design_first_walk
 
     biped = load_biped(args.robot)
     gait = design_first_walk(biped, progress=True)
-    save_gait(gait, args.out)
+    # Its measured block is the design it was made from, which holds for what was made.
+    save_gait(with_measured(gait, gait.measured), args.out)
     print(f"biped gait design: wrote {args.out} ({FIRST_WALK})", file=sys.stderr)
     return 0
 
 
 def gait_optimize(args) -> int:
+    from biped_controller.core.gait import with_measured
     from biped_controller.gait_file import check_writable, load_gait, save_gait
     from biped_gait.gaits import gait_file_or_name
     from biped_gait.optimize import measured_gait, optimize_gait, print_progress
@@ -125,7 +128,8 @@ def gait_optimize(args) -> int:
 
     out = check_writable(args.out)
     try:
-        initial = load_gait(gait_file_or_name(args.initial))
+        # Only its numbers start the search; what was measured on it is not used.
+        initial = load_gait(gait_file_or_name(args.initial), check_measured=False)
     except FileNotFoundError as err:
         print(f"biped gait optimize: --initial {err}", file=sys.stderr)
         return 2
@@ -142,7 +146,7 @@ def gait_optimize(args) -> int:
                    f"iterations, {solve['wall_time']:.0f} s; measuring the gait")
     gait, verified = measured_gait(biped, gait, solve, initial, requirements,
                                    progress=print_progress)
-    save_gait(gait, out)
+    save_gait(with_measured(gait, gait.measured), out)
     print_progress(f"biped gait optimize: wrote {out}: speed {verified.speed:.4f} m/s, "
                    f"residual {verified.residual:.1e}, largest multiplier "
                    f"{verified.largest_multiplier:.4f}, heading sensitivity "
@@ -155,16 +159,32 @@ def gait_optimize(args) -> int:
 
 
 def gait_verify(args) -> int:
-    from biped_controller.gait_file import load_gait
+    from biped_controller.core.gait import measured_matches, with_measured
+    from biped_controller.gait_file import check_writable, load_gait, save_gait
     from biped_gait.gaits import default_gait_path
     from biped_gait.poincare import verify
 
+    path = args.file or default_gait_path()
+    if args.write:
+        check_writable(path)
     biped = load_biped(args.robot)
-    gait = load_gait(args.file or default_gait_path())
+    # Measured anew here, so a measured block that no longer fits is no reason to refuse.
+    gait = load_gait(path, check_measured=False)
     say = (lambda text: print(text, file=sys.stderr))
     say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton on the "
         "FHZD), then the full model there (about ten seconds)")
     report = verify(biped, gait, progress=say)
+    if args.write:
+        fresh = report.as_dict()
+        # What the block holds beyond the report (how the gait was made) stays only if it
+        # was written for these very numbers.
+        kept = {k: v for k, v in gait.measured.items() if k not in fresh
+                and k != "fingerprint"} if measured_matches(gait) else {}
+        dropped = sorted(set(gait.measured) - set(fresh) - set(kept) - {"fingerprint"})
+        save_gait(with_measured(gait, {**fresh, **kept}), path)
+        say(f"biped gait verify: wrote the measured block of {path}"
+            + (f"; dropped {', '.join(dropped)}, written for other numbers" if dropped
+               else ""))
     if args.json:
         print(json.dumps(report.as_dict()))
         return 0
@@ -303,6 +323,10 @@ def build_parser() -> argparse.ArgumentParser:
         "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
     verify_parser.add_argument("file", nargs="?", help="gait file (default: the shipped gait)")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object")
+    verify_parser.add_argument("--write", action="store_true", help="write what was "
+                               "measured into the file's measured block, stamped with the "
+                               "fingerprint of its numbers (refreshes a block that no longer "
+                               "fits them)")
     verify_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped one)")
     verify_parser.set_defaults(handler=gait_verify)
 

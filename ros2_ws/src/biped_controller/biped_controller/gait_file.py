@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from biped_controller.core.gait import Gait, gait_from_dict, GaitError
+from biped_controller.core.gait import fingerprint, Gait, gait_from_dict, GaitError
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
@@ -21,11 +21,15 @@ def default_gait_file() -> Path:
     return share_path("biped_controller", DEFAULT_GAIT)
 
 
-def load_gait(path: str | Path) -> Gait:
+def load_gait(path: str | Path, check_measured: bool = True) -> Gait:
     """
     Read a gait file as every file the project is given is read.
 
     YAML 1.2, duplicate keys refused, size capped: ``biped_description.yaml_file``.
+
+    check_measured: refuse the file if its ``measured`` block does not carry the fingerprint
+    of its numbers (``core.gait.fingerprint``): its speed, multipliers and margins would
+    describe another gait. False only for a reader that measures the gait anew.
     """
     path = Path(path)
     try:
@@ -33,9 +37,19 @@ def load_gait(path: str | Path) -> Gait:
     except FieldError as err:
         raise GaitError(f"{path}: {err}") from None
     try:
-        return gait_from_dict(data)
+        gait = gait_from_dict(data)
     except GaitError as err:
         raise GaitError(f"{path}: {err}") from err
+    if check_measured and gait.measured:
+        stamp, own = gait.measured.get("fingerprint"), fingerprint(gait)
+        if stamp != own:
+            why = ("has no fingerprint, so nothing says it was measured on these numbers"
+                   if stamp is None else f"was measured on other numbers (its fingerprint "
+                   f"{str(stamp)[:19]}... is not the file's {own[:19]}...)")
+            raise GaitError(f"{path}: measured: the block {why}; its speed, multipliers "
+                            "and margins cannot be trusted. Measure it again with `biped "
+                            f"gait verify --write {path}`")
+    return gait
 
 
 def check_writable(path: str | Path) -> Path:

@@ -85,6 +85,7 @@ start:
   - -0.1466363588726959
   - 0.5264719113070763
 measured:
+  fingerprint: sha256:992ad0fd7c2d68f86bde582ea5b80662c064e78609f407ba593ee21365b7e0e3
   design:
     theta_minus: -0.18
     stance_knee: 0.15

@@ -85,6 +85,7 @@ start:
   - -0.32081195031085735
   - 0.45171431134407397
 measured:
+  fingerprint: sha256:65573aeb825bcdf2856ebb823b15aa30ab91357958b5ba12c0d52380278129b7
   gait: no_heading_term
   residual: 9.702782115167951e-14
   yaw_neutral_multiplier: -1.0000000111702447

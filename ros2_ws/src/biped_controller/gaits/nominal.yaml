@@ -85,6 +85,7 @@ start:
   - -0.2557119404582494
   - 0.4798536968414644
 measured:
+  fingerprint: sha256:65eef405275391fd09f912c10f7765ffa3993ab0b8b39cd7c45280904108cb73
   gait: nominal
   residual: 4.917365102754541e-13
   yaw_neutral_multiplier: -1.0000000003434661

@@ -6,7 +6,7 @@ flow, state reconstruction and gait files.
 """
 from biped_controller.core.bezier import bezier, Cubic
 from biped_controller.core.correction import Correction
-from biped_controller.core.gait import Gait, gait_from_dict, GaitError
+from biped_controller.core.gait import Gait, gait_from_dict, GaitError, with_measured
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import chart_state
 from biped_controller.gait_file import load_gait, save_gait
@@ -164,14 +164,14 @@ def test_reconstruction_from_sensors_reproduces_the_chart_state(biped, side):
 
 def test_gait_file_round_trip_and_errors(gait, tmp_path):
     path = tmp_path / "gait.yaml"
-    gait = Gait(**{**gait.__dict__, "measured": {"speed": np.float64(0.9),
-                                                 "multipliers": np.array([0.5, 0.1])}})
+    gait = with_measured(gait, {"speed": np.float64(0.9), "multipliers": np.array([0.5, 0.1])})
     save_gait(gait, path)
     loaded = load_gait(path)
     np.testing.assert_array_equal(loaded.leg, gait.leg)
     np.testing.assert_array_equal(loaded.arm, gait.arm)
     assert loaded.theta_plus == gait.theta_plus
-    assert loaded.measured == {"speed": 0.9, "multipliers": [0.5, 0.1]}
+    assert loaded.measured == {"speed": 0.9, "multipliers": [0.5, 0.1],
+                               "fingerprint": gait.measured["fingerprint"]}
     good = gait.to_dict()
     for broken, message in [
         ({**good, "format": "other"}, "format"),

@@ -29,14 +29,17 @@ coefficients ``[a0, a1, a2, a3]`` of a degree-3 Bezier polynomial in
       stance: left
       q: [12 numbers]           # rad
       dq: [12 numbers]          # rad/s
-    measured: {}                # optional: what was measured on the gait
+    measured:                   # optional: what was measured on the gait
+      fingerprint: sha256:...   # of the fields above but name: what it was measured on
 
 Right-stance steps use the mirror image (y -> -y) of the left-stance constraints, so left
 and right steps mirror each other.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+import hashlib
+import json
 
 from biped_description.model import check_side, LEFT, MIRROR_SIGNS
 import numpy as np
@@ -109,6 +112,30 @@ class Gait:
                              "dq": [float(v) for v in self.start["dq"]]}
         data["measured"] = _plain(self.measured)
         return data
+
+
+def fingerprint(gait: Gait) -> str:
+    """
+    Return a digest of what sets a gait's motion: every field of its file but the name.
+
+    That is the thetas, the blend, the coefficients and the start state (and any field a
+    later format adds). It is taken over the numbers as ``to_dict`` gives them, whose text
+    (Python's shortest round-tripping repr, which PyYAML writes too) reads back to the
+    same floats: a gait read from its file has the fingerprint it had when written.
+    """
+    data = {key: value for key, value in gait.to_dict().items()
+            if key not in ("name", "measured")}
+    return "sha256:" + hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+def with_measured(gait: Gait, measured: dict) -> Gait:
+    """Return ``gait`` with ``measured``, stamped as measured on this gait's numbers."""
+    return replace(gait, measured={**measured, "fingerprint": fingerprint(gait)})
+
+
+def measured_matches(gait: Gait) -> bool:
+    """Return whether the gait's measured block (if any) was measured on its numbers."""
+    return not gait.measured or gait.measured.get("fingerprint") == fingerprint(gait)
 
 
 def _plain(value):
