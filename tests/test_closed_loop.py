@@ -1,4 +1,6 @@
 """The controller and the plant in closed loop, walking the shipped gait (paper III, IV)."""
+import math
+
 from biped_description.kinematics import theta
 from biped_gait.closed_loop import start_state, walk
 from biped_sim.core.integrator import PlantState
@@ -16,7 +18,9 @@ def test_walks_twenty_steps_with_every_check_passing(biped, gait):
     assert result.failure is None, result.failure
     assert len(result.steps) == 20
     assert all(step.failure is None for step in result.steps)
-    assert min(step.step_length for step in result.steps) > 0.2   # it goes somewhere
+    # It goes somewhere (the last step's length waits for a footprint that is not down).
+    assert min(step.step_length for step in result.steps[:-1]) > 0.2
+    assert np.isnan(result.steps[-1].step_length)
 
 
 def test_leg_outputs_vanish_from_mid_step_to_impact(unforced, gait):
@@ -36,13 +40,25 @@ def test_each_step_starts_on_the_corrected_constraints(unforced):
     assert np.abs(y).max() < 1e-9 and np.abs(dy).max() < 1e-9
 
 
-def test_a_hand_force_changes_stride_frequency_not_step_length_or_width(biped, gait, unforced):
-    """Paper IV-A: q_l at impact is fixed by the constraints, so only timing changes."""
+def in_stance_frame(steps):
+    """Return each footprint's displacement from the previous one, in its heading's axes."""
+    return np.array([[[math.cos(b.heading), math.sin(b.heading)],
+                      [-math.sin(b.heading), math.cos(b.heading)]] @ (b.foot - a.foot)[:2]
+                     for a, b in zip(steps, steps[1:])])
+
+
+def test_a_hand_force_changes_stride_frequency_not_where_the_foot_lands(biped, gait, unforced):
+    """
+    Paper IV-A: q_l at impact is fixed by the constraints, so only timing changes.
+
+    Where the swing foot lands relative to the stance foot, in the frame of the stance
+    foot's heading, stays; the line of travel, which the heading's drift under the force
+    turns, may move the step length and width measured along it by a millimetre.
+    """
     pushed = walk(biped, gait, 8, force=lambda t, state: np.array([2.0, 0.0, 0.0]))
     assert pushed.failure is None, pushed.failure
-    for free, forced in zip(unforced.steps[2:], pushed.steps[2:]):
-        assert abs(forced.step_length - free.step_length) < 1e-4
-        assert abs(forced.step_width - free.step_width) < 1e-4
+    free, forced = in_stance_frame(unforced.steps[1:]), in_stance_frame(pushed.steps[1:])
+    assert np.abs(forced - free).max() < 1e-4
     durations = np.array([[a.duration, b.duration] for a, b in zip(unforced.steps[2:],
                                                                    pushed.steps[2:])])
     assert np.all(np.abs(durations[:, 1] - durations[:, 0]) > 1e-3)

@@ -53,10 +53,18 @@ def test_the_nominal_gait_is_symmetric_about_the_x_axis(biped, nominal):
     feet = np.array([s.foot[:2] for s in result.steps])
     stride = feet[4] - feet[2]
     assert abs(np.arctan2(stride[1], stride[0])) < 1e-3
-    # Left and right steps are mirror images: same duration and length, opposite width.
+    # Left and right steps are mirror images: same duration, length and width, the swing
+    # foot landing on the other side of the line of travel each time.
     left, right = result.steps[2], result.steps[3]
     assert left.duration == pytest.approx(right.duration, abs=2e-3)
-    assert left.step_width == pytest.approx(-right.step_width, abs=1e-4)
+    assert left.step_length == pytest.approx(right.step_length, abs=1e-4)
+    assert left.step_width == pytest.approx(right.step_width, abs=1e-4)
+
+    def side(k):
+        """Return + if footprint k + 1 is left of the line from footprint k to k + 2."""
+        step, stride = feet[k + 1] - feet[k], feet[k + 2] - feet[k]
+        return np.sign(stride[0] * step[1] - stride[1] * step[0])
+    assert side(1) == -side(2) != 0
 
 
 def test_the_heading_term_makes_the_heading_at_least_three_times_less_sensitive(

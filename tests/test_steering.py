@@ -109,7 +109,11 @@ def test_theta_keeps_its_range_while_its_rate_changes(run):
                   for i, s in zip(first, steps)]
     theta_minus = [theta(s.q_minus) for s in steps]
     assert np.ptp(theta_plus) < 1e-4 and np.ptp(theta_minus) < 1e-4
-    assert np.ptp([s.step_length for s in steps]) < 1e-4
+    # The impact pose is the constraints' too: each footprint lands at the same place in the
+    # frame of the stance foot's heading, whatever the turn.
+    along_heading = [(b.foot - a.foot)[:2] @ (np.cos(b.heading), np.sin(b.heading))
+                     for a, b in zip(steps, steps[1:])]
+    assert np.ptp(along_heading) < 1e-4
     rates = [(a - b) / s.duration for a, b, s in zip(theta_plus, theta_minus, steps)]
     assert max(rates) > 1.1 * min(rates)
 

@@ -8,7 +8,8 @@ and average speed.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+import math
 import sys
 import time
 
@@ -18,6 +19,7 @@ from biped_controller.core.reconstruction import Reconstruction
 from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
+from biped_gait.footsteps import step_length_and_width
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
@@ -29,9 +31,10 @@ class StepRecord:
     """
     One completed step (or the step that failed).
 
-    step: index from 0; stance: the leg it stood on; start, duration [s]; step_length [m]:
-    the new stance foot's displacement along the heading; step_width [m]: its lateral
-    displacement (signed, + to the left); heading [rad]: q1 at the impact; speed [m/s]:
+    step: index from 0; stance: the leg it stood on; start, duration [s]; step_length,
+    step_width [m]: along and across the line of travel, from the footprints
+    (``footsteps.step_length_and_width``; NaN for the walk's last step, whose next footprint
+    is not down); heading [rad]: q1 at the impact; speed [m/s]:
     horizontal distance the hip moved during the step over its duration; foot [m]: where the
     swing foot struck, in odom; q_minus, dq_minus: the pre-impact state; max_condition: the
     largest condition number of L_g L_f h in the step; failure: a reason, or None.
@@ -52,11 +55,24 @@ class StepRecord:
     failure: str | None = None
 
     def as_json(self) -> dict:
+        """Return the step as JSON values; a length or width not yet known is null."""
         return {"step": self.step, "stance": self.stance, "start": self.start,
-                "duration": self.duration, "step_length": self.step_length,
-                "step_width": self.step_width, "heading": self.heading, "speed": self.speed,
+                "duration": self.duration, "step_length": _known(self.step_length),
+                "step_width": _known(self.step_width), "heading": self.heading,
+                "speed": self.speed,
                 "foot": [float(v) for v in self.foot],
                 "max_condition": self.max_condition, "failure": self.failure}
+
+
+def _known(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
+def _print_step(r: StepRecord) -> None:
+    geometry = (f"L = {r.step_length:.3f} m  W = {r.step_width:.3f} m" if not
+                math.isnan(r.step_length) else "L, W: no next footprint")
+    print(f"  step {r.step:3d}  {r.stance:5s}  T = {r.duration:.3f} s  {geometry}  "
+          f"heading = {r.heading:+.4f} rad  v = {r.speed:.3f} m/s", file=sys.stderr)
 
 
 @dataclass
@@ -113,6 +129,7 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance",
                               "joint_positions", "base_position")}
     step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
+    footprints = [state.p_stance.copy()]
     zero = np.zeros(3)
     sensing = leader is not None or through_sensors
     if sensing:
@@ -149,32 +166,33 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         ground = result.ground_reaction
         tick += 1
         for event in result.impacts:
-            displacement = event.result.p_stance - event.p_stance_before
-            heading = event.q_minus[0]
-            along = np.array([np.cos(heading), np.sin(heading)])
-            across = np.array([-np.sin(heading), np.cos(heading)])
+            if records:
+                # This impact puts down the footprint that gives the last step its line of
+                # travel.
+                length, width = step_length_and_width(footprints[-2], footprints[-1],
+                                                      event.result.p_stance)
+                records[-1] = replace(records[-1], step_length=length, step_width=width)
+                if progress:
+                    _print_step(records[-1])
             duration = event.time - step_start
             hip = _hip(biped, PlantState(event.time, event.stance_before, event.q_minus,
                                          event.dq_minus, event.p_stance_before))
             records.append(StepRecord(
                 step=len(records), stance=event.stance_before, start=step_start,
-                duration=duration, step_length=float(displacement[:2] @ along),
-                step_width=float(displacement[:2] @ across), heading=float(heading),
+                duration=duration, step_length=math.nan, step_width=math.nan,
+                heading=float(event.q_minus[0]),
                 speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
                 foot=event.result.p_stance.copy(), q_minus=event.q_minus,
                 dq_minus=event.dq_minus, max_condition=max_condition,
                 failure=result.failure.reason.value if result.failure else None))
+            footprints.append(event.result.p_stance.copy())
             step_start, hip_start, max_condition = event.time, hip, 0.0
-            if progress:
-                r = records[-1]
-                print(f"  step {r.step:3d}  {r.stance:5s}  T = {r.duration:.3f} s  "
-                      f"L = {r.step_length:.3f} m  W = {r.step_width:+.3f} m  "
-                      f"heading = {r.heading:+.4f} rad  v = {r.speed:.3f} m/s",
-                      file=sys.stderr)
         state = result.state
         if result.failure is not None:
             failure = result.failure
             break
     wall = time.perf_counter() - wall_start
+    if progress and records:
+        _print_step(records[-1])
     return WalkResult(records, failure, state,
                       {k: np.array(v) for k, v in series.items()} if record else {}, wall)

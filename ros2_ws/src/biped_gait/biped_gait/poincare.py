@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from biped_controller.core.gait import Gait
 from biped_description.model import Biped, NQ
 from biped_gait.fhzd import Reduced
+from biped_gait.footsteps import step_length_and_width
 from biped_gait.margins import Margins, step_margins
 from biped_gait.step_map import FullModel, StepMap
 import numpy as np
@@ -97,7 +98,8 @@ class GaitReport:
     gait: its name; residual [rad, rad/s]: |P(x*) - x*| with yaw excluded;
     yaw_neutral_multiplier [-]: the step map's along a pure heading change (-1);
     step_multipliers (23,): the others, complex, by decreasing modulus; step_period [s];
-    step_length, step_width [m]: along and across the line of travel; speed [m/s];
+    step_length, step_width [m]: of the first step, along and across the line of travel
+    (``footsteps.step_length_and_width``); speed [m/s];
     heading_sensitivity [rad/N]: |dP^q1/dF_ex| by central differences of
     +-heading_force_step [N]; margins: of one step from x*; fixed_point: x* (24,), on the
     orbit symmetric about +x. :meth:`as_dict` is the JSON of ``biped gait verify --json``
@@ -180,18 +182,18 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> Gai
     others = others[np.argsort(-np.abs(others))]
     outcome = full.step("left", x)
     second = full.step(outcome.side, outcome.x)
-    # Length and width relative to the line of travel (the stride's direction), in odom.
-    stride = (outcome.displacement + second.displacement)[:2]
-    along = stride / np.linalg.norm(stride)
-    across = np.array([-along[1], along[0]])
+    # The first step's footprints: the start's stance foot, where the step lands, and where
+    # the start's stance foot lands next.
+    landing = outcome.displacement
+    following = outcome.displacement + second.displacement
+    step_length, step_width = step_length_and_width(np.zeros(3), landing, following)
     if progress:
         progress("  margins and heading sensitivity")
     return GaitReport(
         gait=gait.name, residual=residual,
         yaw_neutral_multiplier=complex(values[yaw]).real, step_multipliers=others,
-        step_period=outcome.duration, step_length=float(outcome.displacement[:2] @ along),
-        step_width=float(abs(outcome.displacement[:2] @ across)),
-        speed=float(np.linalg.norm(stride) / (outcome.duration + second.duration)),
+        step_period=outcome.duration, step_length=step_length, step_width=step_width,
+        speed=float(np.linalg.norm(following[:2]) / (outcome.duration + second.duration)),
         heading_sensitivity=heading_sensitivity(full, x),
         heading_force_step=HEADING_FORCE_STEP, margins=step_margins(biped, gait, x),
         fixed_point=x)
