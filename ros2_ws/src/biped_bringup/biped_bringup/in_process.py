@@ -11,6 +11,7 @@ from biped_bringup.scenario import Scenario
 from biped_controller.gait_file import load_gait
 from biped_description.model import Biped, load_biped
 from biped_gait.closed_loop import walk, WalkResult
+from biped_gait.robustness import VelocityNoise
 from leader_node.core.impedance import LeaderImpedance
 from leader_node.core.leader import Leader
 
@@ -39,8 +40,9 @@ def refuse_walk_options(options: dict) -> None:
 
 
 def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool = True,
-                  progress: bool = False, leader=None,
-                  fast: bool = True) -> tuple[WalkResult, Leader]:
+                  progress: bool = False, leader=None, fast: bool = True,
+                  plant_biped: Biped | None = None,
+                  noise: VelocityNoise | None = None) -> tuple[WalkResult, Leader]:
     """
     Walk the scenario for its duration (or until a failure); return the walk and the leader.
 
@@ -52,10 +54,14 @@ def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool =
     answer ``force(t, hand_position, hand_velocity)`` as ``Leader`` does.
     fast: plant and law on the compiled chart kernels (as the nodes run); False: on their numpy
     references.
+    plant_biped: the robot the plant simulates, if not the controller's model ``biped``
+    (``biped_gait.robustness.mass_error_biped``); noise: on the joint velocities the
+    controller measures (``biped_gait.robustness.VelocityNoise``).
     """
     biped = biped if biped is not None else load_biped(scenario.robot)
     leader = leader if leader is not None else scenario_leader(scenario)
     result = walk(biped, load_gait(scenario.gait), steps=10 ** 9,
                   dt=1.0 / scenario.control_rate, leader=leader, through_sensors=True,
-                  record=record, progress=progress, max_time=scenario.duration, fast=fast)
+                  record=record, progress=progress, max_time=scenario.duration, fast=fast,
+                  plant_biped=plant_biped, noise=noise)
     return result, leader

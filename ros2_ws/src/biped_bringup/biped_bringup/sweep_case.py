@@ -49,12 +49,30 @@ def _biped():
 _NO_END_STATE = ("torque_limit", "impact_impulse", "no_liftoff")
 
 
+def robot_as_built(biped, p: dict) -> tuple:
+    """
+    Return (the plant's robot, the sensors' noise) of a case's parameters ``p``.
+
+    The plant's robot is ``biped``, the controller's model, unless ``mass_error`` puts its
+    links off; the noise is None unless a deviation is set. Both are drawn from
+    ``random_seed``, so a case walks the same way each time it runs.
+    """
+    from biped_gait.robustness import mass_error_biped, VelocityNoise
+
+    seed = int(p["random_seed"])
+    plant_biped = mass_error_biped(biped, p["mass_error"], seed) if p["mass_error"] \
+        else biped
+    noise = VelocityNoise(p["velocity_noise"], p["impact_velocity_noise"], seed)
+    return plant_biped, noise if noise.active else None
+
+
 def margins(biped, result) -> dict:
     """
     Return the smallest margin over the walk of each check the plant makes every tick.
 
     They are what the plant checked, recomputed from the recorded series
-    (``walk(record=True)``) with the plant's own margins (``biped_sim.core.constraints``).
+    (``walk(record=True)``) with the plant's own margins (``biped_sim.core.constraints``);
+    ``biped`` is the plant's robot.
 
     torque [N m]: limit - |torque| over joints and ticks (and the joint); friction [N]:
     mu F_z - |F_xy| of the ground reaction at each tick's end; normal force [N]: F_z there;
@@ -146,7 +164,9 @@ def run_case(payload: dict) -> dict:
         leader = None
         if p["push_x"] or p["push_y"]:
             leader = PushedLeader(scenario_leader(scenario), (p["push_x"], p["push_y"]))
-        result, leader = walk_scenario(scenario, biped, record=True, leader=leader)
+        plant_biped, noise = robot_as_built(biped, p)
+        result, leader = walk_scenario(scenario, biped, record=True, leader=leader,
+                                       plant_biped=plant_biped, noise=noise)
         failure = result.failure
         row.update(outcome="completed" if failure is None else "failed",
                    failure_reason=failure.reason.value if failure else "",
@@ -156,7 +176,7 @@ def run_case(payload: dict) -> dict:
                    sim_time=float(result.final.t))
         row.update(following(result, leader, payload["speed_tolerance"],
                              payload["heading_tolerance"]))
-        row.update(margins(biped, result))
+        row.update(margins(plant_biped, result))
         del result
     except Exception as err:   # a bug or a numerical breakdown in one case: keep the rest
         row.update(outcome="crashed", followed=False, failure_reason=type(err).__name__,

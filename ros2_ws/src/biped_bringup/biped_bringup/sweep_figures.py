@@ -155,8 +155,14 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
                                    "push_x", "push_y") if k not in grid.axes}
     if fixed.get("turn_angle") == 0.0:
         fixed.pop("turn_radius")
+    # The robot's departures from its model, where the map has any.
+    fixed.update({k: first[k] for k in ("velocity_noise", "impact_velocity_noise",
+                                        "mass_error", "random_seed")
+                  if k not in grid.axes and first[k] != 0.0})
     ax.set_title(f"{spec.name} / {grid.name}: outcome (failure time in the cell)\n"
-                 + ", ".join(f"{k} {v:g} {PARAMETERS[k].unit}" for k, v in fixed.items()),
+                 + ", ".join(f"{k} {v:g}" + ("" if PARAMETERS[k].unit == "-" else
+                                             f" {PARAMETERS[k].unit}")
+                             for k, v in fixed.items()),
                  fontsize=10)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.09), ncol=5,
               fontsize=8, frameon=False)

@@ -3,7 +3,9 @@ The spec of a ``biped sweep``: which leaders to walk behind, as checked cases.
 
 A spec (YAML, see ``config/sweeps/``) lays grids or Latin hypercubes over the leader's
 parameters (:data:`PARAMETERS`: its final speed as a multiple of the gait's, a turn's angle
-and radius, its stiffness K_L and damping N_L, a constant push on the hand). Every case is
+and radius, its stiffness K_L and damping N_L, a constant push on the hand) and over what a
+real robot adds: noise on the joint velocities the controller measures, on every tick and
+at each step's start, and link masses off the controller's model, drawn from a seed. Every case is
 a scenario built by ``scenario_from_dict``, so it is checked like a user's file.
 """
 from __future__ import annotations
@@ -46,6 +48,7 @@ class Parameter:
     default: float
     meaning: str
     low_open: bool = False
+    integer: bool = False
 
 
 #: Every parameter of a case. A case's leader starts along +x at the gait's own speed,
@@ -71,6 +74,20 @@ PARAMETERS = {
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +x of odom"),
     "push_y": Parameter(
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +y of odom"),
+    # What a real robot adds (biped_gait.robustness), drawn from random_seed.
+    "velocity_noise": Parameter(
+        "rad/s", 0.0, 10.0, 0.0, "standard deviation of Gaussian noise on each joint "
+        "velocity the controller measures, every tick"),
+    "impact_velocity_noise": Parameter(
+        "rad/s", 0.0, 10.0, 0.0, "standard deviation of Gaussian noise on the joint "
+        "velocities the controller sets the correction term h_c from at each step's start, "
+        "and on nothing else"),
+    "mass_error": Parameter(
+        "-", 0.0, 0.5, 0.0, "the plant's link masses are off the controller's model by up "
+        "to this fraction: each scaled by 1 + mass_error u, u uniform in [-1, 1] per link"),
+    "random_seed": Parameter(
+        "-", 0.0, 2.0 ** 31 - 1.0, 0.0, "seed of the case's noise and link mass factors (an "
+        "integer): the same seed, the same draws", integer=True),
 }
 
 
@@ -157,7 +174,10 @@ def _parameter(name, value, where: str) -> float:
         raise SweepSpecError(f"{where}: unknown parameter {name!r} (known: "
                              f"{', '.join(PARAMETERS)})")
     p = PARAMETERS[name]
-    return _number(value, where, p.low, p.high, p.unit, p.low_open)
+    checked = _number(value, where, p.low, p.high, p.unit, p.low_open)
+    if p.integer and checked != int(checked):
+        raise SweepSpecError(f"{where}: expected an integer, got {value!r:.60}")
+    return checked
 
 
 def _axis(name, where: str) -> str:
@@ -233,6 +253,9 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     for axis, pair in ranges.items():
         axis_where = _where(where, "latin_hypercube.ranges", axis)
         _axis(axis, axis_where)
+        if PARAMETERS[axis].integer:
+            raise SweepSpecError(f"{axis_where}: an integer parameter is not sampled; give "
+                                 "its values in a grid")
         if not isinstance(pair, list) or len(pair) != 2:
             raise SweepSpecError(f"{axis_where}: expected [low, high], got {pair!r:.60}")
         low, high = (_parameter(axis, v, f"{axis_where}[{i}]") for i, v in enumerate(pair))

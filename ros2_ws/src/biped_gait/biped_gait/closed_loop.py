@@ -20,6 +20,7 @@ from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
 from biped_gait.footsteps import step_length_and_width
+from biped_gait.robustness import NoisySensing, VelocityNoise
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
@@ -109,7 +110,8 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
          leader=None, through_sensors: bool = False, start: PlantState | None = None,
          gains: Gains = Gains(), record: bool = False, progress: bool = False,
          max_time: float | None = None, limits: CheckLimits | None = None,
-         fast: bool = True) -> WalkResult:
+         fast: bool = True, plant_biped: Biped | None = None,
+         noise: VelocityNoise | None = None) -> WalkResult:
     """
     Walk ``steps`` steps (or until a failure, or ``max_time`` [s] of sim time).
 
@@ -120,20 +122,32 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
     ROS controller node does) instead of reading the plant's state.
     limits: the plant's checks (default: the robot's own limits).
     fast: plant and law on the compiled chart kernels; False: on their numpy references.
+    plant_biped: the robot the plant simulates and senses, when it is not the controller's
+    model ``biped`` (``robustness.mass_error_biped``: links heavier or lighter).
+    noise: Gaussian noise on the joint velocities the controller measures
+    (``robustness.VelocityNoise``); it needs ``through_sensors``, as it corrupts the encoder
+    rates the controller rebuilds its state from.
     """
-    plant = HybridPlant(biped, dt=dt, limits=limits, fast=fast)
+    plant_biped = biped if plant_biped is None else plant_biped
+    plant = HybridPlant(plant_biped, dt=dt, limits=limits, fast=fast)
     controller = HZDController(biped, gait, gains, fast=fast)
     state = start if start is not None else start_state(gait)
     max_time = max_time if max_time is not None else 3.0 * steps + 1.0
     records, failure = [], None
     series = {k: [] for k in ("t", "q", "dq", "y", "dy", "force", "joint_torques", "stance",
                               "joint_positions", "base_position")}
-    step_start, hip_start, max_condition = state.t, _hip(biped, state), 0.0
+    step_start, hip_start, max_condition = state.t, _hip(plant_biped, state), 0.0
     footprints = [state.p_stance.copy()]
     zero = np.zeros(3)
     sensing = leader is not None or through_sensors
+    noisy = noise is not None and noise.active
+    if noisy and not through_sensors:
+        raise ValueError("walk: velocity noise corrupts the sensors the controller reads; "
+                         "walk through_sensors=True")
+    if noisy:
+        corrupt = NoisySensing(noise)
     if sensing:
-        measure, reconstruct = Measurement(biped, fast), Reconstruction(biped, fast)
+        measure, reconstruct = Measurement(plant_biped, fast), Reconstruction(biped, fast)
         ground = plant.ground_reaction(state, np.zeros(NJ), zero)
     period_ns = round(dt * 1e9)
     tick = 0
@@ -148,7 +162,12 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
         else:
             hand_force = zero if force is None else np.asarray(force(state.t, state), float)
         if through_sensors:
-            side, q, dq = reconstruct(sensors)
+            measured = corrupt.every_tick(sensors) if noisy else sensors
+            side, q, dq = reconstruct(measured)
+            if noisy and noise.impact > 0.0 and side != controller.side:
+                # The step starts: h_c is set from the rates with the impact noise too.
+                _, _, dq_impact = reconstruct(corrupt.at_step_start(measured))
+                controller.start_step(side, q, dq_impact)
             command = controller(side, q, dq, hand_force)
         else:
             command = controller(state.stance, state.q, state.dq, hand_force)
@@ -175,8 +194,9 @@ def walk(biped: Biped, gait: Gait, steps: int, *, dt: float = 1e-3, force=None,
                 if progress:
                     _print_step(records[-1])
             duration = event.time - step_start
-            hip = _hip(biped, PlantState(event.time, event.stance_before, event.q_minus,
-                                         event.dq_minus, event.p_stance_before))
+            hip = _hip(plant_biped, PlantState(event.time, event.stance_before,
+                                               event.q_minus, event.dq_minus,
+                                               event.p_stance_before))
             records.append(StepRecord(
                 step=len(records), stance=event.stance_before, start=step_start,
                 duration=duration, step_length=math.nan, step_width=math.nan,

@@ -3,6 +3,13 @@
 # The default of `biped sweep`. 111 cases of 10 s; each leader starts along +x at the gait's
 # speed (0.577 m/s), changes to speed_ratio times it from 1 s to 3 s, and from 3 s on turns
 # through turn_angle on turn_radius (left). Units: s, m, deg, N/m, N s/m, N, Hz.
+# The robot is its model, its sensors exact, unless a spec sets (see robustness.yaml):
+#   velocity_noise [rad/s]: std of Gaussian noise on each joint velocity the controller
+#     measures, every tick; impact_velocity_noise [rad/s]: std of the noise added, on top,
+#     only to the velocities the controller sets the correction term h_c from at each
+#     step's start; mass_error [-]: each link's mass (and inertia) in the plant is
+#     1 + mass_error u times the controller's model's, u uniform in [-1, 1] per link;
+#     random_seed [-]: an integer, the seed of all three draws.
 sweep: envelope
 gait: default
 duration: 10.0                  # s of sim time per case (about 20 steps)
