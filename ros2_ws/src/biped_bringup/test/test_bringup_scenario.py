@@ -142,7 +142,7 @@ MALFORMED = {
     "a tab": ("a:\t\tb: 1\n\tc", "not valid YAML: line 1"),
     "two documents": (GOOD + "---\n" + GOOD, "not valid YAML: .*single document"),
     "control character": (GOOD + "note: \x07\n", r"not valid YAML: line 14: character #x0007"),
-    "nested too deeply": ("a: " + "[" * 20000, "not valid YAML: nested too deeply"),
+    "nested too deeply": ("a: " + "[" * 20000, "line 1, column 35: nested more than 32 levels"),
     "unhashable key": (GOOD + "? [1, 2]\n: 3\n", "not valid YAML: .*unhashable key"),
     "duplicate key": (edited("duration: 10.0", "duration: 10.0\nduration: 20.0"),
                       r"duration: duplicate key on line 6 \(first on line 5\)"),
@@ -170,7 +170,8 @@ MALFORMED = {
     # -- wrong types
     "name not text": (edited("scenario: straight", "scenario: [1, 2]"), "scenario: expected"),
     "name an alias bomb": (edited("scenario: straight", f"scenario: {alias_bomb()}"),
-                           r"scenario: expected a name .*got \[\[1, 1, 1, 1, \.\.\.\]"),
+                           "line 3, column 12: the anchor &n0 is refused: anchors and "
+                           "aliases are not accepted"),
     "name over two lines": (edited("scenario: straight", 'scenario: "a\\nb"'),
                             "scenario: expected a name"),
     "gait not text": (edited("gait: default", "gait: 5"), "gait: expected a file name"),

@@ -41,6 +41,30 @@ def shown(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+#: A message lists at most this many unknown fields; the rest are counted.
+MAX_LISTED = 5
+
+
+def printable(text, limit: int = 60) -> str:
+    """
+    Return ``text`` escaped and cut for a one-line message.
+
+    Control characters, line breaks and other characters that are not printable are
+    written as Python escapes, so that a value or a key cannot move the cursor or start a
+    line of its own; more than ``limit`` characters are cut.
+    """
+    text = text if isinstance(text, str) else shown(text)
+    escaped = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:limit])
+    return escaped if len(text) <= limit else f"{escaped}... ({len(text)} characters)"
+
+
+def listed(names, limit: int = MAX_LISTED) -> str:
+    """Return ``names`` as ``a, b, c`` with each escaped; past ``limit``, a count of the rest."""
+    names = list(names)
+    shown_names = ", ".join(printable(name, 40) for name in names[:limit])
+    return shown_names + (f" and {len(names) - limit} more" if len(names) > limit else "")
+
+
 def interval(low: float, high: float, unit: str, low_open: bool = False) -> str:
     """``[low, high] unit``; an infinite end is open."""
     opening = "(" if low_open or low == -math.inf else "["
@@ -127,4 +151,4 @@ def unknown(section: dict, allowed, where: str) -> None:
     extra = sorted(key if isinstance(key, str) else shown(key)
                    for key in section if key not in allowed)
     if extra:
-        raise FieldError(f"{where or 'top level'}: unknown field(s) {', '.join(extra)}")
+        raise FieldError(f"{where or 'top level'}: unknown field(s) {listed(extra)}")

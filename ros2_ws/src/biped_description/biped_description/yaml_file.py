@@ -6,9 +6,17 @@ Those are scenarios, sweep specs, robot parameter files and gait files.
 A file is read as YAML 1.2 (core schema) where PyYAML reads YAML 1.1, so ``1e9`` and
 ``.5`` are numbers and ``yes`` is text, whoever wrote it; a key given twice in one mapping
 is refused instead of the second silently winning; and only a regular file of at most
-:data:`MAX_FILE_BYTES`, in UTF-8, is read at all. Problems raise
-:class:`~biped_description.fields.FieldError` without the file's name, which the caller
-puts in front.
+:data:`MAX_FILE_BYTES`, in UTF-8, is read at all.
+
+The work of reading is bounded by the file's size: anchors and aliases are refused (an
+alias repeats a node without copying it, so a few kilobytes of them make a structure no
+check could walk in time), as are nodes nested deeper than :data:`MAX_DEPTH` and tags
+outside the core schema (``!!binary``, ``!!set``, ``!!timestamp``, ...); an explicit
+``!!int``, ``!!float``, ``!!bool`` or ``!!null`` must be written as the core schema writes
+that type (no ``1_0``, no ``1:30``, no digits of other scripts such as ``٣``, no ``yes``).
+
+Problems raise :class:`~biped_description.fields.FieldError` without the file's name, which
+the caller puts in front.
 """
 from __future__ import annotations
 
@@ -17,7 +25,7 @@ from pathlib import Path
 import re
 import stat
 
-from biped_description.fields import FieldError, shown
+from biped_description.fields import FieldError, printable, shown
 import yaml
 
 #: Files larger than this [bytes] are refused unread. A scenario at its caps written out in
@@ -25,21 +33,65 @@ import yaml
 MAX_FILE_BYTES = 256 * 1024
 
 
+#: Deeper nesting than this is refused: no file of the project nests more than 5 levels.
+MAX_DEPTH = 32
+
+#: The tags a file may give explicitly (``!!str`` ...), or none at all.
+CORE_TAGS = frozenset(f"tag:yaml.org,2002:{name}" for name in
+                      ("null", "bool", "int", "float", "str", "seq", "map"))
+
+#: What the core schema writes as an integer, a float, a boolean and null. ASCII only:
+#: Python's int() and float() also take other scripts' digits and underscores.
+_INTEGER = re.compile(r"[-+]?(?:[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)", re.ASCII)
+_FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                    r"|[-+]?\.(?:inf|Inf|INF)|\.nan|\.NaN|\.NAN", re.ASCII)
+_BOOLEANS = {"true": True, "True": True, "TRUE": True,
+             "false": False, "False": False, "FALSE": False}
+_NULL = re.compile(r"~|null|Null|NULL|")
+
+
+def _refuse(node, text: str, what: str):
+    mark = node.start_mark
+    raise FieldError(f"line {mark.line + 1}, column {mark.column + 1}: {printable(text)} is "
+                     f"not {what}")
+
+
 def _integer(loader, node) -> int:
     text = loader.construct_scalar(node)
+    if not _INTEGER.fullmatch(text):
+        _refuse(node, text, "an integer")
     sign = -1 if text[:1] == "-" else 1
     digits = text[1:] if text[:1] in ("-", "+") else text
-    try:
-        if digits[:2] in ("0x", "0o"):
-            return sign * int(digits[2:], 16 if digits[1] == "x" else 8)
-        if len(digits) > 4000 and digits.isdigit():
-            # Python will not parse this many decimal digits; a number of the same size is
-            # as far outside every range and keeps the message about the field.
-            return sign * 10 ** (len(digits) - 1)
-        return sign * int(digits, 10)
-    except ValueError:
-        raise yaml.constructor.ConstructorError(
-            None, None, f"{text!r} is not an integer", node.start_mark) from None
+    if digits[:2] in ("0x", "0o"):
+        return sign * int(digits[2:], 16 if digits[1] == "x" else 8)
+    if len(digits) > 4000:
+        # Python will not parse this many decimal digits; a number of the same size is
+        # as far outside every range and keeps the message about the field.
+        return sign * 10 ** (len(digits) - 1)
+    return sign * int(digits, 10)
+
+
+def _float(loader, node) -> float:
+    text = loader.construct_scalar(node)
+    if not _FLOAT.fullmatch(text):
+        _refuse(node, text, "a number")
+    if text[-3:].lower() in ("inf", "nan"):
+        return float(text.replace(".", ""))
+    return float(text)
+
+
+def _boolean(loader, node) -> bool:
+    text = loader.construct_scalar(node)
+    if text not in _BOOLEANS:
+        _refuse(node, text, "true or false")
+    return _BOOLEANS[text]
+
+
+def _null(loader, node) -> None:
+    text = loader.construct_scalar(node)
+    if not _NULL.fullmatch(text):
+        _refuse(node, text, "null")
+    return None
 
 
 class Yaml12Loader(yaml.SafeLoader):
@@ -48,8 +100,33 @@ class Yaml12Loader(yaml.SafeLoader):
 
     ``1e9`` and ``.5`` are floats, ``012`` is twelve, ``yes``, ``on`` and ``2024-01-01`` are
     text; and a key given twice in one mapping is refused instead of the second silently
-    winning.
+    winning. Anchors, aliases, deep nesting and tags outside the core schema are refused
+    while the document is composed, before anything is built from it.
     """
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        mark = event.start_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}"
+        if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+            kind = "alias" if isinstance(event, yaml.AliasEvent) else "anchor"
+            sigil = "*" if kind == "alias" else "&"
+            raise FieldError(f"{where}: the {kind} {sigil}{printable(event.anchor, 40)} is "
+                             "refused: anchors and aliases are not accepted, write the value "
+                             "out in full")
+        tag = getattr(event, "tag", None)
+        if tag is not None and tag != "!" and tag not in CORE_TAGS:
+            raise FieldError(f"{where}: the tag {printable(tag, 60)} is refused: only the "
+                             "core schema's (!!str, !!int, !!float, !!bool, !!null, !!seq, "
+                             "!!map) are accepted")
+        depth = getattr(self, "_depth", 0)
+        if depth >= MAX_DEPTH:
+            raise FieldError(f"{where}: nested more than {MAX_DEPTH} levels deep")
+        self._depth = depth + 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth = depth
 
     def construct_mapping(self, node, deep=False):
         first_seen = {}
@@ -60,7 +137,7 @@ class Yaml12Loader(yaml.SafeLoader):
             except TypeError:
                 continue    # an unhashable key: the base class says so
             if first is not key_node:
-                raise FieldError(f"{key if isinstance(key, str) else shown(key)}: "
+                raise FieldError(f"{printable(key) if isinstance(key, str) else shown(key)}: "
                                  f"duplicate key on line {key_node.start_mark.line + 1} "
                                  f"(first on line {first.start_mark.line + 1})")
         return super().construct_mapping(node, deep)
@@ -75,7 +152,9 @@ for _tag, _pattern, _first in (
                   r"|[-+]?\.(inf|Inf|INF)|\.nan|\.NaN|\.NAN", list("-+.0123456789"))):
     Yaml12Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}",
                                        re.compile(f"^(?:{_pattern})$"), _first)
-Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _integer)
+for _tag, _constructor in (("int", _integer), ("float", _float), ("bool", _boolean),
+                           ("null", _null)):
+    Yaml12Loader.add_constructor(f"tag:yaml.org,2002:{_tag}", _constructor)
 
 
 def read_text(path: str | Path) -> str:
