@@ -71,17 +71,39 @@ class RobotParams:
                 + self.upper_arm.mass + self.forearm.mass)
 
 
-#: Every length, mass and inertia is positive; the shoulder may sit anywhere.
-POSITIVE = {"low": 0.0, "low_open": True}
+#: Plausibility bounds of every quantity of a robot file, kind -> (low, high, unit): the
+#: low end is excluded. They are wide (the shipped robot's values are 1 to 3 orders of
+#: magnitude inside) and refuse only values no walker of this kind could have, such as a
+#: 1e300 kg shin, which would pass a mere positivity check and wreck the dynamics. The
+#: torque bound is the plant's (``biped_sim.node.ABSURD_TORQUE``): beyond it a command is
+#: refused as bad input.
+PLAUSIBLE = {
+    "mass": (0.0, 1000.0, "kg"),
+    "length": (0.0, 5.0, "m"),
+    "inertia": (0.0, 1000.0, "kg m^2"),
+    "gravity": (0.0, 100.0, "m/s^2"),
+    "torque": (0.0, 1e4, "N m"),
+    "friction_coefficient": (0.0, 10.0, "-"),
+}
 
 
-def _positive(section: dict, key: str, where: str, unit: str) -> float:
-    return number_field(section, key, where, unit=unit, **POSITIVE)
+def _plausible(section: dict, key: str, where: str, kind: str) -> float:
+    low, high, unit = PLAUSIBLE[kind]
+    return number_field(section, key, where, low, high, "" if unit == "-" else unit,
+                        low_open=True)
 
 
 def _inertia(section: dict, where: str) -> tuple[float, float, float]:
-    return vector(required(section, "inertia", where), f"{where}inertia", 3, unit="kg m^2",
-                  **POSITIVE)
+    low, high, unit = PLAUSIBLE["inertia"]
+    inertia = vector(required(section, "inertia", where), f"{where}inertia", 3, low, high,
+                     unit, low_open=True)
+    # A rigid body's principal moments obey the triangle inequality.
+    for i, moment in enumerate(inertia):
+        others = sum(inertia) - moment
+        if moment > others * (1 + 1e-9):
+            raise FieldError(f"{where}inertia[{i}]: {moment:g} kg m^2 exceeds the sum of the "
+                             f"other two ({others:g} kg m^2): no rigid body has it")
+    return inertia
 
 
 def _section(data: dict, key: str, allowed: set[str]) -> dict:
@@ -93,9 +115,9 @@ def _section(data: dict, key: str, allowed: set[str]) -> dict:
 def _link(data: dict, key: str) -> Link:
     section = _section(data, key, {"mass", "length", "com_from_proximal", "inertia"})
     where = f"{key}."
-    link = Link(mass=_positive(section, "mass", where, "kg"),
-                length=_positive(section, "length", where, "m"),
-                com_from_proximal=_positive(section, "com_from_proximal", where, "m"),
+    link = Link(mass=_plausible(section, "mass", where, "mass"),
+                length=_plausible(section, "length", where, "length"),
+                com_from_proximal=_plausible(section, "com_from_proximal", where, "length"),
                 inertia=_inertia(section, where))
     if link.com_from_proximal > link.length:
         raise FieldError(f"{where}com_from_proximal: {link.com_from_proximal:g} m is beyond "
@@ -115,27 +137,48 @@ def params_from_dict(data) -> RobotParams:
     torso = _section(data, "torso", {"mass", "height", "com_height", "inertia"})
     limits = _section(data, "limits", {"leg_torque", "foot_roll_torque", "arm_torque",
                                        "friction_coefficient"})
-    return RobotParams(
-        gravity=_positive(data, "gravity", "", "m/s^2"),
-        torso_mass=_positive(torso, "mass", "torso.", "kg"),
-        torso_height=_positive(torso, "height", "torso.", "m"),
-        torso_com_height=_positive(torso, "com_height", "torso.", "m"),
+    length = PLAUSIBLE["length"]
+    params = RobotParams(
+        gravity=_plausible(data, "gravity", "", "gravity"),
+        torso_mass=_plausible(torso, "mass", "torso.", "mass"),
+        torso_height=_plausible(torso, "height", "torso.", "length"),
+        torso_com_height=_plausible(torso, "com_height", "torso.", "length"),
         torso_inertia=_inertia(torso, "torso."),
-        hip_width=_positive(data, "hip_width", "", "m"),
-        body_radius=_positive(data, "body_radius", "", "m"),
+        hip_width=_plausible(data, "hip_width", "", "length"),
+        body_radius=_plausible(data, "body_radius", "", "length"),
         thigh=_link(data, "thigh"),
         shin=_link(data, "shin"),
         shoulder_position=vector(required(data, "shoulder_position"), "shoulder_position", 3,
-                                 unit="m"),
+                                 -length[1], length[1], length[2]),
         upper_arm=_link(data, "upper_arm"),
         forearm=_link(data, "forearm"),
         limits=Limits(
-            leg_torque=_positive(limits, "leg_torque", "limits.", "N m"),
-            foot_roll_torque=_positive(limits, "foot_roll_torque", "limits.", "N m"),
-            arm_torque=_positive(limits, "arm_torque", "limits.", "N m"),
-            friction_coefficient=_positive(limits, "friction_coefficient", "limits.", "-"),
+            leg_torque=_plausible(limits, "leg_torque", "limits.", "torque"),
+            foot_roll_torque=_plausible(limits, "foot_roll_torque", "limits.", "torque"),
+            arm_torque=_plausible(limits, "arm_torque", "limits.", "torque"),
+            friction_coefficient=_plausible(limits, "friction_coefficient", "limits.",
+                                            "friction_coefficient"),
         ),
     )
+    _check_proportions(params)
+    return params
+
+
+def _check_proportions(params: RobotParams) -> None:
+    """
+    Refuse a robot whose parts do not fit together, measured against its own table.
+
+    The torso's COM lies within its height; the body radius (the cylinder that holds the
+    torso and the legs in plan view) holds the hips and is no wider than a leg is long.
+    """
+    if params.torso_com_height > params.torso_height:
+        raise FieldError(f"torso.com_height: {params.torso_com_height:g} m is above the "
+                         f"torso's height, {params.torso_height:g} m")
+    leg = params.thigh.length + params.shin.length
+    if not params.hip_width / 2 <= params.body_radius <= leg:
+        raise FieldError(f"body_radius: {params.body_radius:g} m is outside "
+                         f"[{params.hip_width / 2:g}, {leg:g}] m, from half the hip width "
+                         "(the cylinder holds the hips) to the leg's length (thigh + shin)")
 
 
 def default_params_path() -> Path:
