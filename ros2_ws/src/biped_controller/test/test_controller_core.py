@@ -178,7 +178,7 @@ def test_gait_file_round_trip_and_errors(gait, tmp_path):
         ({k: v for k, v in good.items() if k != "theta_plus"}, "theta_plus: missing"),
         ({**good, "leg": {**good["leg"], "stance_knee": [1, 2, 3]}}, "leg.stance_knee"),
         ({**good, "arm": {**good["arm"], "elbow": [0, 0, 0, 0]}}, "unknown output"),
-        ({**good, "theta_minus": "x"}, "theta_minus: expected a finite number"),
+        ({**good, "theta_minus": "x"}, "theta_minus: expected a number"),
         ({**good, "extra": 1}, "unknown field"),
     ]:
         with pytest.raises(GaitError, match=message):

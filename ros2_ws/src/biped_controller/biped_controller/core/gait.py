@@ -37,8 +37,13 @@ and right steps mirror each other.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
+from biped_description.fields import (FieldError, listed, mapping, number, number_field,
+                                      required, shown, unknown, vector)
 from biped_description.model import check_side, LEFT, MIRROR_SIGNS
+from biped_description.params import PLAUSIBLE
+from biped_description.urdf import JOINT_ANGLE_LIMIT, JOINT_VELOCITY_LIMIT
 import numpy as np
 
 FORMAT = "biped-gait/1"
@@ -122,58 +127,92 @@ def _plain(value):
     return value
 
 
-def _number(data: dict, key: str) -> float:
-    if key not in data:
-        raise GaitError(f"{key}: missing")
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise GaitError(f"{key}: expected a finite number, got {value!r}")
-    return float(value)
+#: Plausibility bounds of what a gait file may hold, past which no walker of this robot's
+#: kind could be meant. Leg coefficients are joint angles and stay within the robot's joint
+#: range (``biped_description.urdf``); the hand stays within the reach of the longest arm
+#: a robot file may give (``biped_description.params``); theta, the stance leg's angle from
+#: the vertical, stays above the ground; a step spans at least MIN_STEP_SPAN, since the
+#: phase divides by the span; the start state's velocities stay within a few times the
+#: joints' velocity limit.
+THETA_RANGE = (-math.pi / 2, math.pi / 2)
+MIN_STEP_SPAN = 0.01
+LEG_RANGE = (-JOINT_ANGLE_LIMIT, JOINT_ANGLE_LIMIT)
+ARM_RANGE = (-2 * PLAUSIBLE["length"][1], 2 * PLAUSIBLE["length"][1])
+START_ANGLE_RANGE = (-2 * math.pi, 2 * math.pi)
+START_RATE_RANGE = (-5 * JOINT_VELOCITY_LIMIT, 5 * JOINT_VELOCITY_LIMIT)
+#: A measured speed [m/s] past this is no walk's.
+MEASURED_SPEED_RANGE = (0.0, 10.0)
+MAX_NAME_LENGTH = 100
+KNOWN_FIELDS = ("format", "name", "theta_plus", "theta_minus", "correction_blend", "leg",
+                "arm", "start", "measured")
 
 
-def _coefficients(data: dict, section: str, names: tuple) -> np.ndarray:
-    block = data.get(section)
-    if not isinstance(block, dict):
-        raise GaitError(f"{section}: missing or not a mapping of output name -> 4 coefficients")
-    unknown = sorted(set(block) - set(names))
-    if unknown:
-        raise GaitError(f"{section}: unknown output(s) {', '.join(map(str, unknown))}")
-    rows = []
-    for name in names:
-        row = block.get(name)
-        if (not isinstance(row, list) or len(row) != 4
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row)):
-            raise GaitError(f"{section}.{name}: expected 4 numbers [a0, a1, a2, a3], got {row!r}")
-        rows.append(row)
-    return np.array(rows, dtype=float)
+def _coefficients(data: dict, section: str, names: tuple, limits: tuple,
+                  unit: str) -> np.ndarray:
+    if section not in data:
+        raise FieldError(f"{section}: missing (a mapping of output name -> 4 coefficients)")
+    block = mapping(data[section], section)
+    unknown_outputs = [name for name in block if name not in names]
+    if unknown_outputs:
+        raise FieldError(f"{section}: unknown output(s) {listed(map(str, unknown_outputs))}")
+    return np.array([vector(required(block, name, f"{section}."), f"{section}.{name}", 4,
+                            *limits, unit) for name in names])
+
+
+def _start(value) -> dict:
+    start = mapping(value, "start")
+    unknown(start, ("stance", "q", "dq"), "start")
+    stance = required(start, "stance", "start.")
+    if stance not in ("left", "right"):
+        raise FieldError(f"start.stance: expected left or right, got {shown(stance)}")
+    return {"stance": stance,
+            "q": np.array(vector(required(start, "q", "start."), "start.q", 12,
+                                 *START_ANGLE_RANGE, "rad")),
+            "dq": np.array(vector(required(start, "dq", "start."), "start.dq", 12,
+                                  *START_RATE_RANGE, "rad/s"))}
+
+
+def _gait(data) -> Gait:
+    if not isinstance(data, dict):
+        raise FieldError(f"top level: expected a mapping of fields, got {shown(data)}")
+    if data.get("format") != FORMAT:
+        raise FieldError(f"format: expected {FORMAT!r}, got {shown(data.get('format'))}")
+    unknown(data, KNOWN_FIELDS, "")
+    name = data.get("name", "unnamed")
+    if not isinstance(name, str) or not 0 < len(name) <= MAX_NAME_LENGTH \
+            or not name.isprintable():
+        raise FieldError(f"name: expected a name of 1 to {MAX_NAME_LENGTH} printable "
+                         f"characters, got {shown(name)}")
+    theta_plus, theta_minus = (number_field(data, key, "", *THETA_RANGE, "rad")
+                               for key in ("theta_plus", "theta_minus"))
+    if not theta_plus - theta_minus >= MIN_STEP_SPAN:
+        raise FieldError(f"theta_minus: {theta_minus:g} rad is not at least {MIN_STEP_SPAN:g} "
+                         f"rad below theta_plus ({theta_plus:g} rad): theta decreases "
+                         "through a forward step")
+    blend = number(data.get("correction_blend", 0.5), "correction_blend", 0.0, 1.0,
+                   low_open=True)
+    if blend == 1.0:
+        raise FieldError("correction_blend: expected a fraction in (0, 1), got 1")
+    measured = mapping(data.get("measured") or {}, "measured")
+    if "speed" in measured:
+        number(measured["speed"], "measured.speed", *MEASURED_SPEED_RANGE, "m/s",
+               low_open=True)
+    return Gait(name=name, theta_plus=theta_plus, theta_minus=theta_minus,
+                leg=_coefficients(data, "leg", LEG_OUTPUTS, LEG_RANGE, "rad"),
+                arm=_coefficients(data, "arm", ARM_OUTPUTS, ARM_RANGE, "m"),
+                correction_blend=blend,
+                start=_start(data["start"]) if data.get("start") is not None else None,
+                measured=dict(measured))
 
 
 def gait_from_dict(data) -> Gait:
-    if not isinstance(data, dict):
-        raise GaitError("expected a mapping at the top level")
-    if data.get("format") != FORMAT:
-        raise GaitError(f"format: expected {FORMAT!r}, got {data.get('format')!r}")
-    known = {"format", "name", "theta_plus", "theta_minus", "correction_blend", "leg", "arm",
-             "start", "measured"}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise GaitError(f"unknown field(s) {', '.join(map(str, unknown))}")
-    start = data.get("start")
-    if start is not None:
-        if (not isinstance(start, dict) or start.get("stance") not in ("left", "right")
-                or len(start.get("q", [])) != 12 or len(start.get("dq", [])) != 12):
-            raise GaitError("start: expected {stance: left|right, q: [12], dq: [12]}")
-        try:
-            start = {"stance": start["stance"], "q": np.array(start["q"], dtype=float),
-                     "dq": np.array(start["dq"], dtype=float)}
-        except (TypeError, ValueError) as err:
-            raise GaitError(f"start: q and dq must be numbers ({err})") from err
-        if not (np.all(np.isfinite(start["q"])) and np.all(np.isfinite(start["dq"]))):
-            raise GaitError("start: q and dq must be finite")
-    return Gait(name=str(data.get("name", "unnamed")),
-                theta_plus=_number(data, "theta_plus"), theta_minus=_number(data, "theta_minus"),
-                leg=_coefficients(data, "leg", LEG_OUTPUTS),
-                arm=_coefficients(data, "arm", ARM_OUTPUTS),
-                correction_blend=_number(data, "correction_blend")
-                if "correction_blend" in data else 0.5,
-                start=start, measured=dict(data.get("measured") or {}))
+    """
+    Check a parsed gait file and return its gait.
+
+    Every number is range-checked with its unit (the bounds above); GaitError names the
+    field and the problem.
+    """
+    try:
+        return _gait(data)
+    except FieldError as err:
+        raise GaitError(str(err)) from None
