@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from biped_bringup.scenario import scenario_from_dict, ScenarioError
-from biped_description.fields import FieldError, mapping, number
+from biped_description.fields import FieldError, listed, mapping, number, printable, shown
 # The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
 from biped_description.yaml_file import parse, read_text
 from leader_node.parameters import LEADER_PARAMETERS
@@ -26,6 +26,7 @@ import numpy as np
 DEFAULT_SPEC = "config/sweeps/envelope.yaml"
 #: More cases than this in one spec are refused: the journal is read whole on resume.
 MAX_CASES = 20000
+MAX_GRIDS = 100
 MAX_AXIS_VALUES = 1000
 MAX_NAME_LENGTH = 100
 
@@ -136,7 +137,8 @@ class SweepSpec:
 
 
 def _where(*parts) -> str:
-    return ".".join(str(p) for p in parts if p != "")
+    # A part may be a key of the file: escaped, so that it cannot break the message's line.
+    return ".".join(printable(p, 40) for p in parts if p != "")
 
 
 def _number(value, where: str, low: float, high: float, unit: str = "",
@@ -146,15 +148,16 @@ def _number(value, where: str, low: float, high: float, unit: str = "",
 
 
 def _known(section: dict, allowed, where: str) -> None:
-    extra = sorted(str(key) for key in section if key not in allowed)
+    extra = sorted(key if isinstance(key, str) else shown(key)
+                   for key in section if key not in allowed)
     if extra:
-        raise SweepSpecError(f"{where or 'top level'}: unknown field(s) {', '.join(extra)}"
+        raise SweepSpecError(f"{where or 'top level'}: unknown field(s) {listed(extra)}"
                              f" (known: {', '.join(allowed)})")
 
 
 def _parameter(name, value, where: str) -> float:
     if name not in PARAMETERS:
-        raise SweepSpecError(f"{where}: unknown parameter {name!r} (known: "
+        raise SweepSpecError(f"{where}: unknown parameter {shown(name)} (known: "
                              f"{', '.join(PARAMETERS)})")
     p = PARAMETERS[name]
     return _number(value, where, p.low, p.high, p.unit, p.low_open)
@@ -170,7 +173,7 @@ def _name(value, where: str) -> str:
     if not isinstance(value, str) or not 0 < len(value) <= MAX_NAME_LENGTH \
             or not all(c.isalnum() or c in "-_." for c in value):
         raise SweepSpecError(f"{where}: expected a name of 1 to {MAX_NAME_LENGTH} letters, "
-                             f"digits, '-', '_' or '.', got {value!r:.60}")
+                             f"digits, '-', '_' or '.', got {shown(value)}")
     return value
 
 
@@ -188,7 +191,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     kind = kinds[0]
     _known(entry, ("name", "fixed", kind), where)
     name = _name(entry.get("name", f"grid{index}"), _where(where, "name"))
-    fixed = {key: _parameter(key, value, f"{where}.fixed.{key}") for key, value in
+    fixed = {key: _parameter(key, value, _where(where, "fixed", key)) for key, value in
              mapping(entry.get("fixed", {}), f"{where}.fixed").items()}
     body = mapping(entry[kind], _where(where, kind))
     if kind == "grid":
@@ -201,7 +204,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
             if not isinstance(axis_values, list) or not 0 < len(axis_values) \
                     <= MAX_AXIS_VALUES:
                 raise SweepSpecError(f"{axis_where}: expected a list of 1 to "
-                                     f"{MAX_AXIS_VALUES} values, got {axis_values!r:.60}")
+                                     f"{MAX_AXIS_VALUES} values, got {shown(axis_values)}")
             checked = [_parameter(axis, v, f"{axis_where}[{i}]")
                        for i, v in enumerate(axis_values)]
             if len(set(checked)) != len(checked):
@@ -220,11 +223,11 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
     if isinstance(samples, bool) or not isinstance(samples, int) \
             or not 1 <= samples <= MAX_CASES:
         raise SweepSpecError(f"{where}.latin_hypercube.samples: expected an integer in "
-                             f"[1, {MAX_CASES}], got {samples!r:.60}")
+                             f"[1, {MAX_CASES}], got {shown(samples)}")
     seed = body.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
         raise SweepSpecError(f"{where}.latin_hypercube.seed: expected a non-negative "
-                             f"integer, got {seed!r:.60}")
+                             f"integer, got {shown(seed)}")
     ranges = mapping(body.get("ranges"), f"{where}.latin_hypercube.ranges")
     if not ranges:
         raise SweepSpecError(f"{where}.latin_hypercube.ranges: expected at least one "
@@ -234,7 +237,7 @@ def _grid_cases(entry, index: int) -> tuple[str, str, tuple, dict, list]:
         axis_where = _where(where, "latin_hypercube.ranges", axis)
         _axis(axis, axis_where)
         if not isinstance(pair, list) or len(pair) != 2:
-            raise SweepSpecError(f"{axis_where}: expected [low, high], got {pair!r:.60}")
+            raise SweepSpecError(f"{axis_where}: expected [low, high], got {shown(pair)}")
         low, high = (_parameter(axis, v, f"{axis_where}[{i}]") for i, v in enumerate(pair))
         if not low < high:
             raise SweepSpecError(f"{axis_where}: expected low < high, got [{low:g}, "
@@ -370,7 +373,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
     name = _name(data.get("sweep", "sweep"), "sweep")
     gait = data.get("gait", "default")
     if not isinstance(gait, str) or not gait:
-        raise SweepSpecError(f"gait: expected a file name or 'default', got {gait!r:.60}")
+        raise SweepSpecError(f"gait: expected a file name or 'default', got {shown(gait)}")
     if gait != "default" and base_dir is not None and not Path(gait).is_absolute():
         gait = str((base_dir / gait).resolve())
     if "duration" not in data:
@@ -389,7 +392,7 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                                 low_open=True)
     base = {key: p.default for key, p in PARAMETERS.items()}
     for key, value in mapping(data.get("base", {}), "base").items():
-        base[key] = _parameter(key, value, f"base.{key}")
+        base[key] = _parameter(key, value, _where("base", key))
     grids_data = data.get("grids")
     if not isinstance(grids_data, list) or not grids_data:
         raise SweepSpecError("grids: expected a list of at least one grid or "
@@ -399,11 +402,11 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
         ref = mapping(data["reference"], "reference")
         label = ref.get("label", "reference")
         if not isinstance(label, str) or not 0 < len(label) <= MAX_NAME_LENGTH:
-            raise SweepSpecError(f"reference.label: expected a short text, got {label!r:.60}")
+            raise SweepSpecError(f"reference.label: expected a short text, got {shown(label)}")
         reference = {"label": label, **base}
         for key, value in ref.items():
             if key != "label":
-                reference[key] = _parameter(key, value, f"reference.{key}")
+                reference[key] = _parameter(key, value, _where("reference", key))
 
     # The gait and its speed, through the scenario reader's own check of the gait field.
     try:
@@ -418,7 +421,13 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
               "gait_speed": _gait_speed(gait_file, "gait"), "gait_digest":
               file_digest(gait_file)}
 
-    grids, cases, names = [], {}, set()
+    if len(grids_data) > MAX_GRIDS:
+        raise SweepSpecError(f"grids: {len(grids_data)} grids, more than the cap of "
+                             f"{MAX_GRIDS}")
+    # Every grid's cases are made and counted before any is checked: checking one takes
+    # milliseconds (it builds the case's scenario as a user's file is built), so a short
+    # spec of too many cases must be refused by its count first.
+    laid_out, names, unique = [], set(), set()
     for i, entry in enumerate(grids_data):
         where = f"grids[{i}]"
         grid_name, kind, axes, fixed, overrides = _grid_cases(entry, i)
@@ -426,13 +435,20 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
         if both:
             raise SweepSpecError(f"{where}.fixed: {', '.join(both)} is swept by the grid too")
         if grid_name in names:
-            raise SweepSpecError(f"{where}.name: {grid_name!r} names another grid too")
+            raise SweepSpecError(f"{where}.name: {grid_name!r} names another grid "
+                                 "too")
         names.add(grid_name)
-        ids = []
-        for k, override in enumerate(overrides):
+        ids = [_case_id(fields, {**base, **override}) for override in overrides]
+        unique.update(ids)
+        if len(unique) > MAX_CASES:
+            raise SweepSpecError(f"grids: more than the cap of {MAX_CASES} cases (the first "
+                                 f"{i + 1} grid(s) make {len(unique)})")
+        laid_out.append((where, grid_name, kind, axes, fixed, overrides, ids))
+
+    grids, cases = [], {}
+    for where, grid_name, kind, axes, fixed, overrides, ids in laid_out:
+        for k, (override, case_id) in enumerate(zip(overrides, ids)):
             p = {**base, **override}
-            case_id = _case_id(fields, p)
-            ids.append(case_id)
             if case_id in cases:
                 # The same case in two grids (their crossing) runs once.
                 previous = cases[case_id]
@@ -448,8 +464,6 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                                      f"{err}") from None
             cases[case_id] = Case(case_id, p, (grid_name,), scenario)
         grids.append(Grid(grid_name, kind, axes, tuple(ids), fixed))
-        if len(cases) > MAX_CASES:
-            raise SweepSpecError(f"grids: more than the cap of {MAX_CASES} cases")
     ordered = tuple(cases.values())
     return SweepSpec(name=name, source=source, text=text, gait=gait,
                      gait_speed=fields["gait_speed"], duration=duration,
