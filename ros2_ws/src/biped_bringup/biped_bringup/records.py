@@ -19,13 +19,14 @@ import shutil
 import struct
 import zlib
 
+from biped_description.fields import FieldError
+from biped_description.yaml_file import MAX_FILE_BYTES, parse
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import (breakup_chunk, CRCValidationError, get_chunk_data_stream,
                                 StreamReader)
-import yaml
 
 MAGIC = b"\x89MCAP0\r\n"
 CLOCK = "/clock"
@@ -157,9 +158,13 @@ def _embedded(metadata: dict) -> dict:
 
     info = metadata.get("rosbag2", {}).get("serialized_metadata")
     if info:
-        custom = (yaml.safe_load(info) or {}).get("custom_data")
-        if custom:
-            return dict(custom)
+        # Read as every file the project is given: a record may come from anyone.
+        if len(info) > MAX_FILE_BYTES:
+            raise FieldError(f"larger than the cap of {MAX_FILE_BYTES} bytes")
+        document = parse(info)
+        custom = document.get("custom_data") if isinstance(document, dict) else None
+        if isinstance(custom, dict):
+            return {str(name): text for name, text in custom.items() if isinstance(text, str)}
     return dict(metadata.get(EMBEDDED_METADATA, {}))
 
 
@@ -229,8 +234,8 @@ def open_record(run, salvage: bool = True) -> RecordFile:
     record.problem = problem
     try:
         record.embedded = _embedded(metadata)
-    except yaml.YAMLError:
-        record.problem = problem or "its rosbag2 metadata record is unreadable"
+    except FieldError as err:
+        record.problem = problem or f"its rosbag2 metadata record is unreadable ({err})"
     if record.intact:
         return record
     if not salvage:

@@ -243,12 +243,18 @@ def _leader_parameters(params: Path) -> dict | None:
     They come from its own file, or from its section of the plant's file when the nodes ran
     in one process (--compose).
     """
-    import yaml
+    from biped_description.fields import FieldError
+    from biped_description.yaml_file import read_yaml
 
     own, composed = params / "leader.yaml", params / "biped_sim.yaml"
-    if own.exists():
-        return yaml.safe_load(own.read_text())["/**"]["ros__parameters"]
-    if composed.exists():
-        section = yaml.safe_load(composed.read_text()).get("leader")
+    path = own if own.exists() else composed if composed.exists() else None
+    if path is None:
+        return None
+    try:
+        data = read_yaml(path)
+        section = data["/**"] if path == own else data.get("leader")
         return section["ros__parameters"] if section else None
-    return None
+    except FieldError as err:
+        raise ValueError(f"{path}: {err}") from None
+    except (AttributeError, KeyError, TypeError):
+        raise ValueError(f"{path}: not the parameter file biped run writes") from None
