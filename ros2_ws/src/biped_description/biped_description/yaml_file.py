@@ -1,19 +1,21 @@
 """
 Reading the YAML files the project is given.
 
-Those are scenarios, sweep specs, robot parameter files and gait files.
+Those are scenarios, sweep specs, robot parameter files, gait files, a run's parameter
+files and a record's embedded metadata.
 
 A file is read as YAML 1.2 (core schema) where PyYAML reads YAML 1.1, so ``1e9`` and
 ``.5`` are numbers and ``yes`` is text, whoever wrote it; a key given twice in one mapping
 is refused instead of the second silently winning; and only a regular file of at most
 :data:`MAX_FILE_BYTES`, in UTF-8, is read at all.
 
-The work of reading is bounded by the file's size: anchors and aliases are refused (an
-alias repeats a node without copying it, so a few kilobytes of them make a structure no
-check could walk in time), as are nodes nested deeper than :data:`MAX_DEPTH` and tags
-outside the core schema (``!!binary``, ``!!set``, ``!!timestamp``, ...); an explicit
-``!!int``, ``!!float``, ``!!bool`` or ``!!null`` must be written as the core schema writes
-that type (no ``1_0``, no ``1:30``, no digits of other scripts such as ``٣``, no ``yes``).
+The work of reading is bounded by the file's size: before anything is built, anchors and
+aliases are refused (an alias repeats a node without copying it, so a few kilobytes of
+them make a structure no check could walk in time), as are nodes nested deeper than
+:data:`MAX_DEPTH` and tags outside the core schema (``!!binary``, ``!!set``,
+``!!timestamp``, ...); an explicit ``!!int``, ``!!float``, ``!!bool`` or ``!!null`` must
+be written as the core schema writes that type (no ``1_0``, no ``1:30``, no digits of
+other scripts such as ``٣``, no ``yes``).
 
 Problems raise :class:`~biped_description.fields.FieldError` without the file's name, which
 the caller puts in front.
@@ -94,39 +96,20 @@ def _null(loader, node) -> None:
     return None
 
 
-class Yaml12Loader(yaml.SafeLoader):
+#: libyaml's parser where PyYAML was built with it: five times faster than PyYAML's own on
+#: a file at the size cap (0.3 s against 1.5 s for 160 kB of short lists here).
+_BASE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class Yaml12Loader(_BASE_LOADER):
     """
     A loader of YAML 1.2 (core schema), where PyYAML reads YAML 1.1.
 
     ``1e9`` and ``.5`` are floats, ``012`` is twelve, ``yes``, ``on`` and ``2024-01-01`` are
     text; and a key given twice in one mapping is refused instead of the second silently
-    winning. Anchors, aliases, deep nesting and tags outside the core schema are refused
-    while the document is composed, before anything is built from it.
+    winning. Anchors, aliases, deep nesting and other tags are refused by :func:`parse`,
+    which checks the document's events before this loader builds anything from them.
     """
-
-    def compose_node(self, parent, index):
-        event = self.peek_event()
-        mark = event.start_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}"
-        if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
-            kind = "alias" if isinstance(event, yaml.AliasEvent) else "anchor"
-            sigil = "*" if kind == "alias" else "&"
-            raise FieldError(f"{where}: the {kind} {sigil}{printable(event.anchor, 40)} is "
-                             "refused: anchors and aliases are not accepted, write the value "
-                             "out in full")
-        tag = getattr(event, "tag", None)
-        if tag is not None and tag != "!" and tag not in CORE_TAGS:
-            raise FieldError(f"{where}: the tag {printable(tag, 60)} is refused: only the "
-                             "core schema's (!!str, !!int, !!float, !!bool, !!null, !!seq, "
-                             "!!map) are accepted")
-        depth = getattr(self, "_depth", 0)
-        if depth >= MAX_DEPTH:
-            raise FieldError(f"{where}: nested more than {MAX_DEPTH} levels deep")
-        self._depth = depth + 1
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self._depth = depth
 
     def construct_mapping(self, node, deep=False):
         first_seen = {}
@@ -193,9 +176,43 @@ def read_text(path: str | Path) -> str:
                          f"{err.start})") from None
 
 
+def _check_events(text: str) -> None:
+    """
+    Refuse anchors, aliases, nesting deeper than MAX_DEPTH and tags outside the core schema.
+
+    Only the parser's events are read, one at a time: nothing is composed or built, so a
+    bomb costs no more than its text.
+    """
+    depth = 0
+    for event in yaml.parse(text, Loader=Yaml12Loader):
+        if isinstance(event, (yaml.CollectionEndEvent, yaml.DocumentEndEvent,
+                              yaml.StreamEndEvent)):
+            depth -= isinstance(event, yaml.CollectionEndEvent)
+            continue
+        if not isinstance(event, yaml.NodeEvent):
+            continue
+        mark = event.start_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}"
+        if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+            kind = "alias" if isinstance(event, yaml.AliasEvent) else "anchor"
+            sigil = "*" if kind == "alias" else "&"
+            raise FieldError(f"{where}: the {kind} {sigil}{printable(event.anchor, 40)} is "
+                             "refused: anchors and aliases are not accepted, write the value "
+                             "out in full")
+        if event.tag is not None and event.tag != "!" and event.tag not in CORE_TAGS:
+            raise FieldError(f"{where}: the tag {printable(event.tag, 60)} is refused: only "
+                             "the core schema's (!!str, !!int, !!float, !!bool, !!null, "
+                             "!!seq, !!map) are accepted")
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise FieldError(f"{where}: nested more than {MAX_DEPTH} levels deep")
+
+
 def parse(text: str):
     """Return the document in ``text``, read as YAML 1.2."""
     try:
+        _check_events(text)
         return yaml.load(text, Loader=Yaml12Loader)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
@@ -203,7 +220,10 @@ def parse(text: str):
         what = "; ".join(part for part in (err.context, err.problem) if part)
         raise FieldError(f"not valid YAML: {where}{what}") from None
     except yaml.reader.ReaderError as err:
-        line = text.count("\n", 0, err.position) + 1
+        # libyaml counts the position in bytes of UTF-8, PyYAML in characters.
+        counted = text.encode() if _BASE_LOADER is not yaml.SafeLoader else text
+        line = counted.count(b"\n" if isinstance(counted, bytes) else "\n", 0,
+                             err.position) + 1
         raise FieldError(f"not valid YAML: line {line}: character #x{err.character:04x} "
                          "is not allowed") from None
     except yaml.YAMLError as err:
