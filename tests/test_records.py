@@ -330,6 +330,60 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
     assert "killed" in summary["outcome"] and not summary["completed"]
 
 
+def file_size_limited(limit: int):
+    """Return a pre-exec hook: files of the child stop growing at ``limit`` bytes (EFBIG)."""
+    def hook():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)    # a failed write, not a killed process
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return hook
+
+
+def test_a_recovery_that_cannot_write_ends_in_one_line_and_leaves_the_record(
+        damaged, tmp_path):
+    run = tmp_path / "truncated"
+    shutil.copytree(damaged["truncated"], run)
+    before = (run / "run" / "run.mcap").read_bytes()
+    done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "recover", str(run)],
+                          capture_output=True, text=True, timeout=120,
+                          preexec_fn=file_size_limited(50_000))
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "cannot write the recovered record" in lines[0] \
+        and "a full disk or the file size limit" in lines[0], done.stderr
+    assert (run / "run" / "run.mcap").read_bytes() == before
+    assert sorted(p.name for p in run.iterdir()) == ["run"]    # no half-written copy left
+
+
+def test_a_summary_that_cannot_be_written_ends_in_one_line_and_a_documented_code(
+        small_run, scenario, tmp_path, monkeypatch, capsys):
+    """The disk fills once the nodes are done: summary.json cannot be written."""
+    from biped_bringup import main_job
+
+    out = tmp_path / "out"
+    shutil.copytree(small_run.bag.parent / "run", out / "run")
+    result = RunResult(small_run.codes, out / "run", out / "logs", small_run.domain_id,
+                       small_run.wall_time)
+    monkeypatch.setattr(main_job, "run_scenario", lambda *args, **kwargs: result)
+    monkeypatch.setattr(main_job, "check_options", lambda *args, **kwargs: None)
+    saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM), \
+        signal.getsignal(signal.SIGXFSZ), resource.getrlimit(resource.RLIMIT_FSIZE)
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (100, saved[3][1]))
+    try:
+        code = cli.main(["run", "--out", str(out), "--duration", "0.3"])
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, saved[3])
+        for number, handler in zip((signal.SIGINT, signal.SIGTERM, signal.SIGXFSZ), saved):
+            signal.signal(number, handler)
+    err = capsys.readouterr().err
+    assert code == main_job.OUTPUT_NOT_WRITTEN, err
+    assert "Traceback" not in err
+    problem = [line for line in err.splitlines() if "cannot write" in line]
+    assert len(problem) == 1 and "summary.json (File too large)" in problem[0], err
+    assert "completed" in err.splitlines()[-1] and "except summary.json" in err, err
+    assert not (out / "summary.json").exists()     # no part of one, read as a summary
+
+
 @pytest.mark.slow
 def test_a_full_disk_aborts_the_run_as_record_write_failed(tmp_path, monkeypatch, capsys):
     """`biped run` with the plant under a 1 MB file size limit (RLIMIT_FSIZE)."""

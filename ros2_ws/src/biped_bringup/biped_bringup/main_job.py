@@ -14,6 +14,10 @@ import time
 from biped_bringup.runner import check_options, run_scenario
 from biped_bringup.scenario import load_scenario
 
+#: Exit code of a run whose summary.json or figures could not be written (a full disk, a
+#: read-only folder); 0 is a completed run, 1 one that did not complete, 2 a refusal before
+#: any node started, 130 an interrupted ``biped`` outside a run.
+OUTPUT_NOT_WRITTEN = 3
 #: Where a run goes without --out: a directory named by the date and time, linked from
 #: ``runs/latest``.
 RUNS = Path("runs")
@@ -49,7 +53,7 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
     ``run_scenario``'s. A malformed scenario or options the nodes cannot run with are
     refused (ValueError) before any node starts or any file is written.
     """
-    from biped_bringup.summary import summarize, summary_json, unreadable_record_summary
+    from biped_bringup.summary import summarize, unreadable_record_summary
 
     scenario = load_scenario(scenario_file)
     check_options(scenario, duration, realtime, compose, viz_port)
@@ -73,25 +77,17 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
                           compose=compose, viz_port=viz_port)
     if result.recovered:
         _say(result.recovered)
-    from biped_bringup.plots import make_figures, read_recording
     from biped_bringup.records import RecordError
     try:
         summary = summarize(result, scenario)
-    except RecordError as err:
+    except (RecordError, OSError) as err:
         summary = unreadable_record_summary(result, scenario, err)
-    (out / "summary.json").write_text(summary_json(summary))
-    if summary["record"]["intact"] is None:
-        _say(f"{summary['record']['problem']}; no figures")
-    else:
-        recording = read_recording(result.bag)
-        if recording.note:
-            _say(recording.note)
-        figures = make_figures(result.bag, out, recording)
-        _say(f"figures {', '.join(f.name for f in figures)}")
+    unwritten = _write_outputs(out, result, summary)
     rtf = summary["real_time_factor"]
     _say(f"{summary['outcome']}; {summary['steps']} steps, {summary['sim_time']:.2f} s sim "
          f"in {summary['wall_time']:.1f} s wall (real-time factor "
-         f"{rtf if rtf is None else format(rtf, '.2f')}); wrote {out}")
+         f"{rtf if rtf is None else format(rtf, '.2f')}); wrote {out}"
+         f"{'' if unwritten is None else f' except {unwritten}'}")
     if summary["realtime"] is not None:
         late = summary["realtime"]
         percentiles = ("" if "lateness_p99" not in late else
@@ -100,4 +96,47 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
                  f"; it ended {1e3 * late['drift']:.1f} ms behind the wall clock")
         _say(f"paced to the wall clock; {late['overruns']} of {late['ticks']} ticks ended "
              f"late{percentiles}, the worst by {1e3 * late['worst_lateness']:.2f} ms{drift}")
+    if unwritten is not None:
+        return OUTPUT_NOT_WRITTEN
     return 0 if summary["completed"] else 1
+
+
+def _write_outputs(out: Path, result, summary: dict) -> str | None:
+    """
+    Write summary.json and the figures; return what could not be written, or None.
+
+    A full disk or a read-only folder ends in one line naming the file and the reason (the
+    outcome line that follows still gives the summary's gist), not in a traceback.
+    """
+    from biped_bringup.records import RecordError
+    from biped_bringup.summary import summary_json
+
+    path = out / "summary.json"
+    try:
+        path.write_text(summary_json(summary))
+    except OSError as err:
+        path.unlink(missing_ok=True)       # a part of it would read as a summary
+        _say(f"cannot write {path} ({err.strerror or err}); no summary file and no figures")
+        return "summary.json and the figures"
+    if not result.started:
+        _say("no figures: the plant never ticked")
+        return None
+    if summary["record"]["intact"] is None:
+        _say(f"{summary['record']['problem']}; no figures")
+        return None
+    from biped_bringup.plots import make_figures, read_recording     # matplotlib: slow
+
+    try:
+        recording = read_recording(result.bag)
+        if recording.note:
+            _say(recording.note)
+        figures = make_figures(result.bag, out, recording)
+    except OSError as err:
+        where = f" {err.filename}" if err.filename else ""
+        _say(f"cannot write the figures{where} ({err.strerror or err})")
+        return "the figures"
+    except (RecordError, ValueError) as err:      # e.g. no tick recorded before a Ctrl-C
+        _say(f"no figures: {err}")
+        return None
+    _say(f"figures {', '.join(f.name for f in figures)}")
+    return None

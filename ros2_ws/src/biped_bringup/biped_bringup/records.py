@@ -253,6 +253,16 @@ def recover(run) -> str:
     The result is a finalized record with summary, index, CRCs and ``metadata.yaml``; the original
     is kept as ``<file>.before-recover``. Returns one line saying what was done.
     """
+    from biped_lockstep.recorder import RecordWriteError
+
+    try:
+        return _recover(run)
+    except RecordWriteError as err:
+        # The recovered copy goes next to the original: on a full disk it cannot be written.
+        raise RecordError(f"cannot write the recovered record: {err}") from None
+
+
+def _recover(run) -> str:
     from biped_lockstep.recorder import Recorder
     from biped_lockstep.topics import TYPES
 
