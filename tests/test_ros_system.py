@@ -341,6 +341,43 @@ def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path, sign
     assert summary["failure"]["reason"] == "interrupted"
 
 
+def test_ctrl_c_before_the_first_tick_ends_the_run_interrupted_at_once(
+        tmp_path, monkeypatch, capsys):
+    """No tick means nothing to finalize: no grace for the peers, no traceback, no figures."""
+    from biped_bringup import cli, main_job, runner
+
+    def interrupted_before_any_tick(*args, **kwargs):
+        def hook(processes):
+            # Without its leader the plant cannot pass the handshake: it never ticks.
+            processes["leader"].kill()
+            processes["leader"].wait()
+            raise KeyboardInterrupt
+        return runner.run_scenario(*args, **kwargs, on_start=hook)
+    monkeypatch.setattr(main_job, "run_scenario", interrupted_before_any_tick)
+    saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM), \
+        signal.getsignal(signal.SIGHUP)
+    started = time.monotonic()
+    try:
+        code = cli.main(["run", "--out", str(tmp_path), "--duration", "5"])
+    finally:
+        for number, handler in zip((signal.SIGINT, signal.SIGTERM, signal.SIGHUP), saved):
+            signal.signal(number, handler)
+    took = time.monotonic() - started
+    err = capsys.readouterr().err
+    assert code == 1 and "Traceback" not in err, err
+    assert err.splitlines()[-1].startswith(
+        "biped run: interrupted before the plant's first tick;"), err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["failure"]["reason"] == "interrupted" and not summary["completed"]
+    # The plant and the controller were stopped by the runner's one signal, not killed
+    # after a timeout; none printed a traceback.
+    assert all(summary["exit_codes"][node] in (130, -signal.SIGTERM)
+               for node in ("biped_sim", "biped_controller")), summary["exit_codes"]
+    for log in (tmp_path / "logs").glob("*.log"):
+        assert "Traceback" not in log.read_text(), log
+    assert took < runner.PEER_GRACE, took       # the peers were not given the grace
+
+
 def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):
     """Started by hand (ros2 run), the leader must not spin forever without its plant."""
     from nav_msgs.msg import Odometry

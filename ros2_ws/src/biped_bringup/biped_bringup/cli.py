@@ -8,11 +8,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
-
-from biped_controller.core.law import Gains
-from biped_description.model import load_biped
-import numpy as np
 
 
 #: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
@@ -28,6 +25,14 @@ PLOT_DESCRIPTION = (
     "intended hand position (red star), the hand force as an arrow from the hand at a scale "
     "in N per m given in the legend, the obstacles, the intended path, the hip's path and "
     "the footsteps on the ground; the title gives the sim time and the step count.")
+
+
+def load_biped(robot):
+    # Imported when used: the models load pinocchio, and every import happens inside main(),
+    # where a Ctrl-C ends in one line.
+    from biped_description.model import load_biped as load
+
+    return load(robot)
 
 
 def run(args) -> int:
@@ -83,9 +88,11 @@ def walk(args) -> int:
         result, _ = walk_scenario(load_scenario(args.scenario), record=False,
                                   progress=not args.json)
     else:
+        from biped_controller.core.law import Gains
         from biped_controller.gait_file import load_gait
         from biped_gait.closed_loop import walk as walk_loop
         from biped_gait.gaits import default_gait_path
+        import numpy as np
 
         force = np.asarray(args.force or (0.0, 0.0, 0.0))
         result = walk_loop(load_biped(args.robot), load_gait(args.gait or default_gait_path()),
@@ -194,6 +201,8 @@ def sweep(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from biped_controller.core.law import Gains
+
     parser = argparse.ArgumentParser(prog="biped", description=__doc__.strip().splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser(
@@ -336,32 +345,42 @@ def port(text: str) -> int:
 
 def finite(text: str) -> float:
     value = float(text)
-    if not np.isfinite(value):
+    if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
     return value
 
 
 def positive(text: str) -> float:
     value = float(text)
-    if not (np.isfinite(value) and value > 0):
+    if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
     return value
 
 
-def main(argv=None) -> int:
-    from biped_bringup.records import RecordError
-    from biped_controller.core.gait import GaitError
-    from biped_description.params import ParameterError
+def _one_line(text: str) -> str:
+    """``text`` with control characters and line breaks escaped: one line, none forged."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
-    args = build_parser().parse_args(argv)
-    command = " ".join(filter(None, (args.command, getattr(args, "gait_command", None))))
+
+def main(argv=None) -> int:
+    command = "biped"
     try:
-        return args.handler(args)
-    except (GaitError, ParameterError, RecordError, OSError, ValueError) as err:
-        print(f"biped {command}: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:        # a signal after the nodes were stopped: no traceback
-        print(f"biped {command}: interrupted", file=sys.stderr)
+        from biped_bringup.records import RecordError
+        from biped_controller.core.gait import GaitError
+        from biped_description.params import ParameterError
+
+        args = build_parser().parse_args(argv)
+        command = " ".join(filter(None, ("biped", args.command,
+                                         getattr(args, "gait_command", None))))
+        try:
+            return args.handler(args)
+        except (GaitError, ParameterError, RecordError, OSError, ValueError) as err:
+            # A message may quote a file's key or value, or a path: escaped, it cannot
+            # print a line of its own (such as a forged "biped run: completed").
+            print(f"{command}: {_one_line(str(err))}", file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:        # also during the imports: no traceback
+        print(f"{command}: interrupted", file=sys.stderr)
         return 130
 
 

@@ -92,6 +92,10 @@ class RunResult:
     wall_time: float
     #: One line if the plant left its record unfinalized and the runner recovered it.
     recovered: str | None = None
+    #: The run was stopped by a signal to the runner (Ctrl-C, SIGTERM, SIGHUP), before
+    #: the plant's first tick if ``started`` is False.
+    interrupted: bool = False
+    started: bool = True
 
     @property
     def plant_code(self) -> int:
@@ -213,12 +217,22 @@ def _signals_ignored():
             signal.signal(number, handler)
 
 
-def _stop(processes: dict) -> None:
+def _stop(processes: dict, started: bool = True) -> None:
     """
     Stop the plant first, then whatever still runs.
 
-    The plant publishes the final status, on which its peers exit by themselves.
+    The plant publishes the final status, on which its peers exit by themselves. Before
+    the plant's first tick (``started`` False) there is nothing to finalize or announce:
+    every node is sent SIGTERM at once, which ends one still importing its modules without
+    a traceback, and is Ctrl-C to one already running.
     """
+    if not started:
+        for process in processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGTERM)
+        for process in processes.values():
+            _wait(process, 15)
+        return
     plant = processes.get("biped_sim")
     if plant is not None and plant.poll() is None:
         plant.send_signal(signal.SIGINT)
@@ -235,7 +249,10 @@ def _stop(processes: dict) -> None:
 
 def plant_started(logs: Path) -> bool:
     """Return whether the plant got past the handshake (then it notices a silent peer itself)."""
-    return "handshake done" in (logs / "biped_sim.log").read_text(errors="replace")
+    try:
+        return "handshake done" in (logs / "biped_sim.log").read_text(errors="replace")
+    except FileNotFoundError:
+        return False
 
 
 def _echo_new_lines(path: Path, shown: int) -> int:
@@ -291,6 +308,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     env[OPEN_TOPICS_VARIABLE] = LEADER_WRENCH if external else ""
     processes, files = {}, []
     start = time.monotonic()
+    interrupted = False
     try:
         (out / "domain_id").write_text(f"{domain_id}\n")     # for biped teleop
         for node, module in nodes:
@@ -320,15 +338,17 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
         if progress:
             _echo_new_lines(logs / "biped_sim.log", shown)
     except KeyboardInterrupt:
-        pass   # the nodes are stopped below; the plant finalizes its recording
+        interrupted = True   # the nodes are stopped below; the plant finalizes its recording
     finally:
         with _signals_ignored():
-            _stop(processes)
+            started = plant_started(logs)
+            _stop(processes, started)
             for log in files:
                 log.close()
             reservation.release()
     return RunResult({node: p.returncode for node, p in processes.items()}, bag, logs,
-                     domain_id, time.monotonic() - start, recover_if_unfinalized(bag))
+                     domain_id, time.monotonic() - start, recover_if_unfinalized(bag),
+                     interrupted, started)
 
 
 def recover_if_unfinalized(bag: Path) -> str | None:

@@ -30,12 +30,32 @@ def outcome(code: int) -> str:
     return EXIT_MEANING.get(code, f"exit code {code}")
 
 
-def _ended_unrecorded(code: int, sim_time: float) -> dict | None:
+#: The failure of a run stopped before the plant's first tick: no record says so.
+INTERRUPTED_BEFORE_TICKING = {
+    "state": "aborted", "reason": "interrupted", "time": 0.0,
+    "message": "interrupted by a signal to biped run before the plant's first tick"}
+
+
+def _interrupted_before_ticking(result) -> bool:
+    return getattr(result, "interrupted", False) and not getattr(result, "started", True)
+
+
+def run_outcome(result) -> str:
+    """Return the outcome in a few words: the exit code's, unless the plant never ticked."""
+    if _interrupted_before_ticking(result):
+        return "interrupted before the plant's first tick"
+    return outcome(result.plant_code)
+
+
+def _ended_unrecorded(code: int, sim_time: float, result=None) -> dict | None:
     """
     Return the failure of a run whose end the record cannot hold, from the plant's exit code.
 
-    That is a run whose plant was killed, or whose record could not be written.
+    That is a run stopped before the plant's first tick, one whose plant was killed, or
+    whose record could not be written.
     """
+    if _interrupted_before_ticking(result):
+        return dict(INTERRUPTED_BEFORE_TICKING)
     if code < 0:
         return {"state": "aborted", "reason": "killed", "time": sim_time,
                 "message": f"the plant was killed by {signal.Signals(-code).name} and did "
@@ -152,7 +172,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     sim_time = float((status or {}).get("sim_time", hips[-1, 0] if len(hips) else 0.0))
     state = (status or {}).get("state", "unknown")
     unrecorded_end = _ended_unrecorded(result.plant_code, max(
-        sim_time, float(hips[-1, 0]) if len(hips) else 0.0))
+        sim_time, float(hips[-1, 0]) if len(hips) else 0.0), result)
     if unrecorded_end is not None:
         state, sim_time = unrecorded_end["state"], unrecorded_end["time"]
     step_speeds = _per_step_speeds(feet, hips) if len(feet) >= 2 else []
@@ -162,7 +182,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
     base_clearance = clearance(hips[:, 1:3], scenario.obstacles) if len(hips) else None
     return {
         "scenario": scenario.name,
-        "outcome": outcome(result.plant_code),
+        "outcome": run_outcome(result),
         "completed": result.plant_code == 0 and state == "finished",
         "failure": None if state == "finished" else unrecorded_end or {
             "state": state, "reason": (status or {}).get("failure"),
@@ -192,9 +212,11 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
 
 def unreadable_record_summary(result, scenario, error) -> dict:
     """Return the summary of a run whose record cannot be read at all: what the exit codes say."""
-    return {"scenario": scenario.name, "outcome": outcome(result.plant_code),
-            "completed": False, "failure": {"state": "aborted", "reason": "record_unreadable",
-                                            "time": None, "message": str(error)},
+    failure = (dict(INTERRUPTED_BEFORE_TICKING) if _interrupted_before_ticking(result) else
+               {"state": "aborted", "reason": "record_unreadable", "time": None,
+                "message": str(error)})
+    return {"scenario": scenario.name, "outcome": run_outcome(result),
+            "completed": False, "failure": failure,
             "steps": 0, "sim_time": 0.0, "wall_time": result.wall_time,
             "real_time_factor": None, "realtime": None, "domain_id": result.domain_id,
             "exit_codes": result.codes,

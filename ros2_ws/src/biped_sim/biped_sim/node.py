@@ -104,13 +104,14 @@ class PlantNode(Node):
     ``kwargs`` go to ``rclpy.node.Node`` (e.g. ``parameter_overrides``).
     """
 
-    def __init__(self, stop=None, bus: LocalBus | None = None, **kwargs):
+    def __init__(self, stop=None, bus: LocalBus | None = None, opening_record=None,
+                 **kwargs):
         """
         Declare the parameters, load the robot, open the record, set up the exchange.
 
         stop: called between ticks and between waits; raises to end the run (Ctrl-C). bus: the
         peers run in this process and exchange the tick's messages through it
-        (``biped_lockstep.bus``).
+        (``biped_lockstep.bus``). opening_record: called just before the record is opened.
         """
         super().__init__("biped_sim", **kwargs)
         self.check_stop = stop or (lambda: None)
@@ -140,6 +141,8 @@ class PlantNode(Node):
             from biped_lockstep.live_view import LiveView
             self.view = LiveView(viz_port, self.tf_every * self.period_ns)
             self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}")
+        if opening_record is not None:
+            opening_record()
         self.recorder = Recorder(output, embed) if output else None
         if self.view is not None:
             self.recorder.mirror = self.view.log
@@ -427,9 +430,19 @@ class StopRequest:
 
     def __init__(self):
         self.signal = None
+        #: Until the record opens there is nothing to finalize: a signal ends the start-up
+        #: at once instead of at the first safe point, seconds of model loading later.
+        self.at_once = True
 
     def __call__(self, signum, _frame) -> None:
         self.signal = signum
+        if self.at_once:
+            raise KeyboardInterrupt(f"signal {signum}")
+
+    def defer(self) -> None:
+        """From now on a signal waits for the next safe point; raise if one came already."""
+        self.at_once = False
+        self.check()
 
     def check(self) -> None:
         if self.signal is not None:
@@ -445,17 +458,17 @@ def main(args=None, peers=()) -> int:
     """
     rclpy.init(args=args)
     stop = StopRequest()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
-    # Past the file size limit, a write fails (the record says so) instead of killing us.
-    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     node = None
     code = 1
     composed = []
     try:
+        signal.signal(signal.SIGINT, stop)
+        signal.signal(signal.SIGTERM, stop)
+        # Past the file size limit, a write fails (the record says so) instead of killing us.
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         # Composed, the nodes hand each other the tick's messages within the process.
         bus = LocalBus() if peers else None
-        node = PlantNode(stop=stop.check, bus=bus)
+        node = PlantNode(stop=stop.check, bus=bus, opening_record=stop.defer)
         for peer in peers:
             composed.append(peer(bus=bus))
             node.events.add_node(composed[-1])
