@@ -26,3 +26,26 @@ def test_a_force_that_is_not_finite_is_refused_while_parsing(capsys):
         main(["walk", "--force", "1", "nan", "0"])
     assert exit_.value.code == 2
     assert "--force: must be a finite number, got nan" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_during_the_imports_prints_one_line_and_no_traceback():
+    """The Ctrl-C comes while pinocchio is being imported: deterministic, not a race."""
+    import subprocess
+    import sys
+
+    script = """
+import importlib.abc, sys
+
+class CtrlC(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "pinocchio":
+            raise KeyboardInterrupt
+sys.meta_path.insert(0, CtrlC())
+from biped_bringup.cli import main
+assert "pinocchio" not in sys.modules and "numpy" not in sys.modules
+sys.exit(main(["walk", "--steps", "1"]))
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 130, done.stderr
+    assert done.stderr.splitlines() == ["biped: interrupted"], done.stderr
