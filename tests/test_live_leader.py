@@ -225,6 +225,61 @@ def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
     assert len(make_figures(result.bag, tmp_path / "figures")) >= 5
 
 
+#: Payloads on an external leader's /leader/wrench that are no WrenchStamped: too short for
+#: a stamp, too short for the message, a stamp and then garbage.
+MALFORMED_WRENCHES = """
+import sys, time
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+rclpy.init()
+node = rclpy.create_node("not_the_device")
+publisher = node.create_publisher(WrenchStamped, "/leader/wrench",
+                                  QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+payloads = [b"\\x00\\x01\\x00\\x00" + bytes(4), b"\\x00\\x01\\x00\\x00" + bytes(20),
+            b"\\x00\\x01\\x00\\x00" + bytes(8) + b"\\xff" * 200]
+while True:
+    for payload in payloads:
+        publisher.publish(payload)
+    time.sleep(0.005)
+"""
+
+
+def test_malformed_wrenches_on_an_external_leaders_topic_are_refused_and_counted(tmp_path):
+    """The topic is open to a device that cannot sign; what is no wrench there is refused."""
+    path = tmp_path / "external.yaml"
+    path.write_text(yaml.safe_dump({"scenario": "external-test", "gait": "default",
+                                    "duration": 2.0, "control_rate": 1000.0,
+                                    "leader": {"source": "external"}}))
+    scenario = load_scenario(path)
+    started = []
+
+    def start(_):
+        env = localhost_environment(domain_of(tmp_path / "run_out"))
+        started.append(subprocess.Popen(
+            [sys.executable, str(Path(__file__).with_name("external_leader.py")), "0.577"],
+            env=env))
+        started.append(subprocess.Popen([sys.executable, "-c", MALFORMED_WRENCHES], env=env))
+    try:
+        result = run_scenario(scenario, tmp_path / "run_out", on_start=start)
+    finally:
+        for process in started:
+            process.terminate()
+            process.wait(10)
+    plant_log = (result.logs / "biped_sim.log").read_text()
+    controller_log = (result.logs / "biped_controller.log").read_text()
+    assert result.codes == {"biped_sim": 0, "biped_controller": 0}, plant_log[-2000:]
+    assert "Traceback" not in plant_log + controller_log, (plant_log + controller_log)[-3000:]
+    for log in (plant_log, controller_log):
+        assert "refusing messages on /leader/wrench (malformed) that are no /leader/wrench " \
+            "message" in log, log[-2000:]
+    record = recorded(result.bag, ["/leader/wrench", "/biped/status"])
+    assert len(record["/leader/wrench"]) == 2000       # the device's, every tick
+    final = {kv.key: kv.value for kv in record["/biped/status"][-1].ros_msg.status[0].values}
+    count = re.search(r"/leader/wrench \(malformed\) (\d+)", final.get("refused", ""))
+    assert count and int(count.group(1)) > 0, final
+
+
 def test_the_plant_counts_as_live_what_the_leader_accepts():
     from biped_sim.node import ABSURD_COMMAND
     from leader_node.core.commanded import ABSURD

@@ -61,6 +61,24 @@ class UnreadableMessage(RuntimeError):
     """
 
 
+def well_formed(topic: str, data: bytes) -> bool:
+    """
+    Return whether ``data`` is a message of ``topic``'s type that the nodes can read.
+
+    For what is heard unsigned from outside the run (``biped_lockstep.trust``): a stamp
+    where every per-tick message has one, and a payload its reader takes.
+    """
+    try:
+        stamp_of(data)
+        if topic == t.LEADER_WRENCH:
+            read_wrench(data)
+        else:
+            _deserialize(topic, data)
+    except (struct.error, UnreadableMessage):
+        return False
+    return True
+
+
 def _deserialize(topic: str, data: bytes):
     try:
         return _decoder(t.TYPES[topic])(data)

@@ -69,9 +69,8 @@ class ReplyingNode(Node):
         self.last_heard = None
         self.ticks, self.compute_time, self.busy_time = 0, 0.0, 0.0
 
-    def refusing(self, topic: str) -> None:
-        self.get_logger().warning(f"refusing messages on {topic} not signed with this "
-                                  "run's key (another process on the domain)")
+    def refusing(self, topic: str, why: str) -> None:
+        self.get_logger().warning(f"refusing messages on {topic} {why}")
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
         """

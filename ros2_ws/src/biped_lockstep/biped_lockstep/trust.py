@@ -21,7 +21,10 @@ A node without a key (started by hand without ``BIPED_RUN_KEY``) hears every pro
 its domain and signs nothing, as a plain ROS node does. The topics listed in
 ``BIPED_OPEN_TOPICS`` (comma-separated) are heard unsigned: ``biped run`` opens
 ``/leader/wrench`` when the leader is a device outside the project (docs/interfaces.md,
-"An external leader").
+"An external leader"). What is heard there must be a well-formed message of the topic's
+type: anything else (8 bytes, another type, garbage) is refused and counted under the
+topic with ``MALFORMED`` after it, before any code reads it, so that a bad payload from
+outside can neither crash a node nor be blamed on a peer.
 """
 from __future__ import annotations
 
@@ -39,6 +42,9 @@ TAG_BYTES = 15
 TRAILER_BYTES = TAG_BYTES + 1
 #: Topics whose messages carry no tag (see the module's docstring).
 UNSIGNED = frozenset({"/clock"})
+#: How a refusal of a malformed message on an open topic is counted: "<topic> (malformed)".
+MALFORMED = " (malformed)"
+NOT_SIGNED = "not signed with this run's key (another process on the domain)"
 
 
 def new_key() -> str:
@@ -57,16 +63,21 @@ class Trust:
     With no key, it does neither.
     """
 
-    def __init__(self, key: bytes | None, on_first_refusal=None, open_topics=()):
+    def __init__(self, key: bytes | None, on_first_refusal=None, open_topics=(),
+                 well_formed=None):
         """
         Use ``key`` (None: sign and check nothing).
 
-        on_first_refusal(topic): called when a topic's first message is refused; open_topics: heard
-        unsigned.
+        on_first_refusal(topic, why): called when a topic's first message is refused;
+        open_topics: heard unsigned, if ``well_formed(topic, data)`` (default:
+        ``biped_lockstep.messages.well_formed``).
         """
         self.key = key
         self.open_topics = frozenset(open_topics)
-        self.on_first_refusal = on_first_refusal or (lambda topic: None)
+        self.on_first_refusal = on_first_refusal or (lambda topic, why: None)
+        if well_formed is None and self.open_topics:
+            from biped_lockstep.messages import well_formed
+        self.well_formed = well_formed
         #: topic -> messages refused (a missing or wrong tag).
         self.refused: dict = {}
         self._keyed = {}
@@ -113,15 +124,23 @@ class Trust:
 
         None (counted) if it is not signed with this run's key.
         """
-        if self.key is None or topic in UNSIGNED or topic in self.open_topics:
+        if topic in self.open_topics:
+            if self.well_formed(topic, data):
+                return data
+            return self._refuse(topic + MALFORMED, f"that are no {topic} message "
+                                "(a malformed payload from outside the run)")
+        if self.key is None or topic in UNSIGNED:
             return data
         if len(data) >= TRAILER_BYTES + 4 and data[-1] < 4:
             payload = data[:len(data) - TRAILER_BYTES - data[-1]]
             if hmac.compare_digest(data[-TRAILER_BYTES:-1], self._tag(topic, payload)):
                 return payload
-        count = self.refused[topic] = self.refused.get(topic, 0) + 1
+        return self._refuse(topic, NOT_SIGNED)
+
+    def _refuse(self, counted_as: str, why: str) -> None:
+        count = self.refused[counted_as] = self.refused.get(counted_as, 0) + 1
         if count == 1:
-            self.on_first_refusal(topic)
+            self.on_first_refusal(counted_as, why)
         return None
 
     def refused_text(self) -> str:

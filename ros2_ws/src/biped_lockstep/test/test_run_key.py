@@ -27,7 +27,8 @@ def test_another_key_an_altered_byte_another_topic_or_no_tag_is_refused_and_coun
     flipped = bytearray(signed)
     flipped[40] ^= 1
     first = []
-    receiver = Trust.from_environment(first.append, {KEY_VARIABLE: key})
+    receiver = Trust.from_environment(lambda topic, why: first.append(topic),
+                                      {KEY_VARIABLE: key})
     for topic, data in (("/joint_commands", other.sign("/joint_commands", PAYLOAD)),
                         ("/joint_commands", bytes(flipped)),
                         ("/joint_states", signed),
@@ -52,3 +53,22 @@ def test_clock_is_not_signed_and_without_a_key_nothing_is():
 def test_a_malformed_key_is_refused_naming_the_variable(text):
     with pytest.raises(RunKeyError, match=KEY_VARIABLE):
         Trust.from_environment(environ={KEY_VARIABLE: text})
+
+
+def test_what_is_no_message_of_an_open_topic_is_refused_and_counted_as_malformed():
+    from biped_lockstep import messages
+    from biped_lockstep.trust import MALFORMED, Trust
+    import numpy as np
+
+    first = []
+    trust = Trust(bytes(32), lambda topic, why: first.append((topic, why)),
+                  open_topics=["/leader/wrench"])
+    good = messages.wrench_message(5_000_000, np.array([1.0, 2.0, 3.0]))
+    assert trust.accept("/leader/wrench", good) == good          # unsigned, well-formed
+    for bad in (bytes(8), good[:24], good[:12] + b"\xff" * 200, b""):
+        assert trust.accept("/leader/wrench", bad) is None
+    assert trust.refused == {"/leader/wrench" + MALFORMED: 4}
+    assert first == [("/leader/wrench (malformed)",
+                      "that are no /leader/wrench message (a malformed payload from outside "
+                      "the run)")]
+    assert trust.refused_text() == "/leader/wrench (malformed) 4"

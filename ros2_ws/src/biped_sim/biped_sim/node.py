@@ -169,9 +169,8 @@ class PlantNode(Node):
         self.footsteps = 0
 
     # -- status ----------------------------------------------------------------------------
-    def _refusing(self, topic: str) -> None:
-        self.get_logger().warning(f"refusing messages on {topic} not signed with this run's "
-                                  "key (another process on the domain)")
+    def _refusing(self, topic: str, why: str) -> None:
+        self.get_logger().warning(f"refusing messages on {topic} {why}")
 
     def _on_command(self, data: bytes) -> None:
         # The leader's own test (finite, not absurd) decides what counts as a live command.
