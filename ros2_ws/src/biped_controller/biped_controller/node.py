@@ -11,8 +11,8 @@ from __future__ import annotations
 import sys
 
 from biped_controller.core.law import Gains
-from biped_controller.core.schedule import controller_for
 from biped_controller.core.reconstruction import Reconstruction
+from biped_controller.core.schedule import controller_for
 from biped_controller.gait_file import default_gait_file, load_library
 from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ

@@ -37,7 +37,7 @@ from biped_controller.core.law import HZDController
 from biped_description.joints import joint_torque_limits, NJ
 from biped_description.kinematics import mirror, theta
 from biped_description.model import Biped, LEG_ACTUATED, NQ
-from biped_gait.design import GaitDesign, impact_poses, pose_design
+from biped_gait.design import impact_poses, pose_design
 from biped_gait.fhzd import ForcedZeroDynamics
 from biped_gait.margins import instant, StepSamples
 from biped_gait.poincare import GaitReport, verify
@@ -312,9 +312,10 @@ def _stack_in_worker(v: np.ndarray) -> np.ndarray:
 def solve_quality(problem: GaitProblem, u: np.ndarray, v_of, scale: np.ndarray,
                   multipliers, bound: float) -> tuple[float, float]:
     """
-    Return (feasibility, optimality) at the scaled unknowns u: the largest violation of the
-    scaled constraints, and the largest KKT residual ``|grad f - A^T lambda|`` over the
-    unknowns not at a bound (NaN without multipliers).
+    Return (feasibility, optimality) at the scaled unknowns u.
+
+    That is the largest violation of the scaled constraints, and the largest KKT residual
+    ``|grad f - A^T lambda|`` over the unknowns not at a bound (NaN without multipliers).
     """
     e = problem.evaluate(v_of(u))
     feasibility = float(max(np.abs(e.equality).max(), max(0.0, -e.inequality.min())))
@@ -335,8 +336,8 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
 
     Each unknown moves at most ``bound`` times its scale from there (coefficients
     0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s, pose parameters 0.01 rad or
-    m; the blend moves within ``BLEND_RANGE``). ``workers`` processes share the finite differences (default: one per
-    core, at most 2); ``tolerance`` is SLSQP's on the cost. Returns the gait (its start
+    m; the blend moves within ``BLEND_RANGE``). ``workers`` processes share the finite
+    differences (default: one per core, at most 2); ``tolerance`` is SLSQP's on the cost. Returns the gait (its start
     state the fixed point) and a report of the solve, with its feasibility and optimality
     against ``FEASIBILITY_TOLERANCE`` and ``OPTIMALITY_TOLERANCE``.
     """

@@ -62,12 +62,12 @@ class GaitLibrary:
 
     @classmethod
     def of(cls, gait: Gait) -> GaitLibrary:
-        """A library of one gait."""
+        """Return a library of one gait."""
         return cls(gait.name, (gait,), 0)
 
 
 def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
-    """The hip's (base_link's) horizontal speed [m/s] in the chart state (q, dq) of ``side``."""
+    """Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``."""
     chart = biped[check_side(side)]
     data = data if data is not None else chart.model.createData()
     pin.forwardKinematics(chart.model, data, np.asarray(q, float), np.asarray(dq, float))
@@ -148,7 +148,7 @@ class ScheduledController:
 
 def controller_for(biped: Biped, gaits, gains: Gains = Gains(), condition_every: int = 10,
                    fast: bool = True):
-    """The law for a Gait (``HZDController``) or a GaitLibrary (``ScheduledController``)."""
+    """Return the law for a Gait (``HZDController``) or a library (``ScheduledController``)."""
     if isinstance(gaits, GaitLibrary):
         if len(gaits.gaits) == 1:
             return HZDController(biped, gaits.gaits[0], gains, condition_every, fast)
