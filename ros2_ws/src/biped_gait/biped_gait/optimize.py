@@ -337,9 +337,9 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
     Each unknown moves at most ``bound`` times its scale from there (coefficients
     0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s, pose parameters 0.01 rad or
     m; the blend moves within ``BLEND_RANGE``). ``workers`` processes share the finite
-    differences (default: one per core, at most 2); ``tolerance`` is SLSQP's on the cost. Returns the gait (its start
-    state the fixed point) and a report of the solve, with its feasibility and optimality
-    against ``FEASIBILITY_TOLERANCE`` and ``OPTIMALITY_TOLERANCE``.
+    differences (default: one per core, at most 2); ``tolerance`` is SLSQP's on the cost.
+    Returns the gait (its start state the fixed point) and a report of the solve, with its
+    feasibility and optimality against ``FEASIBILITY_TOLERANCE`` and ``OPTIMALITY_TOLERANCE``.
     """
     say = progress or (lambda text: None)
     started = time.perf_counter()
