@@ -1,7 +1,7 @@
 """Fixtures shared by the cross-package tests."""
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.gaits import default_gait_path
+from biped_gait.gaits import gait_path, NOMINAL
 import pytest
 
 
@@ -13,5 +13,5 @@ def biped():
 
 @pytest.fixture(scope="module")
 def gait():
-    """Return the shipped nominal gait."""
-    return load_gait(default_gait_path())
+    """Return the shipped nominal gait (the paper's)."""
+    return load_gait(gait_path(NOMINAL))

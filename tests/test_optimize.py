@@ -5,7 +5,7 @@ import sys
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
 from biped_gait.fhzd import Reduced
-from biped_gait.gaits import default_gait_path, FIRST_WALK, gait_path, NOMINAL
+from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
 from biped_gait.optimize import GaitProblem
 from biped_gait.poincare import fixed_point, heading_sensitivity
@@ -83,7 +83,7 @@ def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nom
                           capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "iteration  10:" in done.stderr        # progress while it runs
-    regenerated, shipped = load_gait(out), load_gait(default_gait_path())
+    regenerated, shipped = load_gait(out), load_gait(gait_path(NOMINAL))
     assert regenerated.name == shipped.name == NOMINAL
     ours, theirs = regenerated.measured, shipped.measured
     assert ours["residual"] < 1e-10                                   # full model, |P(x) - x|

@@ -8,7 +8,7 @@ from biped_controller.gait_file import load_gait
 from biped_description.kinematics import swing_foot, swing_foot_height, update_frames
 from biped_gait.closed_loop import walk
 from biped_gait.fhzd import Reduced
-from biped_gait.gaits import default_gait_path, gait_path, SETTLING_LIMITS
+from biped_gait.gaits import gait_path, SETTLING_LIMITS
 from biped_gait.poincare import verify
 from biped_gait.requirements import Requirements
 from biped_gait.step_map import FullModel
@@ -19,7 +19,7 @@ import pytest
 
 @pytest.fixture(scope="module")
 def nominal(biped):
-    gait = load_gait(default_gait_path())
+    gait = load_gait(gait_path("nominal"))
     return gait, verify(biped, gait)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 #: A leader at the gait's speed along +x, for 1.5 s (about three steps).
-SCENARIO = {"gait": "default", "duration": 1.5, "control_rate": 1000.0,
+SCENARIO = {"gait": "nominal", "duration": 1.5, "control_rate": 1000.0,
             "leader": {"stiffness": 10.0, "damping": 2.0,
                        "path": {"waypoints": [[0.0, 0.0], [5.0, 0.0]]},
                        "speed": [[0.0, 0.577]]}}

@@ -21,7 +21,7 @@ from biped_description.kinematics import theta, theta_rate
 from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
-from biped_gait.gaits import default_gait_path
+from biped_gait.gaits import gait_path, NOMINAL
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pytest
@@ -39,7 +39,7 @@ def run(biped, scenario):
 
 @pytest.fixture(scope="module")
 def unforced(biped):
-    return walk(biped, load_gait(default_gait_path()), 12)
+    return walk(biped, load_gait(gait_path(NOMINAL)), 12)
 
 
 def _in(series, t0, t1):

@@ -125,20 +125,38 @@ def _name(data: dict) -> str:
     return name
 
 
-def _file(data: dict, key: str, default: Path, base: Path | None) -> str:
+def shipped_gait(name: str) -> Path | None:
+    """Return the shipped gait (or gait library) file of that name, or None."""
+    from biped_description.resources import share_path
+
+    if not name.replace("_", "").replace(".", "").replace("-", "").isalnum():
+        return None
+    try:
+        return share_path("biped_controller", f"gaits/{name}.yaml")
+    except FileNotFoundError:
+        return None
+
+
+def _file(data: dict, key: str, default: Path, base: Path | None, shipped=None) -> str:
     """
     Return the file a field names ('default': the shipped one), relative to the scenario's folder.
 
-    It must be a regular file, since the nodes would block reading a FIFO, or fail late on a
-    directory.
+    ``shipped(name)`` gives a shipped file by its name, where no file of that name is beside
+    the scenario. It must be a regular file, since the nodes would block reading a FIFO, or
+    fail late on a directory.
     """
     name = data.get(key, "default")
     if not isinstance(name, str) or not name:
-        raise FieldError(f"{key}: expected a file name or 'default', got {shown(name)}")
+        what = "a file name" if shipped is None else "a file name, a shipped one's name"
+        raise FieldError(f"{key}: expected {what} or 'default', got {shown(name)}")
     if name == "default":
         name = str(default)
-    elif base is not None and not Path(name).is_absolute():
-        name = str(base / name)
+    else:
+        given = name
+        if base is not None and not Path(name).is_absolute():
+            name = str(base / name)
+        if shipped is not None and not os.path.exists(name) and shipped(given) is not None:
+            name = str(shipped(given))
     try:
         mode = os.stat(name).st_mode
     except OSError:
@@ -330,7 +348,7 @@ def _scenario(data, base: Path | None) -> Scenario:
     unknown(data, {"scenario", "gait", "robot", "duration", "control_rate", "leader",
                    "obstacles"}, "")
     name = _name(data)
-    gait = _file(data, "gait", default_gait_file(), base)
+    gait = _file(data, "gait", default_gait_file(), base, shipped_gait)
     robot = _robot(data, base)
     rate = _rate(data)
     duration = _duration(data, 1.0 / rate)

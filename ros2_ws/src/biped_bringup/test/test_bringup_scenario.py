@@ -17,6 +17,7 @@ from biped_description.obstacles import Circle, MAX_OBSTACLES
 from biped_description.params import default_params_path
 from biped_description.resources import share_path
 from biped_description.yaml_file import MAX_FILE_BYTES, Yaml12Loader
+from biped_gait.gaits import gait_path, NOMINAL
 import pytest
 import yaml
 
@@ -59,7 +60,9 @@ def test_the_shipped_scenarios_load_to_the_same_values_as_before():
     assert load_scenario(SCENARIOS / "live.yaml").leader.source == "cmd_vel"
     for name, values in expected.items():
         scenario = load_scenario(SCENARIOS / name)
-        assert scenario.gait == str(default_gait_file())
+        # The paper's scenarios name the paper's gait; the others take the default.
+        paper = name in ("steering.yaml", "slow_leader.yaml", "sharp_turn.yaml")
+        assert scenario.gait == str(gait_path(NOMINAL) if paper else default_gait_file())
         assert scenario.source == str((SCENARIOS / name).resolve())
         assert (scenario.leader.source, scenario.leader.commands) == ("path", None)
         # Through JSON, so that an int where a float was (or the reverse) shows too.
@@ -176,7 +179,7 @@ MALFORMED = {
                            "aliases are not accepted"),
     "name over two lines": (edited("scenario: straight", 'scenario: "a\\nb"'),
                             "scenario: expected a name"),
-    "gait not text": (edited("gait: default", "gait: 5"), "gait: expected a file name"),
+    "gait not text": (edited("gait: default", "gait: 5"), "gait: expected a file"),
     "duration as text": (with_duration("ten"), r"duration: expected a number \[s\]"),
     "duration a boolean": (with_duration("true"), r"duration: expected a number .* True"),
     "stiffness a boolean": (with_leader("stiffness", "yes"), "leader.stiffness: expected a"),
@@ -379,3 +382,16 @@ def test_the_robot_is_the_scenarios_own_file_given_to_the_plant_and_the_controll
     parameters = node_parameters(scenario, tmp_path / "run", None)
     assert parameters["biped_sim"]["robot"] == parameters["biped_controller"]["robot"] \
         == scenario.robot
+
+
+def test_a_scenario_names_a_shipped_gait_by_name_unless_a_file_of_that_name_is_beside_it(
+        tmp_path):
+    path = tmp_path / "by_name.yaml"
+    path.write_text(GOOD.replace("gait: default", "gait: nominal", 1))
+    assert load_scenario(path).gait == str(gait_path(NOMINAL))
+    beside = tmp_path / "nominal"
+    beside.write_text((share_path("biped_controller", "gaits/follow.yaml")).read_text())
+    assert load_scenario(path).gait == str(beside)
+    path.write_text(GOOD.replace("gait: default", "gait: no_such_gait", 1))
+    with pytest.raises(ScenarioError, match="gait: .*no_such_gait does not exist"):
+        load_scenario(path)

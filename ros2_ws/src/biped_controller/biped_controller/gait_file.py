@@ -12,8 +12,10 @@ import yaml
 
 __all__ = ["load_gait", "load_library", "save_gait", "default_gait_file", "GaitError"]
 
-#: The shipped nominal gait (optimized with the heading term; biped_gait.gaits has its recipe).
-DEFAULT_GAIT = "gaits/nominal.yaml"
+#: The default gait: the paper's controller with its correction term shaped for margin (a
+#: slow decay, bounded post-impact ankle roll under a 5 N lateral push); biped_gait.gaits
+#: has its recipe. The paper's own gait is gaits/nominal.yaml.
+DEFAULT_GAIT = "gaits/follow.yaml"
 
 
 def default_gait_file() -> Path:

@@ -17,6 +17,13 @@ import numpy as np
 FIRST_WALK = "first_walk"
 NOMINAL = "nominal"
 NO_HEADING_TERM = "no_heading_term"
+#: The default gait: nominal with its correction term shaped for margin. Two solves, each
+#: warm-started from the last, the blend free: ``biped gait optimize --initial nominal
+#: --speed 0.577 --free-blend --reference-push 2 --max-iterations 150 --out follow_2N.yaml``,
+#: then the same from follow_2N.yaml with ``--reference-push 5 --max-iterations 120``. The
+#: blend ends at its upper bound (0.95) and the post-impact ankle roll under a 5 N lateral
+#: push at its limit less the torque margin (45 N m).
+FOLLOW = "follow"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40
 #: --out nominal.yaml`` (add ``--heading-weight 0`` for the other) regenerates them.
@@ -35,7 +42,7 @@ SETTLING_LIMITS = CheckLimits(torque=(1e4,) * NJ, friction_coefficient=100.0)
 
 
 def gait_path(name: str) -> Path:
-    """Return a shipped gait file by name (``first_walk``, ``nominal``, ``no_heading_term``)."""
+    """Return a shipped gait file by name (``first_walk``, ``nominal``, ``follow``, ...)."""
     return share_path("biped_controller", f"gaits/{name}.yaml")
 
 

@@ -144,6 +144,8 @@ class GaitProblem:
             raise ValueError(f"the initial gait does not walk: {first.failed}")
         self.effort0 = first.effort
         self._cache.clear()      # its cost was computed before the normalization
+        if requirements.step_length is not None and not freedom.poses:
+            raise ValueError("a step length can only be asked for with the poses free")
         if not freedom.poses and abs(requirements.speed / first.speed - 1.0) > SPEED_RANGE:
             raise ValueError(
                 f"speed {requirements.speed} m/s is more than {SPEED_RANGE:.0%} from the "
@@ -187,7 +189,8 @@ class GaitProblem:
         return self._cache[key]
 
     def _infeasible(self, why: str) -> Evaluation:
-        return Evaluation(cost=1e6, equality=np.full(2 * NQ, 1e3),
+        rows = 2 * NQ + (self.requirements.step_length is not None)
+        return Evaluation(cost=1e6, equality=np.full(rows, 1e3),
                           inequality=np.full(self.n_rows, -1e3), failed=why)
 
     def _evaluate(self, v: np.ndarray) -> Evaluation:
@@ -246,6 +249,9 @@ class GaitProblem:
         cost = (effort_per_metre / self.effort0
                 + req.heading_weight * (sensitivity / SENSITIVITY_SCALE) ** 2)
         equality = np.r_[image[1:] - x[1:], (speed - req.speed) * 10.0]
+        if req.step_length is not None:
+            length = float(outcome.displacement[:2] @ along)
+            equality = np.r_[equality, (length - req.step_length) * 10.0]
         inequality = np.r_[margins["torque"], [margins[k] for k in CONSTRAINTS[1:-1]],
                            margins.get("impact_ankle_roll", [])]
         return Evaluation(cost, equality, inequality, effort_per_metre, sensitivity, speed,
@@ -335,7 +341,7 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
     Solve (20) from ``initial``, whose coefficients and start state are the initial guess.
 
     Each unknown moves at most ``bound`` times its scale from there (coefficients
-    0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s, pose parameters 0.01 rad or
+    0.05 rad and 0.02 m, positions 0.01 rad, rates 0.1 rad/s, pose parameters 0.02 rad or
     m; the blend moves within ``BLEND_RANGE``). ``workers`` processes share the finite
     differences (default: one per core, at most 2); ``tolerance`` is SLSQP's on the cost.
     Returns the gait (its start state the fixed point) and a report of the solve, with its
@@ -367,7 +373,7 @@ def _solve(problem, requirements, name, max_iterations, bound, say, started, n_e
         iteration[0] += 1
         e = problem.evaluate(v_of(u))
         say(f"  iteration {iteration[0]:3d}: cost {e.cost:.5f}  |P(x) - x| "
-            f"{np.linalg.norm(e.equality[:-1]):.2e}  speed {e.speed:.4f} m/s  "
+            f"{np.linalg.norm(e.equality[:2 * NQ - 1]):.2e}  speed {e.speed:.4f} m/s  "
             f"S {e.sensitivity:+.3e} rad/N  worst margin {e.inequality.min():+.4f}  "
             f"({time.perf_counter() - started:.0f} s, {problem.evaluations} evaluations)")
 
@@ -375,7 +381,7 @@ def _solve(problem, requirements, name, max_iterations, bound, say, started, n_e
     freedom = problem.freedom
     scale = np.r_[np.full(7 * len(FREE_COLUMNS), 0.05), np.full(3 * len(FREE_COLUMNS), 0.02),
                   np.full(NQ - 1, 0.01), np.full(NQ, 0.1), [0.1] if freedom.blend else [],
-                  np.full(len(POSE_PARAMETERS), 0.01) if freedom.poses else []]
+                  np.full(len(POSE_PARAMETERS), 0.02) if freedom.poses else []]
     bounds = [(-bound, bound)] * len(scale)
     if freedom.blend:         # the blend's own range instead of the box
         b0, i = problem.initial.correction_blend, 10 * len(FREE_COLUMNS) + 2 * NQ - 1
@@ -422,7 +428,7 @@ def _solve(problem, requirements, name, max_iterations, bound, say, started, n_e
         "iterations": int(solution.nit), "evaluations": problem.evaluations,
         "wall_time": time.perf_counter() - started, "cost": best.cost,
         "effort": best.effort, "heading_sensitivity": best.sensitivity, "speed": best.speed,
-        "fixed_point_residual": float(np.linalg.norm(best.equality[:-1])),
+        "fixed_point_residual": float(np.linalg.norm(best.equality[:2 * NQ - 1])),
         "worst_margin": float(best.inequality.min()),
         "correction_blend": gait.correction_blend,
         "freedom": asdict(problem.freedom),

@@ -37,7 +37,8 @@ class Requirements:
     the response's cubic term is not); samples per step; reference_push [N]: a constant
     lateral hand force over one step from the cycle, either way, under which the stance
     ankle roll's demand right after the next impact (where the correction term's spike
-    falls) must stay ``torque_margin`` below its limit (0: no such constraint).
+    falls) must stay ``torque_margin`` below its limit (0: no such constraint);
+    step_length [m]: asked for along the line of travel (None: free, if the poses are).
     """
 
     speed: float
@@ -51,6 +52,7 @@ class Requirements:
     force_step: float = HEADING_FORCE_STEP
     samples: int = 41
     reference_push: float = 0.0
+    step_length: float | None = None
 
     def __post_init__(self):
         if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
@@ -68,6 +70,9 @@ class Requirements:
             raise ValueError(f"force_step must be a positive force [N], got {self.force_step}")
         if not (np.isfinite(self.reference_push) and 0.0 <= self.reference_push <= 50.0):
             raise ValueError(f"reference_push must lie in [0, 50] N, got {self.reference_push}")
+        if self.step_length is not None and not (np.isfinite(self.step_length)
+                                                 and 0.05 <= self.step_length <= 0.6):
+            raise ValueError(f"step_length must lie in [0.05, 0.6] m, got {self.step_length}")
         if self.samples < 5:
             raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 

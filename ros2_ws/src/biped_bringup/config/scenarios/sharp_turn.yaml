@@ -3,7 +3,7 @@
 # hold: the run ends with torque_limit on the stance ankle roll near 5.8 s (paper V-B, last
 # paragraph). Without torque and friction limits the same biped makes the turn.
 scenario: sharp_turn
-gait: default
+gait: nominal                   # the paper's gait (the default is follow)
 duration: 12.0                  # s
 control_rate: 1000.0            # Hz
 leader:

@@ -1,7 +1,7 @@
 # The leader slows from the gait's speed to 0.2 m/s within a second: the biped cannot
 # complete its steps (paper V-B, last paragraph) and the run ends with theta_stalled.
 scenario: slow_leader
-gait: default
+gait: nominal                   # the paper's gait (the default is follow)
 duration: 8.0                   # s
 control_rate: 1000.0            # Hz
 leader:

@@ -4,7 +4,7 @@
 # its starting speed. The last 13 s (about 25 steps) let the biped settle on a forced cycle.
 # Units: m, s, m/s, N/m, N s/m, Hz.
 scenario: steering
-gait: default                   # a gait file, or "default" for the shipped gait
+gait: nominal                   # the paper's gait (the default is follow)
 duration: 30.0                  # s of sim time (60 steps)
 control_rate: 1000.0            # Hz
 leader:

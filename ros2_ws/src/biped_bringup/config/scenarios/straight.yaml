@@ -1,7 +1,7 @@
 # The leader walks straight along +x at the shipped gait's speed: the biped should follow
 # with almost no force. Units: m, s, m/s, N/m, N s/m, Hz.
 scenario: straight
-gait: default                   # a gait file, or "default" for the shipped gait
+gait: default                   # a gait file, a shipped gait's name, or "default" (follow)
 duration: 10.0                  # s of sim time
 control_rate: 1000.0            # Hz
 leader:
