@@ -66,6 +66,7 @@ class Observer:
         self.step_speed = math.nan
         self.hand_force = (math.nan, math.nan, math.nan)
         self.state, self.sim_time, self.behind, self.text = "", math.nan, 0.0, ""
+        self.ankle_roll, self.theta_rate = math.nan, math.nan
         self._last_step = None
 
     def on_status(self, message) -> None:
@@ -75,8 +76,17 @@ class Observer:
             try:
                 self.sim_time = float(values.get("sim_time", "nan"))
                 self.behind = float(values.get("behind", "0"))
+                self.ankle_roll = float(values.get("last_step_ankle_roll", "nan"))
+                self.theta_rate = float(values.get("last_step_min_theta_rate", "nan"))
             except ValueError:
                 self.sim_time, self.behind = math.nan, 0.0
+
+    def edge_line(self) -> str:
+        """Return the last step's margins: ankle roll over its limit, slowest -dtheta/dt."""
+        if math.isnan(self.ankle_roll):
+            return "(no step yet)"
+        return (f"ankle roll {self.ankle_roll:4.0%} of its limit, -dtheta/dt down to "
+                f"{self.theta_rate:.2f} rad/s")
 
     def run_line(self) -> str:
         """Return the run's state in a line: sim time and, when it lags, by how much."""
@@ -117,6 +127,7 @@ def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
         f"{command.max_turn_rate:g})",
         f"  last step speed      {step} m/s",
         f"  hand force           {force}",
+        f"  last step margins    {observer.edge_line()}",
         f"  run                  {observer.run_line()}",
     ]
     screen.erase()

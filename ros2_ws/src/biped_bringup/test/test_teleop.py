@@ -80,3 +80,15 @@ def test_the_screen_says_when_the_run_lags_the_wall_clock_and_by_how_much():
     observer.on_status(_status({"state": "running", "sim_time": "14.000000",
                                 "behind": "0.010000"}, "leader input stale"))
     assert observer.run_line() == "running, sim t = 14.0 s: leader input stale"
+
+
+def test_the_screen_shows_the_last_steps_margins():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    observer = Observer()
+    assert observer.edge_line() == "(no step yet)"
+    observer.on_status(DiagnosticArray(status=[DiagnosticStatus(message="running", values=[
+        KeyValue(key="state", value="running"), KeyValue(key="sim_time", value="3.0"),
+        KeyValue(key="last_step_ankle_roll", value="0.912"),
+        KeyValue(key="last_step_min_theta_rate", value="0.4")])]))
+    assert observer.edge_line() == "ankle roll  91% of its limit, -dtheta/dt down to 0.40 rad/s"

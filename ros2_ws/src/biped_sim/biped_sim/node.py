@@ -33,6 +33,7 @@ from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.trust import Trust
+from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
 from biped_sim.parameters import PLANT_PARAMETERS
@@ -159,6 +160,7 @@ class PlantNode(Node):
         self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
         self._leader_path = []                   # p_L [m] every PATH_POINT_NS
         self.pacer = Pacer(self.period, self.realtime)
+        self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         self.last_command_ns = None
         if self.command_topic:
             from geometry_msgs.msg import Twist
@@ -202,6 +204,12 @@ class PlantNode(Node):
                 text = "leader input stale"
         if self.trust.refused:
             values["refused"] = self.trust.refused_text()
+        edge = self.edge.last
+        if edge is not None:
+            values.update(last_step_ankle_roll=f"{edge.ankle_roll:.3f}",
+                          last_step_min_theta_rate=f"{edge.theta_rate:.3f}")
+            if edge.near and state == "running" and not text:
+                text = edge.warning()
         if self.realtime:
             values.update(overruns=self.pacer.overruns,
                           worst_lateness=f"{self.pacer.worst_lateness:.6f}",
@@ -332,10 +340,14 @@ class PlantNode(Node):
                 if k % self.tf_every == 0:
                     self._scene(ns, sensors, hand_force)
                 started = time.perf_counter()
+                self.edge.tick(torques, self.state.dq)
                 result = self.plant.advance(self.state, torques, hand_force)
                 self.compute_time += time.perf_counter() - started
                 for event in result.impacts:
                     self._footstep(event, ns + self.period_ns)
+                    if self.edge.step_done().near:
+                        self.get_logger().warning(
+                            f"{self.edge.last.warning()} (t = {event.time:.2f} s)")
                     step_speed = (np.linalg.norm(sensors.base_position[:2] - step_start[1])
                                   / max(event.time - step_start[0], 1e-9))
                     step_start = (event.time, sensors.base_position[:2])
