@@ -13,5 +13,5 @@ def biped():
 
 @pytest.fixture(scope="module")
 def gait():
-    """Return the shipped nominal gait (the paper's)."""
+    """Return the shipped nominal gait, the paper's."""
     return load_gait(gait_path(NOMINAL))

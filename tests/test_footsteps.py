@@ -45,14 +45,14 @@ def test_the_line_of_travel_is_the_other_foots_stride_not_the_steps_own_directio
 
 def test_walk_and_verify_report_the_same_step_length_and_width_for_the_same_gait(capsys):
     """
-    On the shipped gait, started at its fixed point, every step of the walk is the cycle's.
+    On the paper's gait, started at its fixed point, every step of the walk is the cycle's.
 
     The walk holds torques over 1 ms ticks and verify integrates the law at every instant,
     which moves the footprints by some 1e-5 m: hence the tolerance.
     """
-    assert main(["walk", "--steps", "7", "--json"]) == 0
+    assert main(["walk", "--gait", "nominal", "--steps", "7", "--json"]) == 0
     steps = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert main(["gait", "verify", "--json"]) == 0
+    assert main(["gait", "verify", "nominal", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert steps[-1]["step_length"] is None and steps[-1]["step_width"] is None
     for step in steps[:-1]:

@@ -47,9 +47,10 @@ def test_the_fingerprint_changes_with_any_number_that_sets_the_motion_and_not_th
 
 def test_the_fingerprint_survives_the_trip_through_the_file_for_any_floats(gait, tmp_path):
     generator = np.random.default_rng(11)
-    # Values of every magnitude, with a subnormal, negative zero and long mantissas.
-    exponents = generator.integers(-300, 300, (10, 4))
-    values = generator.standard_normal((10, 4)) * 10.0 ** exponents
+    # Values of every magnitude a gait file admits (|a| < 3.14 rad), with a subnormal,
+    # negative zero and long mantissas.
+    exponents = generator.integers(-300, 1, (10, 4))
+    values = generator.uniform(-3.0, 3.0, (10, 4)) * 10.0 ** exponents
     values[0, :3] = (5e-324, -0.0, 0.1 + 0.2)
     odd = replace(gait, leg=values[:7], arm=values[7:])
     path = tmp_path / "odd.yaml"

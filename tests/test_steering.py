@@ -149,7 +149,8 @@ def test_the_heading_the_leader_sets_is_kept_once_the_force_is_near_zero(biped):
     The leader turns left by 0.3 rad and walks on at the gait's speed.
     """
     scenario = scenario_from_dict({
-        "scenario": "turn_and_hold", "duration": 20.0, "control_rate": 1000.0,
+        "scenario": "turn_and_hold", "gait": "nominal", "duration": 20.0,
+        "control_rate": 1000.0,
         "leader": {"stiffness": 10.0, "damping": 2.0, "speed": [[0.0, 0.577]],
                    "path": {"waypoints": [[0.31, -0.05], [2.5, -0.05], [4.5, 0.35],
                                           [6.5, 0.95], [30.0, 8.25]]}}})

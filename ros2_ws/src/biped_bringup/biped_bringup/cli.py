@@ -91,11 +91,12 @@ def walk(args) -> int:
         from biped_controller.core.law import Gains
         from biped_controller.gait_file import load_gait
         from biped_gait.closed_loop import walk as walk_loop
-        from biped_gait.gaits import default_gait_path
+        from biped_gait.gaits import default_gait_path, gait_file_or_name
         import numpy as np
 
         force = np.asarray(args.force or (0.0, 0.0, 0.0))
-        result = walk_loop(load_biped(args.robot), load_gait(args.gait or default_gait_path()),
+        gait = gait_file_or_name(args.gait) if args.gait else default_gait_path()
+        result = walk_loop(load_biped(args.robot), load_gait(gait),
                            args.steps or WALK_STEPS, dt=args.dt or WALK_PERIOD,
                            gains=Gains(eps_l=args.eps_l or Gains.eps_l),
                            force=(lambda t, state: force) if np.any(force) else None,
@@ -170,10 +171,10 @@ def gait_optimize(args) -> int:
 def gait_verify(args) -> int:
     from biped_controller.core.gait import measured_matches, with_measured
     from biped_controller.gait_file import check_writable, load_gait, save_gait
-    from biped_gait.gaits import default_gait_path
+    from biped_gait.gaits import default_gait_path, gait_file_or_name
     from biped_gait.poincare import verify
 
-    path = args.file or default_gait_path()
+    path = gait_file_or_name(args.file) if args.file else default_gait_path()
     if args.write:
         check_writable(path)
     biped = load_biped(args.robot)
@@ -290,7 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     teleop_parser.set_defaults(handler=teleop_run)
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
-    walk_parser.add_argument("--gait", help="gait file (default: the shipped gait)")
+    walk_parser.add_argument("--gait", help="gait file or a shipped gait's name (default: "
+                             "follow)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
                              "instead (the numbers of `biped run` without the middleware)")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
@@ -341,7 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     optimize_parser.set_defaults(handler=gait_optimize)
     verify_parser = gait_commands.add_parser(
         "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
-    verify_parser.add_argument("file", nargs="?", help="gait file (default: the shipped gait)")
+    verify_parser.add_argument("file", nargs="?", help="gait file or a shipped gait's name "
+                               "(default: follow)")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object")
     verify_parser.add_argument("--write", action="store_true", help="write what was "
                                "measured into the file's measured block, stamped with the "
@@ -355,6 +358,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "each case walked in one process, the cases in parallel on Dask")
     sweep_parser.add_argument("spec", nargs="?", help="sweep spec YAML (default: the shipped "
                               "envelope spec, config/sweeps/envelope.yaml)")
+    sweep_parser.add_argument("--gait", help="run the cases on this gait (a file or a shipped "
+                              "gait's name, e.g. nominal) instead of the spec's; results go "
+                              "to sweeps/<spec name>-<gait>")
     sweep_parser.add_argument("--out", help="results directory (default: sweeps/<spec "
                               "name>); a sweep run again on it skips the cases it holds")
     sweep_parser.add_argument("--workers", type=int, help="worker processes of the local "

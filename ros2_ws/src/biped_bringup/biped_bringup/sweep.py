@@ -537,7 +537,7 @@ def sweep_command(args) -> int:
         print("biped sweep: --serial runs in this process; --scheduler and --workers do "
               "not apply", file=sys.stderr)
         return 2
-    spec = load_spec(args.spec)   # refused here, before any case starts
+    spec = load_spec(args.spec, args.gait)   # refused here, before any case starts
     out = Path(args.out) if args.out else Path("sweeps") / spec.name
     _say(f"biped sweep: {spec.name}: {len(spec.cases)} cases of {spec.duration:g} s "
          f"({len(spec.grids)} grid{'s' if len(spec.grids) > 1 else ''}), results in {out}")

@@ -17,7 +17,7 @@ import json
 import math
 from pathlib import Path
 
-from biped_bringup.scenario import scenario_from_dict, ScenarioError
+from biped_bringup.scenario import scenario_from_dict, ScenarioError, shipped_gait
 from biped_description.fields import FieldError, listed, mapping, number, printable, shown
 # The spec is read as scenarios are: size cap, YAML 1.2 numbers, duplicate keys refused.
 from biped_description.yaml_file import parse, read_text
@@ -396,9 +396,12 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
     name = _name(data.get("sweep", "sweep"), "sweep")
     gait = data.get("gait", "default")
     if not isinstance(gait, str) or not gait:
-        raise SweepSpecError(f"gait: expected a file name or 'default', got {shown(gait)}")
+        raise SweepSpecError(f"gait: expected a file name, a shipped gait's name or 'default', "
+                             f"got {shown(gait)}")
     if gait != "default" and base_dir is not None and not Path(gait).is_absolute():
-        gait = str((base_dir / gait).resolve())
+        beside = (base_dir / gait).resolve()
+        shipped = None if beside.exists() else shipped_gait(gait)
+        gait = str(shipped if shipped is not None else beside)
     if "duration" not in data:
         raise SweepSpecError("duration: missing (sim time of each case [s])")
     # The scenario check (below, per case) holds them to the plant's ranges; here only
@@ -496,8 +499,13 @@ def spec_from_dict(data, source: str = "<spec>", base_dir: Path | None = None,
                      by_id={case.case_id: case for case in ordered})
 
 
-def load_spec(path: str | Path | None = None) -> SweepSpec:
-    """Read and check a sweep spec (default: the shipped envelope spec)."""
+def load_spec(path: str | Path | None = None, gait: str | None = None) -> SweepSpec:
+    """
+    Read and check a sweep spec (default: the shipped envelope spec).
+
+    gait: instead of the spec's own, a gait file or a shipped gait's name; the sweep's name
+    then ends with the gait's (``envelope-nominal``), so that its results go apart.
+    """
     from biped_description.resources import share_path
 
     path = Path(path) if path else share_path("biped_bringup", DEFAULT_SPEC)
@@ -506,6 +514,9 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
         data = parse(text)
         if data is None:
             raise SweepSpecError("empty: no fields")
+        if gait is not None and isinstance(data, dict):
+            data = {**data, "gait": gait,
+                    "sweep": f"{data.get('sweep', path.stem)}-{Path(gait).stem}"}
         return spec_from_dict(data, str(path.resolve()), path.resolve().parent, text)
     except (FieldError, SweepSpecError) as err:
         raise SweepSpecError(f"{path}: {err}") from None

@@ -65,6 +65,9 @@ BLEND_RANGE = (0.3, 0.95)
 #: Lagrangian in the scaled unknowns, bounds' components left out where a bound is active).
 FEASIBILITY_TOLERANCE = 1e-7
 OPTIMALITY_TOLERANCE = 1e-3
+#: The largest violation of an iterate kept when SLSQP stops short (verify then refines the
+#: fixed point by Newton; a margin 1e-4 short is 1e-3 N m of torque).
+NEARLY_FEASIBLE = 1e-4
 #: Physical joints of the two ankle rolls (``PHYSICAL_JOINTS``).
 _ANKLE_ROLLS = [0, 4]
 
@@ -368,10 +371,16 @@ def optimize_gait(biped: Biped, initial: Gait, requirements: Requirements, name:
 def _solve(problem, requirements, name, max_iterations, bound, say, started, n_eq,
            tolerance):
     iteration = [0]
+    # SLSQP returns its last iterate when it stops at the iteration limit, which may be a
+    # line search's trial far from the path; the best feasible iterate is kept instead.
+    best_iterate = [None, np.inf]
 
     def report(u, v_of):
         iteration[0] += 1
         e = problem.evaluate(v_of(u))
+        violation = max(np.abs(e.equality).max(), max(0.0, -e.inequality.min()))
+        if violation <= NEARLY_FEASIBLE and e.cost < best_iterate[1]:
+            best_iterate[:] = [np.array(u), e.cost]
         say(f"  iteration {iteration[0]:3d}: cost {e.cost:.5f}  |P(x) - x| "
             f"{np.linalg.norm(e.equality[:2 * NQ - 1]):.2e}  speed {e.speed:.4f} m/s  "
             f"S {e.sensitivity:+.3e} rad/N  worst margin {e.inequality.min():+.4f}  "
@@ -409,6 +418,10 @@ def _solve(problem, requirements, name, max_iterations, bound, say, started, n_e
              "jac": lambda u: rows(u, 1 + n_eq, None)}],
         options={"maxiter": max_iterations, "ftol": tolerance},
         callback=lambda u: report(u, v_of))
+    if not solution.success and best_iterate[0] is not None:
+        say(f"  SLSQP stopped: {solution.message}; keeping the best nearly feasible iterate "
+            f"(cost {best_iterate[1]:.5f})")
+        solution.x = best_iterate[0]
     feasibility, optimality = solve_quality(problem, solution.x, v_of, scale,
                                             getattr(solution, "multipliers", None), bound)
     converged = bool(solution.success and feasibility <= FEASIBILITY_TOLERANCE

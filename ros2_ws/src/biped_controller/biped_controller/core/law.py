@@ -169,7 +169,7 @@ class HZDController:
 
     @property
     def kernels(self) -> dict | None:
-        """The compiled chart kernels by side, with this gait's law set; None on numpy."""
+        """Return the compiled chart kernels by side, with this gait's law set (None: numpy)."""
         return self._kernel
 
     def start_step(self, side: str, q, dq) -> Correction:
