@@ -7,10 +7,13 @@ step on the new gait's constraints, so the outputs start at zero there as after 
 """
 import shutil
 
+from biped_controller.core import schedule
+from biped_controller.core.gait import between
 from biped_controller.core.law import HZDController
 from biped_controller.core.schedule import controller_for, GaitLibrary, hip_speed, \
     ScheduledController
 from biped_controller.gait_file import GaitError, load_gait, load_library
+from biped_gait import closed_loop
 from biped_gait.closed_loop import walk
 from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 import numpy as np
@@ -73,6 +76,43 @@ def test_a_switched_step_starts_on_the_new_gaits_constraints(biped, two_gaits):
     # zero: the correction term cancels the difference to the step's gait.
     assert np.abs(series["y"][firsts][:, :7]).max() < 1e-9
     assert np.abs(series["dy"][firsts][:, :7]).max() < 1e-6
+
+
+def test_the_law_moves_at_most_a_quarter_gait_a_step_and_not_where_the_ankle_would_spike(
+        biped, two_gaits, monkeypatch):
+    controller = ScheduledController(biped, two_gaits)
+    pulled = _walk_with(biped, controller, two_gaits, 10, pull)
+    assert pulled.failure is None
+    moves = np.diff(controller.positions)
+    assert moves.max() > 0.0 and np.all(np.abs(moves) <= schedule.MAX_MOVE + 1e-12)
+    assert controller.positions[-1] == pytest.approx(1.0)
+    # With no room for any spike, every move is refused and the walk stays on its gait.
+    monkeypatch.setattr(schedule, "SAFE_ANKLE_ROLL", 1e-6)
+    held = ScheduledController(biped, two_gaits)
+    walked = _walk_with(biped, held, two_gaits, 6, pull)
+    assert walked.failure is None and set(held.positions) == {0.0} and held.refused
+    assert {r.gait for r in walked.steps} == {FIRST_WALK}
+
+
+def test_the_gait_between_two_mixes_their_numbers_linearly(two_gaits):
+    first, second = two_gaits.gaits
+    middle = between(first, second, 0.25)
+    np.testing.assert_allclose(middle.leg, 0.75 * first.leg + 0.25 * second.leg)
+    assert middle.theta_minus == pytest.approx(0.75 * first.theta_minus
+                                               + 0.25 * second.theta_minus)
+    assert between(first, second, 0.0) is first and between(first, second, 1.0) is second
+    with pytest.raises(ValueError, match="weight"):
+        between(first, second, 1.5)
+
+
+def _walk_with(biped, controller, library, steps, force):
+    """Walk with this controller (to read its positions after)."""
+    made = closed_loop.controller_for
+    closed_loop.controller_for = lambda *args, **kwargs: controller
+    try:
+        return walk(biped, library, steps, force=force)
+    finally:
+        closed_loop.controller_for = made
 
 
 def test_a_library_file_names_gait_files_beside_it_and_is_checked(tmp_path):

@@ -73,7 +73,7 @@ def load_library(path: str | Path) -> GaitLibrary:
         name: follow
         gaits: [follow_0.25, follow_0.40, follow_0.58]   # files NAME.yaml beside this one
         start: follow_0.58
-        hysteresis: 0.2        # [-] of the gap between two cycles' cues; default 0.2
+        hysteresis: 0.1        # [gaits] the target must be off before the law moves
     """
     path = Path(path)
     data = _read(path)

@@ -243,3 +243,25 @@ def gait_from_dict(data) -> Gait:
         return _gait(data)
     except FieldError as err:
         raise GaitError(str(err)) from None
+
+
+def between(first: Gait, second: Gait, weight: float) -> Gait:
+    """
+    Return the gait ``weight`` [0, 1] of the way from ``first`` to ``second``.
+
+    Coefficients, thetas and blend move linearly; the start state and measured block are
+    dropped, since neither describes the blend of two cycles.
+    """
+    if not 0.0 <= weight <= 1.0:
+        raise ValueError(f"between: weight must lie in [0, 1], got {weight}")
+    if weight == 0.0 or weight == 1.0:
+        return first if weight == 0.0 else second
+
+    def mix(a, b):
+        return (1.0 - weight) * a + weight * b
+
+    return Gait(name=f"{first.name}..{second.name}@{weight:.2f}",
+                theta_plus=mix(first.theta_plus, second.theta_plus),
+                theta_minus=mix(first.theta_minus, second.theta_minus),
+                leg=mix(first.leg, second.leg), arm=mix(first.arm, second.arm),
+                correction_blend=mix(first.correction_blend, second.correction_blend))

@@ -152,20 +152,29 @@ class HZDController:
         self._calls = 0
         self._condition = np.nan
         self._data = {side: biped[side].model.createData() for side in ("left", "right")}
-        self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
-        self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
         self._torque_limits = joint_torque_limits(biped.params)
         self._torso_joint = {side: biped[side].model.frames[biped[side].frame["base_link"]]
                              .parentJoint for side in ("left", "right")}
         self.side = None
         self.correction = None
-        self._kernel, self._kernel_correction = None, {}
-        if fast:
-            self._kernel = chart_kernels(biped)
+        self._kernel, self._kernel_correction = (chart_kernels(biped) if fast else None), {}
+        self.set_gait(gait)
+
+    def set_gait(self, gait: Gait) -> None:
+        """
+        Walk on ``gait`` from the next step on (``start_step`` sets its correction term).
+
+        Cheap (no new kernels), so that a scheduler can move the gait at every impact.
+        """
+        self.gait = gait
+        self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
+        self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
+        if self._kernel is not None:
+            params = self.biped.params
             for side, kernel in self._kernel.items():
                 kernel.set_law(gait.leg_alpha(side), gait.arm_alpha(side), gait.theta_plus,
-                               gait.theta_minus, asdict(gains), biped.params.upper_arm.length,
-                               biped.params.forearm.length, self._torque_limits)
+                               gait.theta_minus, asdict(self.gains), params.upper_arm.length,
+                               params.forearm.length, self._torque_limits)
 
     @property
     def kernels(self) -> dict | None:

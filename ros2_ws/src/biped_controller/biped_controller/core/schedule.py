@@ -1,31 +1,41 @@
 """
-A gait library, and the law that walks between its gaits.
+A gait library, and the law that walks along it.
 
-A library holds stable cycles of one robot at several speeds. At each impact the
-:class:`ScheduledController` reads one cue from the robot's own post-impact state, the
-hip's horizontal speed over the new stance foot, compares it with each cycle's own
-post-impact cue, and moves at most one gait up or down, with hysteresis. The hand force
-stays the only thing the robot knows of the leader: a leader who walks faster pulls the
-hip faster, and the cue follows.
+A library holds stable cycles of one robot at several speeds, slowest first. At each impact
+the :class:`ScheduledController` reads one cue from the robot's own post-impact state, the
+hip's horizontal speed over the new stance foot, and places it among the cycles' own
+post-impact cues: that gives a target position along the library (2.5: half way from the
+third gait to the fourth). The law's position moves towards it by at most ``MAX_MOVE`` a
+step, on the gait ``between`` its two neighbours (coefficients, thetas and blend mixed
+linearly). The hand force stays the only thing the robot knows of the leader: a leader who
+walks faster pulls the hip faster, and the cue follows.
 
-The correction term makes the switch continuous: the new gait's ``start_step`` cancels the
-difference between its constraints and the state the old gait left (positions and rates),
-so the outputs start at zero on the new gait as after any impact.
+Moving is made continuous by the correction term: the step's ``start_step`` cancels the
+difference between the new gait's constraints and the state the old one left, so the
+outputs start at zero as after any impact. That cancelling costs a post-impact spike of the
+stance ankle roll, which grows with the move: a move is made only where the moved law,
+evaluated at the post-impact state, asks the ankle rolls for at most ``SAFE_ANKLE_ROLL`` of
+their limit (else a half move is tried, then none).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from biped_controller.core.gait import Gait
+from biped_controller.core.gait import between, Gait
 from biped_controller.core.law import as_vector, Command, Gains, HZDController, Prepared
 from biped_description.model import Biped, check_side, NQ
 import numpy as np
 import pinocchio as pin
 
 LIBRARY_FORMAT = "biped-gait-library/1"
-#: Default hysteresis [-]: a switch needs the cue past the midpoint between two cycles' cues
-#: by this fraction of their gap.
-HYSTERESIS = 0.2
+#: Default hysteresis [gaits]: the law moves only when the target is farther than this from
+#: its position, so that a cue that wavers step to step does not move it back and forth.
+HYSTERESIS = 0.1
+#: The largest fraction [-] of the ankle rolls' torque limit a move may ask for at once.
+SAFE_ANKLE_ROLL = 0.7
+#: The largest move along the library in one step [gaits].
+MAX_MOVE = 0.25
+_ANKLE_ROLLS = [0, 4]        # PHYSICAL_JOINTS
 
 
 @dataclass(frozen=True)
@@ -34,7 +44,7 @@ class GaitLibrary:
     Gaits of one robot, ordered by speed, and the one a walk starts with.
 
     name; gaits: each with a start state (its verified post-impact fixed point, left
-    stance); start: index of the gait whose start state begins a walk; hysteresis [-].
+    stance); start: index of the gait whose start state begins a walk; hysteresis [gaits].
     """
 
     name: str
@@ -78,18 +88,17 @@ def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
 
 class ScheduledController:
     """
-    The law of ``HZDController`` on a library's gaits, switching between them at impacts.
+    The law of ``HZDController`` along a library's gaits, moved at impacts.
 
     The same interface as ``HZDController`` (``prepare``/``finish``, call, ``start_step``),
-    so nodes and loops take either. ``switches`` lists (time-ordered) the gait indices
-    entered after the first.
+    so nodes and loops take either. ``positions`` lists each step's position along the
+    library (0: the slowest gait), ``refused`` the moves the ankle check turned down.
     """
 
     def __init__(self, biped: Biped, library: GaitLibrary, gains: Gains = Gains(),
                  condition_every: int = 10, fast: bool = True):
         self.biped, self.library = biped, library
-        self.laws = [HZDController(biped, gait, gains, condition_every, fast)
-                     for gait in library.gaits]
+        self.law = HZDController(biped, library.start_gait, gains, condition_every, fast)
         self._data = {side: biped[side].model.createData() for side in ("left", "right")}
         self.cues = np.array([hip_speed(biped, g.start["stance"], g.start["q"], g.start["dq"],
                                         self._data[g.start["stance"]])
@@ -98,13 +107,10 @@ class ScheduledController:
             raise ValueError(f"gait library {library.name}: the gaits' post-impact hip "
                              f"speeds {np.round(self.cues, 4).tolist()} m/s must increase "
                              "with their order")
-        self.active = library.start
+        self.position = float(library.start)
         self.side = None
-        self.switches = []
-
-    @property
-    def law(self) -> HZDController:
-        return self.laws[self.active]
+        self.positions, self.refused = [], []
+        self._ankle_limit = biped.params.limits.foot_roll_torque
 
     @property
     def gait(self) -> Gait:
@@ -114,28 +120,49 @@ class ScheduledController:
     def correction(self):
         return self.law.correction
 
-    def choose(self, side: str, q, dq) -> int:
-        """Return the gait index for the step that starts at (q, dq): at most one move."""
+    def target(self, side: str, q, dq) -> float:
+        """Return the position along the library whose cue the post-impact state has."""
         cue = hip_speed(self.biped, side, q, dq, self._data[check_side(side)])
-        i, cues, h = self.active, self.cues, self.library.hysteresis
-        if i + 1 < len(cues) and cue > cues[i] + (0.5 + h) * (cues[i + 1] - cues[i]):
-            return i + 1
-        if i > 0 and cue < cues[i] - (0.5 + h) * (cues[i] - cues[i - 1]):
-            return i - 1
-        return i
+        if not np.isfinite(cue):
+            return self.position
+        return float(np.interp(cue, self.cues, np.arange(len(self.cues))))
+
+    def gait_at(self, position: float) -> Gait:
+        gaits = self.library.gaits
+        low = min(int(np.floor(position)), len(gaits) - 1)
+        if low == len(gaits) - 1:
+            return gaits[low]
+        return between(gaits[low], gaits[low + 1], position - low)
 
     def start_step(self, side: str, q, dq):
-        """Choose the step's gait (not on the first step), then set its correction term."""
+        """Move along the library (not on the first step), then set the correction term."""
         if self.side is not None:
-            chosen = self.choose(side, q, dq)
-            if chosen != self.active:
-                self.active = chosen
-                self.switches.append(chosen)
+            off = self.target(side, q, dq) - self.position
+            move = float(np.clip(off, -MAX_MOVE, MAX_MOVE))
+            if abs(off) > self.library.hysteresis:
+                current = self.law.gait
+                for trial in (move, 0.5 * move):
+                    if self._safe(self.gait_at(self.position + trial), side, q, dq):
+                        self.position += trial
+                        break
+                    self.refused.append(self.position + trial)
+                else:
+                    self.law.set_gait(current)
         self.side = side
+        self.positions.append(self.position)
         return self.law.start_step(side, q, dq)
 
+    def _safe(self, gait: Gait, side: str, q, dq) -> bool:
+        self.law.set_gait(gait)
+        try:
+            self.law.start_step(side, q, dq)
+            torques = self.law(side, q, dq, np.zeros(3)).joint_torques
+        except (ValueError, np.linalg.LinAlgError):
+            return False
+        return bool(np.abs(torques[_ANKLE_ROLLS]).max() <= SAFE_ANKLE_ROLL * self._ankle_limit)
+
     def prepare(self, side: str, q, dq) -> Prepared:
-        if side != self.side:         # checked first, so that no choice is made on bad input
+        if side != self.side:         # checked first, so that no move is made on bad input
             self.start_step(side, as_vector("q", q, NQ), as_vector("dq", dq, NQ))
         return self.law.prepare(side, q, dq)
 
