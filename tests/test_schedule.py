@@ -86,8 +86,12 @@ def test_the_law_moves_at_most_a_quarter_gait_a_step_and_not_where_the_ankle_wou
     moves = np.diff(controller.positions)
     assert moves.max() > 0.0 and np.all(np.abs(moves) <= schedule.MAX_MOVE + 1e-12)
     assert controller.positions[-1] == pytest.approx(1.0)
-    # With no room for any spike, every move is refused and the walk stays on its gait.
+    # With no room for any spike, and staying taken to ask nothing, every move is refused
+    # and the walk stays on its gait.
     monkeypatch.setattr(schedule, "SAFE_ANKLE_ROLL", 1e-6)
+    demand = ScheduledController._ankle_demand
+    monkeypatch.setattr(ScheduledController, "_ankle_demand", lambda self, gait, *state: (
+        0.0 if gait is self.law.gait else demand(self, gait, *state)))
     held = ScheduledController(biped, two_gaits)
     walked = _walk_with(biped, held, two_gaits, 6, pull)
     assert walked.failure is None and set(held.positions) == {0.0} and held.refused

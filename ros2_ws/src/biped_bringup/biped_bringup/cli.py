@@ -89,14 +89,14 @@ def walk(args) -> int:
                                   progress=not args.json)
     else:
         from biped_controller.core.law import Gains
-        from biped_controller.gait_file import load_gait
+        from biped_controller.gait_file import load_library
         from biped_gait.closed_loop import walk as walk_loop
         from biped_gait.gaits import default_gait_path, gait_file_or_name
         import numpy as np
 
         force = np.asarray(args.force or (0.0, 0.0, 0.0))
         gait = gait_file_or_name(args.gait) if args.gait else default_gait_path()
-        result = walk_loop(load_biped(args.robot), load_gait(gait),
+        result = walk_loop(load_biped(args.robot), load_library(gait),
                            args.steps or WALK_STEPS, dt=args.dt or WALK_PERIOD,
                            gains=Gains(eps_l=args.eps_l or Gains.eps_l),
                            force=(lambda t, state: force) if np.any(force) else None,
@@ -170,11 +170,13 @@ def gait_optimize(args) -> int:
 
 def gait_verify(args) -> int:
     from biped_controller.core.gait import measured_matches, with_measured
-    from biped_controller.gait_file import check_writable, load_gait, save_gait
+    from biped_controller.gait_file import check_writable, load_gait, save_gait, \
+        start_gait_file
     from biped_gait.gaits import default_gait_path, gait_file_or_name
     from biped_gait.poincare import verify
 
-    path = gait_file_or_name(args.file) if args.file else default_gait_path()
+    # A library's start gait (the others are verified by name).
+    path = start_gait_file(gait_file_or_name(args.file) if args.file else default_gait_path())
     if args.write:
         check_writable(path)
     biped = load_biped(args.robot)
@@ -292,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file or a shipped gait's name (default: "
-                             "follow)")
+                             "follow_library)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
                              "instead (the numbers of `biped run` without the middleware)")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
@@ -344,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify_parser = gait_commands.add_parser(
         "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
     verify_parser.add_argument("file", nargs="?", help="gait file or a shipped gait's name "
-                               "(default: follow)")
+                               "(default: follow, the default library's start)")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object")
     verify_parser.add_argument("--write", action="store_true", help="write what was "
                                "measured into the file's measured block, stamped with the "

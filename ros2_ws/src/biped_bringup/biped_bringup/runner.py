@@ -25,6 +25,7 @@ import threading
 import time
 
 from biped_bringup.scenario import Scenario
+from biped_controller.gait_file import start_gait_file
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.topics import LEADER_WRENCH
 from biped_lockstep.trust import KEY_VARIABLE, new_key, OPEN_TOPICS_VARIABLE
@@ -165,7 +166,8 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
     parameters = {
         "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
-                      "start_state": scenario.gait, "robot": scenario.robot,
+                      "start_state": str(start_gait_file(scenario.gait)),
+                      "robot": scenario.robot,
                       "output": str(bag), "scenario_file": scenario.source,
                       "realtime": realtime, "viz_port": viz_port},
         "biped_controller": {"gait": scenario.gait, "robot": scenario.robot},

@@ -291,7 +291,13 @@ def _gait_speed(gait_file: str, where: str) -> float:
 
 
 def file_digest(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    """Return a digest of a file's bytes; of a gait library's, with its gaits' too."""
+    from biped_controller.gait_file import gait_files
+
+    digest = hashlib.sha256()
+    for file in gait_files(path):
+        digest.update(Path(file).read_bytes())
+    return digest.hexdigest()
 
 
 def distance_travelled(speed_profile: list, t: float) -> float:

@@ -10,12 +10,14 @@ from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
 
-__all__ = ["load_gait", "load_library", "save_gait", "default_gait_file", "GaitError"]
+__all__ = ["load_gait", "load_library", "start_gait_file", "save_gait", "default_gait_file",
+           "GaitError"]
 
-#: The default gait: the paper's controller with its correction term shaped for margin (a
-#: slow decay, bounded post-impact ankle roll under a 5 N lateral push); biped_gait.gaits
-#: has its recipe. The paper's own gait is gaits/nominal.yaml.
-DEFAULT_GAIT = "gaits/follow.yaml"
+#: The default: the library of gaits whose correction term is shaped for margin (a slow
+#: decay, a bounded post-impact ankle roll under a lateral push), from 0.35 to 1.0 m/s,
+#: starting on ``follow`` (0.577 m/s); biped_gait.gaits has their recipes. The paper's own
+#: gait is gaits/nominal.yaml.
+DEFAULT_GAIT = "gaits/follow_library.yaml"
 
 
 def default_gait_file() -> Path:
@@ -60,6 +62,31 @@ def load_gait(path: str | Path, check_measured: bool = True) -> Gait:
                             "and margins cannot be trusted. Measure it again with `biped "
                             f"gait verify --write {path}`")
     return gait
+
+
+def gait_files(path: str | Path) -> list[Path]:
+    """Return the file and, for a gait library, its gaits' files (what sets its motion)."""
+    path = Path(path)
+    try:
+        data = read_yaml(path)
+    except FieldError:
+        return [path]           # not a gait file's concern here: read as bytes
+    if isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT:
+        return [path, *(path.parent / (n if str(n).endswith(".yaml") else f"{n}.yaml")
+                        for n in data.get("gaits", []) if isinstance(n, str) and "/" not in n)]
+    return [path]
+
+
+def start_gait_file(path: str | Path) -> Path:
+    """Return the file of the gait a walk on ``path`` starts with: a library's start gait."""
+    path = Path(path)
+    data = _read(path)
+    if isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT:
+        start = data.get("start")
+        if not isinstance(start, str) or "/" in start:
+            raise GaitError(f"{path}: start: expected the name of one of its gaits")
+        return path.parent / (start if start.endswith(".yaml") else f"{start}.yaml")
+    return path
 
 
 def load_library(path: str | Path) -> GaitLibrary:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gc
 import math
+from pathlib import Path
 import signal
 import struct
 import sys
@@ -60,10 +61,17 @@ def load_start(path: str) -> PlantState:
     """
     Read the ``start`` block (stance, q, dq) of a gait file or a start-state YAML.
 
-    It is read as the gait reader reads it (``biped_description.yaml_file``).
+    It is read as the gait reader reads it (``biped_description.yaml_file``). Of a gait
+    library (``biped-gait-library/1``), the start block is its start gait's.
     """
     try:
         data = read_yaml(path)
+        if isinstance(data, dict) and data.get("format") == "biped-gait-library/1":
+            name = data.get("start")
+            if not isinstance(name, str) or not name or "/" in name:
+                raise ValueError(f"{path}: start: expected the name of one of its gaits")
+            path = str(Path(path).parent / (name if name.endswith(".yaml") else f"{name}.yaml"))
+            data = read_yaml(path)
     except FieldError as err:
         raise ValueError(f"{path}: {err}") from None
     start = data.get("start") if isinstance(data, dict) else None

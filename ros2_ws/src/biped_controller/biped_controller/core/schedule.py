@@ -15,7 +15,8 @@ difference between the new gait's constraints and the state the old one left, so
 outputs start at zero as after any impact. That cancelling costs a post-impact spike of the
 stance ankle roll, which grows with the move: a move is made only where the moved law,
 evaluated at the post-impact state, asks the ankle rolls for at most ``SAFE_ANKLE_ROLL`` of
-their limit (else a half move is tried, then none).
+their limit, or for no more than staying would (else a half move is tried, a quarter,
+then none).
 """
 from __future__ import annotations
 
@@ -141,8 +142,12 @@ class ScheduledController:
             move = float(np.clip(off, -MAX_MOVE, MAX_MOVE))
             if abs(off) > self.library.hysteresis:
                 current = self.law.gait
-                for trial in (move, 0.5 * move):
-                    if self._safe(self.gait_at(self.position + trial), side, q, dq):
+                # A move may ask what staying asks, where that is more than the safe share.
+                allowed = max(SAFE_ANKLE_ROLL * self._ankle_limit,
+                              self._ankle_demand(current, side, q, dq))
+                for trial in (move, 0.5 * move, 0.25 * move):
+                    if self._ankle_demand(self.gait_at(self.position + trial), side, q,
+                                          dq) <= allowed:
                         self.position += trial
                         break
                     self.refused.append(self.position + trial)
@@ -152,14 +157,15 @@ class ScheduledController:
         self.positions.append(self.position)
         return self.law.start_step(side, q, dq)
 
-    def _safe(self, gait: Gait, side: str, q, dq) -> bool:
+    def _ankle_demand(self, gait: Gait, side: str, q, dq) -> float:
+        """Set ``gait``; return the larger ankle roll torque [N m] its law asks at (q, dq)."""
         self.law.set_gait(gait)
         try:
             self.law.start_step(side, q, dq)
             torques = self.law(side, q, dq, np.zeros(3)).joint_torques
         except (ValueError, np.linalg.LinAlgError):
-            return False
-        return bool(np.abs(torques[_ANKLE_ROLLS]).max() <= SAFE_ANKLE_ROLL * self._ankle_limit)
+            return np.inf
+        return float(np.abs(torques[_ANKLE_ROLLS]).max())
 
     def prepare(self, side: str, q, dq) -> Prepared:
         if side != self.side:         # checked first, so that no move is made on bad input
