@@ -19,10 +19,11 @@ from biped_bringup.runner import DomainReservation
 from biped_bringup.scenario import load_scenario, ScenarioError
 from biped_bringup.sweep_spec import load_spec, MAX_CASES, SweepSpecError
 from biped_controller.core.gait import GaitError
-from biped_controller.gait_file import default_gait_file, load_gait
+from biped_controller.gait_file import load_gait
 from biped_description.params import default_params_path, load_params, ParameterError
 from biped_description.resources import share_path
 from biped_description.yaml_file import MAX_DEPTH, MAX_FILE_BYTES
+from biped_gait.gaits import gait_path, NOMINAL
 from biped_lockstep.network import localhost_environment
 import pytest
 import yaml
@@ -33,7 +34,7 @@ PYTHON_MEMORY = 200 * 1024 * 1024
 LONGEST_MESSAGE = 600
 PLACEHOLDER = "@@RAW@@"
 
-GAIT = yaml.safe_load(default_gait_file().read_text())
+GAIT = yaml.safe_load(gait_path(NOMINAL).read_text())
 ROBOT = yaml.safe_load(default_params_path().read_text())
 SCENARIO = yaml.safe_load(
     share_path("biped_bringup", "config/scenarios/straight.yaml").read_text())

@@ -118,6 +118,10 @@ class ScheduledController:
         return self.law.gait
 
     @property
+    def gains(self):
+        return self.law.gains
+
+    @property
     def correction(self):
         return self.law.correction
 
