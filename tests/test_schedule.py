@@ -142,3 +142,20 @@ def test_a_library_out_of_speed_order_is_refused(biped, two_gaits):
     reversed_library = GaitLibrary("reversed", two_gaits.gaits[::-1])
     with pytest.raises(ValueError, match="must increase"):
         ScheduledController(biped, reversed_library)
+
+
+def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_and_is_the_default(biped):
+    from biped_controller.gait_file import default_gait_file
+    from biped_gait.gaits import FOLLOW, FOLLOW_LIBRARY
+
+    library = load_library(gait_path(FOLLOW_LIBRARY))
+    assert default_gait_file() == gait_path(FOLLOW_LIBRARY)
+    assert library.start_gait.name == FOLLOW
+    speeds = [g.measured["speed"] for g in library.gaits]
+    assert speeds == sorted(speeds) and speeds[0] < 0.4 and speeds[-1] >= 1.0
+    for gait in library.gaits:       # each as verified, fingerprint checked on loading
+        assert gait.measured["residual"] < 1e-8, gait.name
+        assert gait.measured["largest_multiplier"] < 1.0, gait.name
+        assert min(gait.measured["margins"].values()) > 0.0, gait.name
+    controller = ScheduledController(biped, library)
+    assert np.all(np.diff(controller.cues) > 0.0)

@@ -24,6 +24,13 @@ NO_HEADING_TERM = "no_heading_term"
 #: blend ends at its upper bound (0.95) and the post-impact ankle roll under a 5 N lateral
 #: push at its limit less the torque margin (45 N m).
 FOLLOW = "follow"
+#: Its siblings at other speeds, with the impact poses free too (``--free-blend --free-poses``):
+#: ``follow_0.80`` from follow_2N at 0.8 m/s with ``--reference-push 3`` (150 iterations),
+#: ``follow_1.00`` from follow_0.80 at 1.0 m/s, the same push (120); ``follow_0.35`` from an
+#: intermediate at 0.45 m/s (nominal, ``--reference-push 2``, 161 iterations) at 0.35 m/s
+#: with ``--reference-push 2`` and a step of 0.22 m asked (200). ``follow_library`` lists the
+#: four, slowest first, and starts on ``follow``.
+FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40
 #: --out nominal.yaml`` (add ``--heading-weight 0`` for the other) regenerates them.
