@@ -93,8 +93,7 @@ def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_
                               on_start=start)
     finally:
         for process in script:
-            process.terminate()
-            process.wait(10)
+            stop(process)
     assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
     record = recorded(result.bag, ["/cmd_vel", "/footstep", "/biped/status"])
     commands = {(round(m.ros_msg.linear.x, 3), round(m.ros_msg.angular.z, 3))
@@ -180,26 +179,41 @@ def test_the_keyboard_teleop_steers_and_when_it_dies_the_leader_walks_on(tmp_pat
     assert "leader input live at t =" in leader_log
 
 
-def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
-    """The stand-in (tests/external_leader.py) knows only the documented contract."""
+def run_with_external_leader(tmp_path: Path, duration: float, *scripts: str):
+    """Run a scenario whose leader is tests/external_leader.py, with other scripts beside."""
     path = tmp_path / "external.yaml"
     path.write_text(yaml.safe_dump({"scenario": "external-test", "gait": "default",
-                                    "duration": 3.0, "control_rate": 1000.0,
+                                    "duration": duration, "control_rate": 1000.0,
                                     "leader": {"source": "external"}}))
-    scenario = load_scenario(path)
-    device = []
+    started = []
 
     def start(_):
         env = localhost_environment(domain_of(tmp_path / "run_out"))
-        device.append(subprocess.Popen(
+        started.append(subprocess.Popen(
             [sys.executable, str(Path(__file__).with_name("external_leader.py")), "0.577"],
             env=env))
+        started.extend(subprocess.Popen([sys.executable, "-c", script], env=env)
+                       for script in scripts)
     try:
-        result = run_scenario(scenario, tmp_path / "run_out", on_start=start)
+        return run_scenario(load_scenario(path), tmp_path / "run_out", on_start=start)
     finally:
-        for process in device:
-            process.terminate()
-            process.wait(10)
+        for process in started:
+            stop(process)
+
+
+def stop(process: subprocess.Popen) -> None:
+    """End a helper process; one that outlives SIGTERM by 10 s (a DDS teardown) is killed."""
+    process.terminate()
+    try:
+        process.wait(10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
+def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
+    """The stand-in (tests/external_leader.py) knows only the documented contract."""
+    result = run_with_external_leader(tmp_path, 3.0)
     assert set(result.codes) == {"biped_sim", "biped_controller"}
     assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
     record = recorded(result.bag, ["/hand/odom", "/leader/wrench", "/footstep"])
@@ -247,25 +261,7 @@ while True:
 
 def test_malformed_wrenches_on_an_external_leaders_topic_are_refused_and_counted(tmp_path):
     """The topic is open to a device that cannot sign; what is no wrench there is refused."""
-    path = tmp_path / "external.yaml"
-    path.write_text(yaml.safe_dump({"scenario": "external-test", "gait": "default",
-                                    "duration": 2.0, "control_rate": 1000.0,
-                                    "leader": {"source": "external"}}))
-    scenario = load_scenario(path)
-    started = []
-
-    def start(_):
-        env = localhost_environment(domain_of(tmp_path / "run_out"))
-        started.append(subprocess.Popen(
-            [sys.executable, str(Path(__file__).with_name("external_leader.py")), "0.577"],
-            env=env))
-        started.append(subprocess.Popen([sys.executable, "-c", MALFORMED_WRENCHES], env=env))
-    try:
-        result = run_scenario(scenario, tmp_path / "run_out", on_start=start)
-    finally:
-        for process in started:
-            process.terminate()
-            process.wait(10)
+    result = run_with_external_leader(tmp_path, 2.0, MALFORMED_WRENCHES)
     plant_log = (result.logs / "biped_sim.log").read_text()
     controller_log = (result.logs / "biped_controller.log").read_text()
     assert result.codes == {"biped_sim": 0, "biped_controller": 0}, plant_log[-2000:]

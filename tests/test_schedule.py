@@ -144,12 +144,12 @@ def test_a_library_out_of_speed_order_is_refused(biped, two_gaits):
         ScheduledController(biped, reversed_library)
 
 
-def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_and_is_the_default(biped):
+def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_from_the_default(biped):
     from biped_controller.gait_file import default_gait_file
     from biped_gait.gaits import FOLLOW, FOLLOW_LIBRARY
 
     library = load_library(gait_path(FOLLOW_LIBRARY))
-    assert default_gait_file() == gait_path(FOLLOW_LIBRARY)
+    assert default_gait_file() == gait_path(FOLLOW)
     assert library.start_gait.name == FOLLOW
     speeds = [g.measured["speed"] for g in library.gaits]
     assert speeds == sorted(speeds) and speeds[0] < 0.4 and speeds[-1] >= 1.0

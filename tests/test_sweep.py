@@ -20,6 +20,7 @@ import yaml
 #: way), a torque-limit failure (a 90 degree turn on 0.3 m) and a push.
 SMALL = {
     "sweep": "small",
+    "gait": "nominal",              # the paper's: its sharp turn here ends at the ankle roll
     "duration": 2.0,
     "base": {"speed_change_start": 0.2, "speed_change_duration": 0.5, "turn_start": 0.4,
              "turn_radius": 0.3},

@@ -294,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     walk_parser = commands.add_parser("walk", help="walk in one process and print each step")
     walk_parser.add_argument("--gait", help="gait file or a shipped gait's name (default: "
-                             "follow_library)")
+                             "follow)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
                              "instead (the numbers of `biped run` without the middleware)")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
@@ -346,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify_parser = gait_commands.add_parser(
         "verify", help="fixed point, Floquet multipliers, margins and heading sensitivity")
     verify_parser.add_argument("file", nargs="?", help="gait file or a shipped gait's name "
-                               "(default: follow, the default library's start)")
+                               "(default: follow)")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object")
     verify_parser.add_argument("--write", action="store_true", help="write what was "
                                "measured into the file's measured block, stamped with the "

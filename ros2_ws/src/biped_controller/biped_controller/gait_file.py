@@ -13,11 +13,11 @@ import yaml
 __all__ = ["load_gait", "load_library", "start_gait_file", "save_gait", "default_gait_file",
            "GaitError"]
 
-#: The default: the library of gaits whose correction term is shaped for margin (a slow
-#: decay, a bounded post-impact ankle roll under a lateral push), from 0.35 to 1.0 m/s,
-#: starting on ``follow`` (0.577 m/s); biped_gait.gaits has their recipes. The paper's own
-#: gait is gaits/nominal.yaml.
-DEFAULT_GAIT = "gaits/follow_library.yaml"
+#: The default: ``follow``, the paper's gait with its correction term shaped for margin (a
+#: slow decay, a bounded post-impact ankle roll under a 5 N lateral push); biped_gait.gaits
+#: has its recipe. ``gaits/follow_library.yaml`` adds its siblings from 0.35 to 1.0 m/s; the
+#: paper's own gait is ``gaits/nominal.yaml``.
+DEFAULT_GAIT = "gaits/follow.yaml"
 
 
 def default_gait_file() -> Path:

@@ -4,4 +4,4 @@ format: biped-gait-library/1
 name: follow_library
 gaits: [follow_0.35, follow, follow_0.80, follow_1.00]
 start: follow
-hysteresis: 0.1
+hysteresis: 0.2
