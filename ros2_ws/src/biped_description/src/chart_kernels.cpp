@@ -461,21 +461,8 @@ class ChartKernel {
     Vec h_d, h_d_s, h_d_ss, h_m, h_m_s, h_m_ss;
     leg_(s, h_d, h_d_s, h_d_ss);
     arm_(s, h_m, h_m_s, h_m_ss);
-    Vec h_c = Vec::Zero(N_LEG), h_c_1 = Vec::Zero(N_LEG), h_c_2 = Vec::Zero(N_LEG);
-    {
-      const double span = theta_mid_ - theta_start_;
-      const double w = th - theta_start_;
-      const double sigma = w / span;
-      if (!(sigma >= 1.0)) {
-        const double g = std::pow(1.0 - sigma, 4);
-        const double dg = -4.0 * std::pow(1.0 - sigma, 3) / span;
-        const double ddg = 12.0 * std::pow(1.0 - sigma, 2) / (span * span);
-        const Vec line = a_ + b_ * w;
-        h_c = line * g;
-        h_c_1 = b_ * g + line * dg;
-        h_c_2 = 2.0 * b_ * dg + line * ddg;
-      }
-    }
+    Vec h_c, h_c_1, h_c_2;
+    correction(th, h_c, h_c_1, h_c_2);
     const Vec slope_l = h_d_s * ds + h_c_1;
     const Vec curve_l = h_d_ss * ds * ds + h_c_2;
     const Vec slope_m = h_m_s * ds;
@@ -571,6 +558,18 @@ class ChartKernel {
     leg_(s, value, d1, d2);
     d1 *= ds;
     d2 *= ds * ds;
+    Vec h_c, h_c_1, h_c_2;
+    correction(th, h_c, h_c_1, h_c_2);
+    value += h_c;
+    d1 += h_c_1;
+    d2 += h_c_2;
+  }
+
+  // correction.Correction: h_c and its first and second theta-derivatives at theta.
+  void correction(double th, Vec &h_c, Vec &h_c_1, Vec &h_c_2) const {
+    h_c = Vec::Zero(N_LEG);
+    h_c_1 = Vec::Zero(N_LEG);
+    h_c_2 = Vec::Zero(N_LEG);
     const double span = theta_mid_ - theta_start_;
     const double w = th - theta_start_;
     const double sigma = w / span;
@@ -579,9 +578,9 @@ class ChartKernel {
       const double dg = -4.0 * std::pow(1.0 - sigma, 3) / span;
       const double ddg = 12.0 * std::pow(1.0 - sigma, 2) / (span * span);
       const Vec line = a_ + b_ * w;
-      value += line * g;
-      d1 += b_ * g + line * dg;
-      d2 += 2.0 * b_ * dg + line * ddg;
+      h_c = line * g;
+      h_c_1 = b_ * g + line * dg;
+      h_c_2 = 2.0 * b_ * dg + line * ddg;
     }
   }
 
