@@ -2,12 +2,15 @@
 import subprocess
 import sys
 
+from biped_controller.core.law import HZDController
 from biped_controller.gait_file import load_gait
 from biped_description.model import load_biped
-from biped_gait.fhzd import Reduced
+from biped_gait.closed_loop import walk
+from biped_gait.design import impact_poses, pose_design
+from biped_gait.fhzd import ForcedZeroDynamics, Reduced
 from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
-from biped_gait.optimize import GaitProblem
+from biped_gait.optimize import Freedom, GaitProblem, impact_ankle_roll
 from biped_gait.poincare import fixed_point, heading_sensitivity
 from biped_gait.requirements import Requirements
 from biped_gait.step_map import FullModel
@@ -62,6 +65,51 @@ def test_the_requirements_refuse_nonsense():
         Requirements(speed=-1.0)
     with pytest.raises(ValueError, match="heading_weight"):
         Requirements(speed=0.5, heading_weight=float("nan"))
+
+
+def test_a_gaits_impact_poses_are_those_of_the_design_they_give_back():
+    biped, gait = load_biped(), load_gait(gait_path(NOMINAL))
+    design = pose_design(biped, gait)
+    q_plus, q_minus = impact_poses(biped, design, xtol=1e-13)
+    np.testing.assert_allclose(q_plus[2:9], gait.leg[:, 0], atol=1e-9)
+    np.testing.assert_allclose(q_minus[2:9], gait.leg[:, 3], atol=1e-9)
+    # A gait whose end coefficients are not a design's is refused.
+    leg = gait.leg.copy()
+    leg[0, 0] += 1e-3
+    with pytest.raises(ValueError, match="not those of a design"):
+        pose_design(biped, type(gait)(**{**gait.__dict__, "leg": leg}))
+
+
+def test_freeing_the_blend_and_the_poses_changes_nothing_at_the_initial_guess():
+    biped, gait = load_biped(), load_gait(gait_path(NOMINAL))
+    requirements = Requirements(speed=0.577)
+    fixed = GaitProblem(biped, gait, requirements)
+    free = GaitProblem(biped, gait, Requirements(speed=0.577, reference_push=3.0),
+                       Freedom(blend=True, poses=True))
+    assert len(free.v0) == len(fixed.v0) + 1 + 4
+    rebuilt = free.gait(free.v0)
+    np.testing.assert_allclose(rebuilt.leg, gait.leg, atol=1e-9)
+    assert rebuilt.theta_minus == pytest.approx(gait.theta_minus, abs=1e-12)
+    assert rebuilt.correction_blend == gait.correction_blend
+    ours, theirs = free.evaluate(free.v0), fixed.evaluate(fixed.v0)
+    np.testing.assert_allclose(ours.equality, theirs.equality, atol=1e-8)
+    # Two more rows: the ankle roll after a 3 N push either way, nominal far past them.
+    assert len(ours.inequality) == len(theirs.inequality) + 2
+    assert np.all(ours.margins["impact_ankle_roll"] < -2.0)       # 10 N m a unit
+
+
+def test_the_post_impact_ankle_roll_of_the_constraint_is_the_full_closed_loops(biped, gait):
+    """The FHZD step and the law at the impact against the 1 kHz closed loop, pushed."""
+    x = np.r_[gait.start["q"], gait.start["dq"]]
+    for push in (np.array([0.0, 3.0, 0.0]), np.array([0.0, -3.0, 0.0])):
+        demand = impact_ankle_roll(ForcedZeroDynamics(biped, gait), HZDController(biped, gait),
+                                   x, push)
+        loop = walk(biped, gait, 2, force=lambda _t, _s: push, record=True)
+        first = np.flatnonzero(np.diff(loop.series["stance"]) != 0)[0] + 1
+        ticked = np.abs(loop.series["joint_torques"][first][[0, 4]]).max()
+        # Held torques over 1 ms ticks move the impact state: 2.5-4% seen.
+        assert demand == pytest.approx(ticked, rel=0.06)
+        assert demand > 50.0       # nominal: the push the paper's gait does not stand
 
 
 @pytest.mark.slow
