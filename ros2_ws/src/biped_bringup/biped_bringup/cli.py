@@ -144,10 +144,11 @@ def gait_optimize(args) -> int:
     biped = load_biped(args.robot)
     try:
         requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight,
-                                    reference_push=args.reference_push)
+                                    reference_push=args.reference_push,
+                                    step_length=args.step_length)
         gait, solve = optimize_gait(biped, initial, requirements, args.name or out.stem,
                                     max_iterations=args.max_iterations,
-                                    progress=print_progress,
+                                    progress=print_progress, bound=args.box,
                                     freedom=Freedom(args.free_blend, args.free_poses))
     except ValueError as err:
         print(f"biped gait optimize: {err}", file=sys.stderr)
@@ -331,11 +332,18 @@ def build_parser() -> argparse.ArgumentParser:
     optimize_parser.add_argument("--name", help="the gait's name (default: from --out)")
     optimize_parser.add_argument("--max-iterations", type=lambda t: max(1, int(t)), default=200,
                                  help="SLSQP iterations at most (default 200)")
+    optimize_parser.add_argument("--box", type=positive, default=5.0,
+                                 help="each unknown moves at most this many times its scale "
+                                      "from the initial gait (default 5; 1 for short "
+                                      "continuation steps)")
     optimize_parser.add_argument("--free-blend", action="store_true",
                                  help="make the correction term's blend an unknown")
     optimize_parser.add_argument("--free-poses", action="store_true",
                                  help="make the impact poses unknowns (step length, width, "
                                       "torso lean, stance knee), so the step can change")
+    optimize_parser.add_argument("--step-length", type=positive,
+                                 help="step length [m] along the line of travel to ask for "
+                                      "(with --free-poses; default: free)")
     optimize_parser.add_argument("--reference-push", type=float, default=0.0,
                                  help="lateral hand force [N] over one step, either way, under "
                                       "which the stance ankle roll's demand after the next "
