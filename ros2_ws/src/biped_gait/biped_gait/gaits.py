@@ -28,8 +28,10 @@ FOLLOW = "follow"
 #: ``follow_0.80`` from follow_2N at 0.8 m/s with ``--reference-push 3`` (150 iterations),
 #: ``follow_1.00`` from follow_0.80 at 1.0 m/s, the same push (120); ``follow_0.35`` from an
 #: intermediate at 0.45 m/s (nominal, ``--reference-push 2``, 161 iterations) at 0.35 m/s
-#: with ``--reference-push 2`` and a step of 0.22 m asked (200). ``follow_library`` lists the
-#: four, slowest first, and starts on ``follow``.
+#: with ``--reference-push 2`` and a step of 0.22 m asked (200); then ``follow_0.32``,
+#: ``_0.28``, ``_0.25``, ``_0.22`` (and ``_0.20``), each from the one before at its speed,
+#: ``--reference-push 2 --box 1 --max-iterations 80``. ``follow_library`` lists them, slowest
+#: first, and starts on ``follow``.
 FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40
