@@ -165,7 +165,7 @@ def node_parameters(scenario: Scenario, bag: Path, duration: float | None,
     period = 1.0 / scenario.control_rate
     flat = lambda pairs: [float(v) for pair in pairs for v in pair]  # noqa: E731
     parameters = {
-        "biped_sim": {"control_period": period, "duration": duration or scenario.duration,
+        "biped_sim": {"control_period": period, "duration": float(duration or scenario.duration),
                       "start_state": str(start_gait_file(scenario.gait)),
                       "robot": scenario.robot,
                       "output": str(bag), "scenario_file": scenario.source,

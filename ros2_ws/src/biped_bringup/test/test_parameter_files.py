@@ -87,3 +87,22 @@ def test_a_node_started_with_its_config_has_every_default(ros_domain):
             if node_name == "biped_sim":
                 node.events.shutdown()
             node.destroy_node()
+
+
+def test_a_whole_number_of_seconds_reaches_the_plant_as_its_double_parameter(ros_domain,
+                                                                             tmp_path):
+    from rclpy.parameter import Parameter
+
+    from biped_bringup.runner import node_parameters
+    from biped_bringup.scenario import load_scenario
+    from biped_sim.node import PlantNode
+
+    given = node_parameters(load_scenario(), tmp_path / "run", 5)["biped_sim"]
+    assert isinstance(given["duration"], float)
+    plant = PlantNode(parameter_overrides=[Parameter(name, value=given[name])
+                                           for name in ("start_state", "duration")])
+    try:
+        assert plant.duration == 5.0
+    finally:
+        plant.events.shutdown()
+        plant.destroy_node()
