@@ -127,12 +127,12 @@ def _name(data: dict) -> str:
 
 def shipped_gait(name: str) -> Path | None:
     """Return the shipped gait (or gait library) file of that name, or None."""
-    from biped_description.resources import share_path
+    from biped_gait.gaits import gait_path
 
     if not name.replace("_", "").replace(".", "").replace("-", "").isalnum():
         return None
     try:
-        return share_path("biped_controller", f"gaits/{name}.yaml")
+        return gait_path(name)
     except FileNotFoundError:
         return None
 

@@ -64,6 +64,11 @@ def load_gait(path: str | Path, check_measured: bool = True) -> Gait:
     return gait
 
 
+def member_file(library: Path, name: str) -> Path:
+    """Return the file of a library's gait ``name``: NAME.yaml beside the library."""
+    return library.parent / (name if name.endswith(".yaml") else f"{name}.yaml")
+
+
 def gait_files(path: str | Path) -> list[Path]:
     """Return the file and, for a gait library, its gaits' files (what sets its motion)."""
     path = Path(path)
@@ -72,8 +77,8 @@ def gait_files(path: str | Path) -> list[Path]:
     except FieldError:
         return [path]           # not a gait file's concern here: read as bytes
     if isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT:
-        return [path, *(path.parent / (n if str(n).endswith(".yaml") else f"{n}.yaml")
-                        for n in data.get("gaits", []) if isinstance(n, str) and "/" not in n)]
+        return [path, *(member_file(path, n) for n in data.get("gaits", [])
+                        if isinstance(n, str) and "/" not in n)]
     return [path]
 
 
@@ -85,7 +90,7 @@ def start_gait_file(path: str | Path) -> Path:
         start = data.get("start")
         if not isinstance(start, str) or "/" in start:
             raise GaitError(f"{path}: start: expected the name of one of its gaits")
-        return path.parent / (start if start.endswith(".yaml") else f"{start}.yaml")
+        return member_file(path, start)
     return path
 
 
@@ -120,7 +125,7 @@ def load_library(path: str | Path) -> GaitLibrary:
         raise GaitError(f"{path}: hysteresis: expected a number in [0, 0.5)")
     gaits = []
     for name in names:
-        file = path.parent / (name if name.endswith(".yaml") else f"{name}.yaml")
+        file = member_file(path, name)
         if _read(file).get("format") == LIBRARY_FORMAT:
             raise GaitError(f"{path}: gaits: {name} is a library, not a gait")
         gaits.append(load_gait(file))

@@ -21,6 +21,9 @@ PHYSICAL_JOINTS = (
 #: encoder speaks in (joint positions, velocities, torques).
 NJ = len(PHYSICAL_JOINTS)
 _INDEX = {name: i for i, name in enumerate(PHYSICAL_JOINTS)}
+#: The two ankle rolls' indices in ``PHYSICAL_JOINTS``: the stance one's torque is what the
+#: correction term's post-impact spike and the turns load.
+ANKLE_ROLLS = [_INDEX["l_ankle_roll"], _INDEX["r_ankle_roll"]]
 
 
 def joint_torque_limits(params) -> np.ndarray:

@@ -34,7 +34,7 @@ import time
 
 from biped_controller.core.gait import Gait
 from biped_controller.core.law import HZDController
-from biped_description.joints import joint_torque_limits, NJ
+from biped_description.joints import ANKLE_ROLLS, joint_torque_limits, NJ
 from biped_description.kinematics import mirror, theta
 from biped_description.model import Biped, LEG_ACTUATED, NQ
 from biped_gait.design import impact_poses, pose_design
@@ -68,8 +68,6 @@ OPTIMALITY_TOLERANCE = 1e-3
 #: The largest violation of an iterate kept when SLSQP stops short (verify then refines the
 #: fixed point by Newton; a margin 1e-4 short is 1e-3 N m of torque).
 NEARLY_FEASIBLE = 1e-4
-#: Physical joints of the two ankle rolls (``PHYSICAL_JOINTS``).
-_ANKLE_ROLLS = [0, 4]
 
 
 @dataclass(frozen=True)
@@ -245,7 +243,7 @@ class GaitProblem:
         sensitivity = float((ahead - behind) / (2 * req.force_step))
         if req.reference_push:
             lateral = req.reference_push * np.array([-along[1], along[0], 0.0])
-            limit = self.limits[_ANKLE_ROLLS].min() - req.torque_margin
+            limit = self.limits[ANKLE_ROLLS].min() - req.torque_margin
             demand = [impact_ankle_roll(dynamics, controller, x, push) for push in
                       (lateral, -lateral)]
             margins["impact_ankle_roll"] = (limit - np.array(demand)) / 10.0
@@ -303,7 +301,7 @@ def impact_ankle_roll(dynamics: ForcedZeroDynamics, controller: HZDController,
     q, dq = outcome.x[:NQ], outcome.x[NQ:]
     controller.start_step(outcome.side, q, dq)
     command = controller(outcome.side, q, dq, push)
-    return float(np.abs(command.joint_torques[_ANKLE_ROLLS]).max())
+    return float(np.abs(command.joint_torques[ANKLE_ROLLS]).max())
 
 
 _WORKER_PROBLEM: GaitProblem | None = None
@@ -446,7 +444,7 @@ def _solve(problem, requirements, name, max_iterations, bound, say, started, n_e
         "correction_blend": gait.correction_blend,
         "freedom": asdict(problem.freedom),
         "impact_ankle_roll": None if best.margins is None or "impact_ankle_roll" not in
-        best.margins else [float(problem.limits[_ANKLE_ROLLS].min()
+        best.margins else [float(problem.limits[ANKLE_ROLLS].min()
                                  - requirements.torque_margin - 10.0 * m)
                            for m in best.margins["impact_ankle_roll"]],
     }

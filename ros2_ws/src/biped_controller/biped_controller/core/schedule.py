@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from biped_controller.core.gait import between, Gait
 from biped_controller.core.law import as_vector, Command, Gains, HZDController, Prepared
+from biped_description.joints import ANKLE_ROLLS
 from biped_description.model import Biped, check_side, NQ
 import numpy as np
 import pinocchio as pin
@@ -36,7 +37,6 @@ HYSTERESIS = 0.1
 SAFE_ANKLE_ROLL = 0.7
 #: The largest move along the library in one step [gaits].
 MAX_MOVE = 0.25
-_ANKLE_ROLLS = [0, 4]        # PHYSICAL_JOINTS
 
 
 @dataclass(frozen=True)
@@ -169,7 +169,7 @@ class ScheduledController:
             torques = self.law(side, q, dq, np.zeros(3)).joint_torques
         except (ValueError, np.linalg.LinAlgError):
             return np.inf
-        return float(np.abs(torques[_ANKLE_ROLLS]).max())
+        return float(np.abs(torques[ANKLE_ROLLS]).max())
 
     def prepare(self, side: str, q, dq) -> Prepared:
         if side != self.side:         # checked first, so that no move is made on bad input

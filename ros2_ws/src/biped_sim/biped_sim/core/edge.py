@@ -17,12 +17,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from biped_description.joints import ANKLE_ROLLS
+
 #: A step is near the edge above this fraction of the ankle roll's limit [-] ...
 NEAR_TORQUE = 0.85
 #: ... or below this -dtheta/dt [rad/s] (the plant stops the walk at a stall, near 0).
 NEAR_THETA_RATE = 0.25
-#: Physical joints of the ankle rolls (``PHYSICAL_JOINTS``).
-_ANKLE_ROLLS = (0, 4)
+_LEFT, _RIGHT = ANKLE_ROLLS
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,7 @@ class EdgeWatch:
 
     def tick(self, joint_torques, dq) -> None:
         """Take one tick's physical joint torques [N m] and chart velocity [rad/s]."""
-        peak = max(abs(joint_torques[_ANKLE_ROLLS[0]]), abs(joint_torques[_ANKLE_ROLLS[1]]))
+        peak = max(abs(joint_torques[_LEFT]), abs(joint_torques[_RIGHT]))
         if peak > self._peak:
             self._peak = float(peak)
         rate = dq[1] + 0.5 * dq[3]          # -dtheta/dt: theta = -q2 - q4 / 2
