@@ -71,7 +71,7 @@ def owner(ticks: int, record: str) -> None:
         messages.read_command(replies[t.JOINT_COMMANDS])
         messages.read_wrench(replies[t.LEADER_WRENCH])
     wall = time.perf_counter() - started
-    link.drain(2.0)
+    link.record_queued()
     link.publish(t.STATUS, messages.status_message(ns, {"state": "finished"}, False,
                                                    "finished"), ns)
     if recorder is not None:

@@ -40,7 +40,6 @@ def test_the_protocol_covers_every_reply_topic_once():
     outputs = [topic for peer in protocol.PEERS for topic in peer.outputs]
     assert len(outputs) == len(set(outputs))
     for peer in protocol.PEERS:
-        assert set(peer.awaited) <= set(peer.outputs)
         assert set(peer.prepared_from) <= set(peer.inputs)
         for topic in (*peer.inputs, *peer.outputs):
             assert topic in t.TYPES

@@ -30,6 +30,7 @@ import yaml
 
 DURATION = 2.0
 INTRUDER = Path(__file__).with_name("intruder.py")
+FLOODER = Path(__file__).with_name("flooder.py")
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def record(bag: Path) -> dict:
     """
     Return topic -> [(log time, bytes)] as recorded.
 
-    /biped/status is given as its decoded values less the count of refused messages.
+    /biped/status is given as its decoded values less the counts of refused messages.
     """
     from diagnostic_msgs.msg import DiagnosticArray
     by_topic = {}
@@ -69,7 +70,8 @@ def record(bag: Path) -> dict:
             data = message.data
             if channel.topic == "/biped/status":
                 status = deserialize_message(data, DiagnosticArray).status[0]
-                data = {kv.key: kv.value for kv in status.values if kv.key != "refused"}
+                data = {kv.key: kv.value for kv in status.values
+                        if not kv.key.startswith("refused")}
             by_topic.setdefault(channel.topic, []).append((message.log_time, data))
     return by_topic
 
@@ -103,6 +105,12 @@ def intruders(modes, domain_id: int) -> list:
                              env=outsider_environment(domain_id))]
 
 
+def flooders(topics, domain_id: int, seconds: float) -> list:
+    return [subprocess.Popen([sys.executable, str(FLOODER), topic, str(seconds)],
+                             env=outsider_environment(domain_id), stdout=subprocess.DEVNULL)
+            for topic in topics]
+
+
 def run_among(scenario, out: Path, start_outsiders):
     domain_id = free_domain()
     outsiders = []
@@ -120,7 +128,7 @@ def run_among(scenario, out: Path, start_outsiders):
     return result
 
 
-def assert_unchanged(result, undisturbed, refused_topics):
+def assert_unchanged(result, undisturbed, refused_topics, node="biped_sim"):
     # The peers, too, end on the plant's final status, not on the runner's stop signal.
     assert set(result.codes.values()) == {0}, (result.codes, (
         result.logs / "biped_sim.log").read_text()[-3000:])
@@ -130,7 +138,7 @@ def assert_unchanged(result, undisturbed, refused_topics):
         assert mine[topic] == alone[topic], topic
     counts = summarize(result, load_scenario())["refused_messages"]
     for topic in refused_topics:
-        assert counts.get(topic, 0) > 0, counts
+        assert counts.get(node, {}).get(topic, 0) > 0, counts
     assert summarize(undisturbed, load_scenario())["refused_messages"] == {}
 
 
@@ -156,6 +164,29 @@ def test_each_injection_alone_changes_nothing(scenario, undisturbed, tmp_path, m
     refused = {"zero-torque": ["/joint_commands"], "huge-wrench": ["/leader/wrench"],
                "flood": ["/joint_commands", "/leader/wrench"]}.get(modes[0], [])
     assert_unchanged(result, undisturbed, refused)
+
+
+def test_a_flood_on_the_peers_inputs_is_counted_by_them_and_blames_no_one(scenario, undisturbed,
+                                                                          tmp_path):
+    # Two processes flood what the leader and the controller take from the plant; the peers
+    # refuse it and report it, and the plant does not take the lost re-requests for silence.
+    result = run_among(scenario, tmp_path, lambda domain_id: flooders(
+        ["/hand/odom", "/joint_states"], domain_id, 3.0))
+    summary = summarize(result, load_scenario())
+    assert summary["failure"] is None, summary["failure"]
+    assert_unchanged(result, undisturbed, ["/hand/odom"], node="leader")
+    assert summary["refused_messages"]["biped_controller"]["/joint_states"] > 0, summary
+    assert "biped_sim" not in summary["refused_messages"], summary
+
+
+@pytest.mark.slow
+def test_a_flood_on_the_intended_pose_leaves_every_tick_in_the_record(scenario, undisturbed,
+                                                                      tmp_path):
+    # The plant waits for the pose as for every reply, and re-requests it when it is lost.
+    result = run_among(scenario, tmp_path, lambda domain_id: flooders(
+        ["/leader/intended_pose"], domain_id, 3.0))
+    assert_unchanged(result, undisturbed, ["/leader/intended_pose"])
+    assert len(record(result.bag)["/leader/intended_pose"]) == round(DURATION / 1e-3)
 
 
 @pytest.mark.slow

@@ -13,6 +13,7 @@ import signal
 from biped_bringup.records import open_record
 from biped_bringup.workspace import clearance
 from biped_description.params import load_params
+from biped_lockstep.trust import read_refused
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
@@ -127,11 +128,23 @@ def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
     return pacing
 
 
+REFUSED_BY = "refused_by_"
+
+
 def _refused(status: dict | None) -> dict:
-    """Count, per topic, the messages the plant refused as not signed with the run's key."""
-    text = (status or {}).get("refused", "")
-    return {topic: int(count) for topic, _, count in
-            (item.rpartition(" ") for item in text.split(", ") if item)}
+    """
+    Count the messages each node refused, per topic: node -> {topic: count}.
+
+    The plant's own count is its status's ``refused``; each peer's, as it last reported it
+    (at most ``biped_lockstep.peer.REPORT_PERIOD`` before the end), ``refused_by_<node>``.
+    """
+    counts = {}
+    for key, text in (status or {}).items():
+        if key == "refused":
+            counts["biped_sim"] = read_refused(text)
+        elif key.startswith(REFUSED_BY):
+            counts[key[len(REFUSED_BY):]] = read_refused(text)
+    return counts
 
 
 def summarize(result, scenario, body_radius: float | None = None) -> dict:

@@ -2,13 +2,14 @@
 The time owner's side of the lock-step protocol (the plant node uses it).
 
 ``handshake`` repeats the probe until every peer has answered on every output; then each
-``exchange(ns, sensors)`` publishes one tick's sensors, waits for the awaited replies,
+``exchange(ns, sensors)`` publishes one tick's sensors, waits for every reply of the tick,
 re-requests them after ``reply_timeout`` and raises :class:`PeerSilent` after
-``max_retries``. Everything published and every reply accepted is written to the recorder
-as the same bytes, while the peers compute (the sensors right after they are published,
-the replies during the next tick's wait); the replies the plant does not wait for (the
-intended pose) are recorded when they arrive, and ``drain`` collects the last of them and
-writes what is still queued at the end of a run.
+``max_retries``, or :class:`Flooded` when a flood of unsigned messages on the plant's or a
+peer's inputs (the peers report what they refuse on ``/biped/peer_status``) kept the replies
+from coming for ``FLOOD_RETRIES`` re-requests more. Everything published and every reply
+accepted is written to the recorder as the same bytes, while the peers compute (the sensors
+right after they are published, the replies during the next tick's wait), so the record
+holds every reply of every tick.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import PEERS, silent_peers
-from biped_lockstep.trust import Trust
+from biped_lockstep.trust import read_refused, refused_text, Trust
 
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
 #: ``max_retries``: 30 s at the default reply timeout.
@@ -37,6 +38,13 @@ class PeerSilent(Exception):
     def __init__(self, nodes: list, text: str):
         super().__init__(text)
         self.nodes = nodes
+
+
+class Flooded(PeerSilent):
+    """Replies did not get through a flood of unsigned messages: no peer is to blame."""
+
+    def __init__(self, text: str):
+        super().__init__([], text)
 
 
 class TickExchange:
@@ -58,6 +66,7 @@ class TickExchange:
         and what the plant publishes goes to it as well as to DDS.
         """
         self.executor, self.recorder, self.bus = executor, recorder, bus
+        self.node_name = node.get_name()
         self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
@@ -70,26 +79,22 @@ class TickExchange:
                 continue
             self._publishers[topic] = node.create_publisher(
                 kind, topic, t.LATCHED_QOS if topic in t.LATCHED else t.QOS)
-        self.awaited = tuple(topic for peer in peers for topic in peer.awaited)
-        self.arriving = tuple(topic for peer in peers for topic in peer.outputs
-                              if topic not in peer.awaited)
+        self.awaited = tuple(topic for peer in peers for topic in peer.outputs)
         self._replies = {topic: {} for topic in self.awaited}
-        self._last_arrived = {topic: t.PROBE_NS - 1 for topic in self.arriving}
-        self.arrived = dict.fromkeys(self.arriving, 0)
-        #: topic -> the latest reply of a tick (ns >= 0) the plant does not wait for.
-        self.latest = {}
-        #: on_arrival(topic, data, ns): called with each of those replies as it comes.
-        self.on_arrival = None
-        for topic in (*self.awaited, *self.arriving):
+        for topic in self.awaited:
             if bus is not None:     # from this process: no tag to check
                 bus.subscribe(topic, partial(self._take, topic))
             else:
                 node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                         t.ARRIVING_QOS if topic in self.arriving else t.QOS,
-                                         raw=True)
+                                         t.QOS, raw=True)
+        #: peer node -> {topic: messages it refused}, as it last reported.
+        self.peer_refused = {}
+        if bus is not None:
+            bus.subscribe(t.PEER_STATUS, self._take_peer_status)
+        else:
+            node.create_subscription(t.message_class(t.PEER_STATUS), t.PEER_STATUS,
+                                     self._on_peer_status, t.QOS, raw=True)
         self.current_ns = t.PROBE_NS
-        #: The last tick whose awaited replies all came.
-        self.completed_ns = t.PROBE_NS
         self.wait_time = 0.0
         self._waits = 0
         self._subscriptions = None                      # served without the executor (a bus)
@@ -103,28 +108,31 @@ class TickExchange:
 
     def _take(self, topic: str, data: bytes) -> None:
         ns = stamp_of(data)
-        if topic in self._last_arrived:
-            # Delivery is in order per writer: a stamp not above the last is a repeat.
-            if ns > self._last_arrived[topic]:
-                self._last_arrived[topic] = ns
-                if ns >= 0:
-                    self.arrived[topic] += 1
-                    self.latest[topic] = data
-                    if self.recorder is not None:
-                        self.recorder.write_serialized(topic, data, ns)
-                    if self.on_arrival is not None:
-                        self.on_arrival(topic, data, ns)
-            return
         box = self._replies[topic]
         if ns >= self.current_ns and ns not in box:     # stale and duplicate ignored
             box[ns] = data
 
-    def _missing(self, ns: int, topics) -> list:
-        return [topic for topic in topics
-                if (self._last_arrived[topic] < ns if topic in self._last_arrived
-                    else ns not in self._replies[topic])]
+    def _on_peer_status(self, data: bytes) -> None:
+        payload = self.trust.accept(t.PEER_STATUS, data)
+        if payload is not None:
+            self._take_peer_status(payload)
 
-    def _wait(self, ns: int, topics, timeout: float, stoppable: bool = True) -> list:
+    def _take_peer_status(self, data: bytes) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.serialization import deserialize_message
+        for status in deserialize_message(data, DiagnosticArray).status:
+            values = {kv.key: kv.value for kv in status.values}
+            self.peer_refused[status.name] = read_refused(values.get("refused", ""))
+
+    def refused_total(self) -> int:
+        """Every message refused so far, by the plant and (as last reported) by its peers."""
+        return self.trust.refused_total + sum(sum(counts.values())
+                                              for counts in self.peer_refused.values())
+
+    def _missing(self, ns: int, topics) -> list:
+        return [topic for topic in topics if ns not in self._replies[topic]]
+
+    def _wait(self, ns: int, topics, timeout: float) -> list:
         """Spin until every topic has its reply stamped ``ns``; the topics still missing."""
         started = time.perf_counter()
         deadline = time.monotonic() + timeout
@@ -141,8 +149,7 @@ class TickExchange:
                     return missing
                 if remaining <= 0:
                     return missing
-                if stoppable:
-                    self.stop()
+                self.stop()
                 spin_once(timeout_sec=min(remaining, 0.05))
         finally:
             self.wait_time += time.perf_counter() - started
@@ -199,16 +206,15 @@ class TickExchange:
         Returns the silent peers ([] when done).
         """
         self._replies = {topic: {} for topic in self.awaited}
-        everything = (*self.awaited, *self.arriving)
         signed = {topic: self.trust.sign(topic, data) for topic, data in probe.items()}
         deadline = time.monotonic() + timeout
         try:
             while time.monotonic() < deadline:
                 for topic, data in signed.items():
                     self._send(topic, probe[topic], data)
-                if not self._wait(t.PROBE_NS, everything, 0.05):
+                if not self._wait(t.PROBE_NS, self.awaited, 0.05):
                     return []
-            return silent_peers(self._wait(t.PROBE_NS, everything, 0.0), self.peers)
+            return silent_peers(self._wait(t.PROBE_NS, self.awaited, 0.0), self.peers)
         finally:
             self.wait_time = 0.0            # the ticks' waiting, not the handshake's
 
@@ -229,39 +235,41 @@ class TickExchange:
         self.record_queued()
         missing = self._wait(ns, self.awaited, self.reply_timeout)
         retries = flooded = 0
-        while missing and retries < self.max_retries:
-            refused = sum(self.trust.refused.values())
+        while missing and retries < self.max_retries and flooded < FLOOD_RETRIES:
+            refused = self.refused_total()
             for topic, data in signed.items():         # replies are idempotent
                 self._send(topic, sensors[topic], data)
             missing = self._wait(ns, self.awaited, self.reply_timeout)
-            # Under a flood of unsigned messages a reply can be pushed out of a reader's
-            # history (keep last FLOOD_MESSAGES): while the plant refuses that many in a
-            # wait, a re-request is not a sign of silence, up to FLOOD_RETRIES of them.
-            if (sum(self.trust.refused.values()) - refused >= FLOOD_MESSAGES
-                    and flooded < FLOOD_RETRIES):
+            # Under a flood of unsigned messages a message can be pushed out of a reader's
+            # history before it is read, the plant's or a peer's: while the nodes refuse
+            # FLOOD_MESSAGES in a wait, a re-request is not a sign of silence.
+            if self.refused_total() - refused >= FLOOD_MESSAGES:
                 flooded += 1
             else:
                 retries += 1
         if missing:
-            nodes = silent_peers(missing, self.peers)
             attempts = retries + flooded
+            waited = f"{attempts} re-requests, {self.reply_timeout * (attempts + 1):.2f} s"
+            if flooded >= FLOOD_RETRIES:
+                raise Flooded(f"the replies for t = {ns * 1e-9:.3f} s did not get through a "
+                              f"flood of unsigned messages after {waited} (refused: "
+                              f"{self.refused_by_node_text()})")
+            nodes = silent_peers(missing, self.peers)
             raise PeerSilent(nodes, (
-                f"no reply from {', '.join(nodes)} for t = {ns * 1e-9:.3f} s after "
-                f"{attempts} re-requests, {self.reply_timeout * (attempts + 1):.2f} s"
-                + (f", {flooded} of them while refusing unsigned messages "
-                   f"({self.trust.refused_text()})" if flooded else "")))
+                f"no reply from {', '.join(nodes)} for t = {ns * 1e-9:.3f} s after {waited}"
+                + (f", {flooded} of them while the nodes refused unsigned messages "
+                   f"({self.refused_by_node_text()})" if flooded else "")))
         replies = {topic: self._replies[topic].pop(ns) for topic in self.awaited}
         self._unrecorded.extend((topic, data, ns) for topic, data in replies.items())
-        self.completed_ns = ns
         return replies
 
-    def drain(self, timeout: float) -> list:
-        """
-        Wait up to ``timeout`` [s] for the unawaited replies of every completed tick.
+    def refused_by_node(self) -> dict:
+        """Node -> {topic: messages refused}: the plant's own count and its peers' reports."""
+        counts = {node: refused for node, refused in self.peer_refused.items() if refused}
+        if self.trust.refused:
+            counts[self.node_name] = dict(self.trust.refused)
+        return counts
 
-        Returns the topics whose last replies never came (``arrived`` counts what did).
-        """
-        self.record_queued()
-        if self.completed_ns < 0:
-            return []
-        return self._wait(self.completed_ns, self.arriving, timeout, stoppable=False)
+    def refused_by_node_text(self) -> str:
+        return "; ".join(f"{node}: {refused_text(refused)}"
+                         for node, refused in sorted(self.refused_by_node().items()))

@@ -226,9 +226,10 @@ def pose_message(ns: int, position, heading: float) -> bytes:
 
 
 # -- the plant's status and footsteps -----------------------------------------------------------
-def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
+def status_message(ns: int, values: dict, error: bool, text: str,
+                   name: str = "biped_sim") -> bytes:
     """
-    Encode ``/biped/status``: one DiagnosticStatus named ``biped_sim`` with ``values``.
+    Encode ``/biped/status``: one DiagnosticStatus named ``name`` with ``values``.
 
     ``values`` maps key -> str; the level is ERROR when ``error``. Serialized by rosbags, whose
     padding is zero (rclpy leaves it uninitialized), so equal runs give equal bytes on this topic
@@ -242,7 +243,7 @@ def status_message(ns: int, values: dict, error: bool, text: str) -> bytes:
         header=types["std_msgs/msg/Header"](
             stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
             frame_id=""),
-        status=[status(level=status.ERROR if error else status.OK, name="biped_sim",
+        status=[status(level=status.ERROR if error else status.OK, name=name,
                        message=text, hardware_id="biped",
                        values=[key_value(key=key, value=str(value))
                                for key, value in values.items()])])

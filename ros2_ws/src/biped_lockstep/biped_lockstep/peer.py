@@ -8,7 +8,9 @@ A subclass declares its parameters, builds its core and implements ``answer(ns, 
 once per stamp, repeats the same reply to a re-request, ignores stale stamps, exits when
 the plant reports the end of the run or has been silent for ``watchdog_timeout``, and
 reports where its time went. It signs what it publishes and hears only what is signed
-with the run's key (``biped_lockstep.trust``).
+with the run's key (``biped_lockstep.trust``); what it refuses it reports to the plant on
+``/biped/peer_status``, so that a flood on its inputs is known as one and not taken for
+its silence.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import time
 from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
-from biped_lockstep.messages import stamp_of
+from biped_lockstep.messages import stamp_of, status_message
 from biped_lockstep.parameters import PEER_PARAMETERS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.trust import Trust
@@ -30,6 +32,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+
+#: The shortest time between two reports of a peer's refusals [s]: a few per reply timeout.
+REPORT_PERIOD = 0.05
 
 
 class ReplyingNode(Node):
@@ -58,7 +63,7 @@ class ReplyingNode(Node):
                                       "on this ROS domain")
         self.watchdog_timeout = declare(self, PEER_PARAMETERS).watchdog_timeout
         self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, t.QOS)
-                         for topic in reply.outputs}
+                         for topic in (*reply.outputs, t.PEER_STATUS)}
         for topic in reply.inputs:
             self._subscribe(topic, partial(self._on, topic))
         self._subscribe(t.STATUS, self._on_status)
@@ -68,6 +73,7 @@ class ReplyingNode(Node):
         self._settled = False
         self.last_heard = None
         self.ticks, self.compute_time, self.busy_time = 0, 0.0, 0.0
+        self._reported, self._reported_at = 0, -REPORT_PERIOD
 
     def refusing(self, topic: str, why: str) -> None:
         self.get_logger().warning(f"refusing messages on {topic} {why}")
@@ -105,6 +111,21 @@ class ReplyingNode(Node):
         payload = self.trust.accept(topic, data)
         if payload is not None:
             take(payload)
+
+    def report_refusals(self, final: bool = False) -> None:
+        """
+        Tell the plant what this node refused, when it changed, at most every REPORT_PERIOD.
+
+        ``final``: at the end of the run, whatever the time since the last report.
+        """
+        total = self.trust.refused_total
+        now = time.monotonic()
+        if total == self._reported or (not final and now - self._reported_at < REPORT_PERIOD):
+            return
+        self._reported, self._reported_at = total, now
+        self._publish({t.PEER_STATUS: status_message(
+            max(self._answered_ns or 0, 0), {"refused": self.trust.refused_text()}, False,
+            "refusing messages not signed with the run's key", name=self.reply.node)})
 
     def _publish(self, replies: dict) -> None:
         for topic, data in replies.items():
@@ -180,11 +201,13 @@ class ReplyingNode(Node):
         try:
             while rclpy.ok() and not self.finished:
                 executor.spin_once(timeout_sec=0.1)
+                self.report_refusals()
                 if (self.last_heard is not None
                         and time.monotonic() - self.last_heard > self.watchdog_timeout):
                     self.get_logger().error(f"the plant has been silent for "
                                             f"{self.watchdog_timeout} s: exiting")
                     return 3
+            self.report_refusals(final=True)
             if self.ticks:
                 self.get_logger().info(self.timing())
             return 0

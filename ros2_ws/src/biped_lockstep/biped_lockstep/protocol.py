@@ -6,8 +6,9 @@ holds every one of its ``inputs`` stamped t_k, publishes its ``outputs`` stamped
 repeat of its ``trigger`` input for a tick it already answered (a re-request) gets the same
 reply again. A peer with ``prepared_from`` inputs starts its work once those are in (the
 controller evaluates everything of its law but the hand force's terms while the leader
-computes the force), and finishes it when the rest arrive. The plant holds the
-``awaited`` outputs over [t_k, t_k+1); the other outputs it records when they arrive.
+computes the force), and finishes it when the rest arrive. The plant waits for every
+output of the tick (a missing one is re-requested, so the record holds every tick) and holds
+them over [t_k, t_k+1).
 Peers are listed in the order the replies flow: a peer whose inputs include an earlier
 peer's output waits for it, so when both are silent the earlier one is named.
 """
@@ -25,7 +26,6 @@ class Reply:
     node: str
     inputs: tuple
     outputs: tuple
-    awaited: tuple
     prepared_from: tuple = ()
 
     @property
@@ -34,18 +34,17 @@ class Reply:
 
 
 LEADER = Reply("leader", inputs=(t.HAND_ODOM,),
-               outputs=(t.LEADER_WRENCH, t.INTENDED_POSE), awaited=(t.LEADER_WRENCH,))
+               outputs=(t.LEADER_WRENCH, t.INTENDED_POSE))
 CONTROLLER = Reply("biped_controller",
                    inputs=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH, t.RIGHT_SOLE_WRENCH,
                            t.LEADER_WRENCH),
-                   outputs=(t.JOINT_COMMANDS,), awaited=(t.JOINT_COMMANDS,),
+                   outputs=(t.JOINT_COMMANDS,),
                    prepared_from=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH,
                                   t.RIGHT_SOLE_WRENCH))
 PEERS = (LEADER, CONTROLLER)
 #: A leader outside the project (a haptic device, a force-torque sensor): it owes the
 #: wrench only (docs/interfaces.md, "An external leader").
-EXTERNAL_LEADER = Reply("external leader", inputs=(t.HAND_ODOM,), outputs=(t.LEADER_WRENCH,),
-                        awaited=(t.LEADER_WRENCH,))
+EXTERNAL_LEADER = Reply("external leader", inputs=(t.HAND_ODOM,), outputs=(t.LEADER_WRENCH,))
 EXTERNAL_PEERS = (EXTERNAL_LEADER, CONTROLLER)
 
 

@@ -47,6 +47,10 @@ TYPES = {
     MARKERS: "visualization_msgs/msg/MarkerArray",
     IMPACT_IMPULSE: "geometry_msgs/msg/Vector3Stamped",
 }
+#: Each peer's count of the messages it refused (``biped_lockstep.peer``), for the plant's
+#: status and the summary: signed, not recorded (the plant's status carries the counts).
+PEER_STATUS = "/biped/peer_status"
+UNRECORDED_TYPES = {PEER_STATUS: "diagnostic_msgs/msg/DiagnosticArray"}
 #: The plant's topics for 3D views, published live where their Python types import
 #: (``tf2_msgs`` is not in the rclpy wheels) and always recorded.
 SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE)
@@ -69,13 +73,6 @@ def __getattr__(name: str):
         #: Reliable, keep last 50, volatile: the protocol never has more than one tick in
         #: flight.
         return QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    if name == "ARRIVING_QOS":
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        #: For the replies the plant records but does not wait for (the intended pose): no
-        #: re-request brings them back, so a deeper history keeps a flood of refused messages
-        #: from pushing a genuine one out before it is read.
-        return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     if name == "LATCHED_QOS":
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -85,7 +82,7 @@ def __getattr__(name: str):
 
 def message_class(topic: str):
     """Return the Python message class of a topic of the run."""
-    package, _, name = TYPES[topic].split("/")
+    package, _, name = (TYPES.get(topic) or UNRECORDED_TYPES[topic]).split("/")
     module = __import__(f"{package}.msg", fromlist=[name])
     return getattr(module, name)
 

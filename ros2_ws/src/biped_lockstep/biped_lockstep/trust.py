@@ -80,6 +80,7 @@ class Trust:
         self.well_formed = well_formed
         #: topic -> messages refused (a missing or wrong tag).
         self.refused: dict = {}
+        self.refused_total = 0
         self._keyed = {}
 
     @classmethod
@@ -138,6 +139,7 @@ class Trust:
         return self._refuse(topic, NOT_SIGNED)
 
     def _refuse(self, counted_as: str, why: str) -> None:
+        self.refused_total += 1
         count = self.refused[counted_as] = self.refused.get(counted_as, 0) + 1
         if count == 1:
             self.on_first_refusal(counted_as, why)
@@ -145,4 +147,15 @@ class Trust:
 
     def refused_text(self) -> str:
         """'' or e.g. '/joint_commands 5000, /leader/wrench 3'."""
-        return ", ".join(f"{topic} {count}" for topic, count in sorted(self.refused.items()))
+        return refused_text(self.refused)
+
+
+def refused_text(refused: dict) -> str:
+    """Write topic -> count as '/joint_commands 5000, /leader/wrench 3' ('' for none)."""
+    return ", ".join(f"{topic} {count}" for topic, count in sorted(refused.items()))
+
+
+def read_refused(text: str) -> dict:
+    """Read what :func:`refused_text` wrote: topic -> count."""
+    return {topic: int(count) for topic, _, count in
+            (item.rpartition(" ") for item in text.split(", ") if item)}

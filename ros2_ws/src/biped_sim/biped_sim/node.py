@@ -29,11 +29,11 @@ from biped_lockstep import messages, scene
 from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
-from biped_lockstep.exchange import PeerSilent, TickExchange
+from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
-from biped_lockstep.trust import Trust
+from biped_lockstep.trust import refused_text, Trust
 from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
@@ -49,8 +49,6 @@ ABSURD_TORQUE = 1e4
 #: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
 #: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
 ABSURD_COMMAND = (10.0, 10.0)
-#: How long the end of a run waits for the last intended poses [s].
-DRAIN_TIMEOUT = 2.0
 #: The leader's path marker: a point every 0.1 s of sim time, the line sent every second.
 PATH_POINT_NS, PATH_MARKER_NS = 100_000_000, 1_000_000_000
 #: Exit code of a run aborted because its record could not be written (disk full).
@@ -164,8 +162,6 @@ class PlantNode(Node):
                                  self.max_retries, stop=self.check_stop, trust=self.trust,
                                  bus=bus,
                                  peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
-        self.link.on_arrival = self._on_arrival
-        self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
         self._leader_path = []                   # p_L [m] every PATH_POINT_NS
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
@@ -212,6 +208,9 @@ class PlantNode(Node):
                 text = "leader input stale"
         if self.trust.refused:
             values["refused"] = self.trust.refused_text()
+        for peer, refused in sorted(self.link.peer_refused.items()):
+            if refused:
+                values[f"refused_by_{peer}"] = refused_text(refused)
         edge = self.edge.last
         if edge is not None:
             values.update(last_step_ankle_roll=f"{edge.ankle_roll:.3f}",
@@ -276,34 +275,21 @@ class PlantNode(Node):
         if self.obstacles:
             self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
 
-    def _scene(self, ns: int, sensors, hand_force) -> None:
-        """
-        Publish the transforms of every link, and the leader's markers.
-
-        The markers wait for the leader's intended pose of the same tick (it comes when it
-        comes), so that they are the same every run.
-        """
+    def _scene(self, ns: int, sensors, hand_force, replies: dict) -> None:
+        """Publish the transforms of every link, and the leader's markers."""
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
-        if t.INTENDED_POSE not in self.link.arriving:
+        pose = replies.get(t.INTENDED_POSE)
+        if pose is None:
             return                           # an external leader sends no intended pose
-        self._leader_scene[ns] = (sensors.hand_position, hand_force)
-        pose = self.link.latest.get(t.INTENDED_POSE)
-        if pose is not None:
-            self._on_arrival(t.INTENDED_POSE, pose, messages.stamp_of(pose))
-
-    def _on_arrival(self, topic: str, data: bytes, ns: int) -> None:
-        if topic == t.INTENDED_POSE and ns in self._leader_scene:
-            for lost in [n for n in self._leader_scene if n < ns]:   # poses that never came
-                del self._leader_scene[lost]
-            hand, force = self._leader_scene.pop(ns)
-            intended = messages.read_pose(data)[1]
-            self.link.publish(t.MARKERS, self.scene.leader(ns, intended, hand, force), ns)
-            if ns % PATH_POINT_NS == 0:
-                self._leader_path.append(intended)
-            if ns % PATH_MARKER_NS == 0:
-                self.link.publish(t.MARKERS, scene.path_marker(ns, self._leader_path), ns)
+        intended = messages.read_pose(pose)[1]
+        self.link.publish(t.MARKERS, self.scene.leader(ns, intended, sensors.hand_position,
+                                                       hand_force), ns)
+        if ns % PATH_POINT_NS == 0:
+            self._leader_path.append(intended)
+        if ns % PATH_MARKER_NS == 0:
+            self.link.publish(t.MARKERS, scene.path_marker(ns, self._leader_path), ns)
 
     def run(self) -> int:
         """
@@ -342,11 +328,13 @@ class PlantNode(Node):
                     last_status_steps, was_stale = self.state.steps, stale
                 try:
                     replies = self.link.exchange(ns, messages.sensor_messages(sensors, ns))
+                except Flooded as flood:
+                    raise RunEnded(3, "aborted", "flooded", str(flood)) from None
                 except PeerSilent as silence:
                     raise RunEnded(3, "aborted", "peer_silent", str(silence)) from None
                 torques, hand_force = self._inputs(k, ns, replies)
                 if k % self.tf_every == 0:
-                    self._scene(ns, sensors, hand_force)
+                    self._scene(ns, sensors, hand_force, replies)
                 started = time.perf_counter()
                 self.edge.tick(torques, self.state.dq)
                 result = self.plant.advance(self.state, torques, hand_force)
@@ -375,25 +363,12 @@ class PlantNode(Node):
             self.status(self.current_ns, end.state, end.failure, str(end))
             return end.code
         finally:
-            self._drain()
+            self.link.record_queued()
         self.current_ns = t.tick_ns(ticks, self.period_ns)
         self.status(self.current_ns, "finished")
         self.get_logger().info(f"finished: {self.state.steps} steps in {self.duration} s")
         self._timing(ticks, time.perf_counter() - wall_start)
         return 0
-
-    def _drain(self) -> None:
-        """
-        Record the replies still queued and the intended poses still on their way.
-
-        Say if some never came.
-        """
-        self.link.record_queued()
-        if not rclpy.ok():
-            return
-        if self.link.drain(DRAIN_TIMEOUT):
-            self.get_logger().warning(f"the record lacks some intended poses: "
-                                      f"{self.link.arrived} arrived")
 
     def _tell_lag(self, ns: int) -> None:
         """Say at once that the run fell behind the wall clock, or caught up again."""
@@ -434,9 +409,9 @@ class PlantNode(Node):
                                         "lateness_p999"))
                 + f", worst {1e3 * report['worst_lateness']:.3f} ms; drift at the end "
                 f"{1e3 * report['drift']:.3f} ms")
-        if self.trust.refused:
+        if self.link.refused_by_node():
             self.get_logger().warning(f"refused messages not signed with this run's key: "
-                                      f"{self.trust.refused_text()}")
+                                      f"{self.link.refused_by_node_text()}")
 
 
 class StopRequest:
