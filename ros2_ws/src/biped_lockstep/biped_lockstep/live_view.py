@@ -9,6 +9,13 @@ TF rate) so that a viewer is not sent ten thousand messages a second; the footst
 impulses, the markers, the status and the TF are all sent. The latched topics
 (``/tf_static``, ``/robot_description``, the obstacles) are sent again every second, for
 viewers that connect late. Only localhost is served.
+
+Viewers connect with either name of Foxglove's protocol, ``foxglove.websocket.v1`` (open
+viewers such as Lichtblick, older Foxglove) or ``foxglove.sdk.v1``
+(:mod:`biped_lockstep.subprotocols`: a front on ``port`` before the SDK's server, which
+listens on another loopback port). With ``steer`` (a live leader's run) the view advertises
+``clientPublish`` and hands the Twists a viewer sends on ``/cmd_vel`` to ``steer``
+(:mod:`biped_lockstep.viewer_commands`).
 """
 from __future__ import annotations
 
@@ -21,17 +28,38 @@ REPEAT_NS = 1_000_000_000
 
 
 class LiveView:
-    """A Foxglove WebSocket server on 127.0.0.1:``port`` with a channel per recorded topic."""
+    """
+    A Foxglove WebSocket server on 127.0.0.1:``port`` with a channel per recorded topic.
 
-    def __init__(self, port: int, every_ns: int):
+    port: 0 for any free port (``self.port`` says which). every_ns: the per-tick topics'
+    period [ns of sim time]. steer(linear, angular): where a viewer's Twists go (m/s, rad/s;
+    None: viewers cannot publish); command_topic: the run's, which viewers may also name.
+    """
+
+    def __init__(self, port: int, every_ns: int, steer=None, command_topic: str = ""):
         import foxglove
         from rosbags.typesys import get_typestore, Stores
 
+        from biped_lockstep.subprotocols import SubprotocolFront
+
         store = get_typestore(Stores.ROS2_JAZZY)
         self.context = foxglove.Context()
-        self.server = foxglove.start_server(name="biped", host="127.0.0.1", port=port,
-                                            context=self.context)
-        self.port = self.server.port
+        self.commands = None
+        publishing = {}
+        if steer is not None:
+            from biped_lockstep.viewer_commands import ENCODINGS, ViewerCommands
+            self.commands = ViewerCommands(steer, command_topic or t.CMD_VEL, self._tell)
+            publishing = {"capabilities": [foxglove.Capability.ClientPublish],
+                          "supported_encodings": list(ENCODINGS),
+                          "server_listener": self.commands}
+        self.server = foxglove.start_server(name="biped", host="127.0.0.1", port=0,
+                                            context=self.context, **publishing)
+        try:
+            self.front = SubprotocolFront(self.server.port, port)
+        except BaseException:
+            self.server.stop()
+            raise
+        self.port = self.front.port
         self.channels = {
             topic: foxglove.Channel(topic, message_encoding="cdr", context=self.context,
                                     schema=foxglove.Schema(
@@ -54,5 +82,10 @@ class LiveView:
                 for message in messages:
                     self.channels[latched].log(message, log_time=ns)
 
+    def _tell(self, text: str) -> None:
+        import foxglove
+        self.server.publish_status(text, foxglove.StatusLevel.Warning)
+
     def close(self) -> None:
+        self.front.close()
         self.server.stop()

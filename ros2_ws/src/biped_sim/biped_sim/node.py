@@ -148,8 +148,12 @@ class PlantNode(Node):
         self.view = None
         if viz_port >= 0 and output:
             from biped_lockstep.live_view import LiveView
-            self.view = LiveView(viz_port, self.tf_every * self.period_ns)
-            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}")
+            self.view = LiveView(viz_port, self.tf_every * self.period_ns,
+                                 steer=self._viewer_steer() if self.command_topic else None,
+                                 command_topic=self.command_topic)
+            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}"
+                                   + (f" (viewers may publish Twists on {t.CMD_VEL})"
+                                      if self.command_topic else ""))
         if opening_record is not None:
             opening_record()
         self.recorder = Recorder(output, embed) if output else None
@@ -193,6 +197,22 @@ class PlantNode(Node):
             self.last_command_ns = self.current_ns
         if self.recorder is not None:
             self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
+
+    def _viewer_steer(self):
+        """
+        Return what sends a viewer's Twist on the run's command topic, over DDS.
+
+        A plain Twist, as any outside source sends it: the leader and this node hear it as
+        they hear ``biped teleop``, with the same checks and limits.
+        """
+        from geometry_msgs.msg import Twist, Vector3
+        publisher = self.create_publisher(Twist, self.command_topic, 10)
+
+        def steer(linear, angular) -> None:
+            publisher.publish(Twist(linear=Vector3(x=linear[0], y=linear[1], z=linear[2]),
+                                    angular=Vector3(x=angular[0], y=angular[1],
+                                                    z=angular[2])))
+        return steer
 
     def input_stale(self) -> bool | None:
         """Return whether a live leader's commands have stopped (None: no live leader)."""
@@ -522,6 +542,8 @@ def main(args=None, peers=()) -> int:
                 code = RECORD_WRITE_FAILED
             if node.view is not None:
                 node.view.close()
+                if node.view.commands is not None:
+                    node.get_logger().info(f"live view: {node.view.commands.summary()}")
             for peer in composed:
                 if peer.ticks:
                     peer.get_logger().info(peer.timing())
