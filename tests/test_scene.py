@@ -9,6 +9,7 @@ Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of i
 (the runner reserves one).
 """
 import json
+import re
 import xml.etree.ElementTree as ElementTree
 
 from biped_bringup.runner import run_scenario
@@ -154,16 +155,88 @@ def test_impulses_balance_the_vertical_momentum_with_the_sole_forces(record):
     assert with_impulses == pytest.approx(1.0, abs=0.01)
 
 
-def test_the_foxglove_layout_asks_only_for_recorded_topics(record):
+#: What a 3D panel draws of each topic the layout shows it (Foxglove has no wrench display).
+DRAWN = {"visualization_msgs/msg/MarkerArray", "geometry_msgs/msg/PoseStamped",
+         "std_msgs/msg/String"}
+
+
+def field(message, path: str):
+    """Return the value at a Foxglove message path's fields (``.a.b[2]``) of a message."""
+    value = message
+    for name, index in re.findall(r"\.(\w+)(?:\[(\d+)\])?", path):
+        value = getattr(value, name)
+        if index:
+            value = value[int(index)]
+    return value
+
+
+def test_every_path_the_foxglove_layout_plots_is_a_number_in_a_record(record):
+    """Each topic the layout names is in a real record, each plotted field a number there."""
     by_topic, _, _ = record
     layout = json.loads(share_path("biped_bringup", "config/foxglove/biped_layout.json")
                         .read_text())
-    asked = set()
+    drawn, plotted = set(), set()
     for config in layout["configById"].values():
-        asked |= set(config.get("topics", {}))
-        asked |= {layer["topic"] for layer in config.get("layers", {}).values()
+        drawn |= set(config.get("topics", {}))
+        drawn |= {layer["topic"] for layer in config.get("layers", {}).values()
                   if "topic" in layer}
-        asked |= {path["value"].split(".")[0] for path in config.get("paths", [])}
+        plotted |= {path["value"] for path in config.get("paths", [])}
+        if "xAxisPath" in config:
+            plotted.add(config["xAxisPath"]["value"])
         if "topicPath" in config:
-            asked.add(config["topicPath"])
-    assert asked and asked <= set(by_topic), asked - set(by_topic)
+            assert config["topicPath"] in by_topic
+    assert "/markers" in drawn and len(plotted) >= 7, (drawn, plotted)
+    for topic in drawn:
+        assert topic in by_topic, f"the layout draws {topic}, which the record lacks"
+        schema = by_topic[topic][0].schema.name
+        assert schema in DRAWN, f"{topic}: a 3D panel draws no {schema}"
+    for path in plotted:
+        topic, fields = re.fullmatch(r"(/[\w/]+)((?:\.\w+(?:\[\d+\])?)+)", path).groups()
+        assert topic in by_topic, f"the layout plots {path}; the record has no {topic}"
+        for message in (by_topic[topic][0], by_topic[topic][-1]):
+            value = field(message.ros_msg, fields)
+            assert isinstance(value, float) and np.isfinite(value), (path, value)
+
+
+def test_the_phase_topic_holds_the_charts_theta_and_heading(record):
+    """/biped/phase (Fig. 2 d, e) is theta and q1 of the state the sensors give, per /tf."""
+    by_topic, _, _ = record
+    from biped_bringup.plots import read_recording
+    from biped_description.kinematics import theta, theta_rate
+    _, result, _ = record
+    recording = read_recording(result.bag)
+    at = {round(t * 1e9): i for i, t in enumerate(recording.t)}
+    phases = by_topic["/biped/phase"]
+    assert len(phases) == len(by_topic["/tf"])
+    for message in phases[::25]:
+        i = at[stamp(message.ros_msg)]
+        assert tuple(message.ros_msg.name) == ("theta", "q1")
+        np.testing.assert_allclose(message.ros_msg.position,
+                                   [theta(recording.q[i]), recording.q[i, 0]], atol=1e-9)
+        np.testing.assert_allclose(message.ros_msg.velocity,
+                                   [theta_rate(recording.dq[i]), recording.dq[i, 0]],
+                                   atol=1e-8)
+
+
+def test_the_sole_forces_are_drawn_in_their_contact_frames(record):
+    by_topic, _, _ = record
+    arrows = [marker for m in by_topic["/markers"] for marker in m.ros_msg.markers
+              if marker.ns == "sole_forces"]
+    assert len(arrows) == 2 * len(by_topic["/tf"])
+    forces = {(topic, stamp(m.ros_msg)): m.ros_msg.wrench.force
+              for topic in ("/l_sole/wrench", "/r_sole/wrench") for m in by_topic[topic]}
+    for arrow in arrows:
+        topic = {"l_sole_contact": "/l_sole/wrench",
+                 "r_sole_contact": "/r_sole/wrench"}[arrow.header.frame_id]
+        f = forces[topic, stamp(arrow)]
+        base, tip = (np.array([p.x, p.y, p.z]) for p in arrow.points)
+        np.testing.assert_array_equal(base, 0.0)
+        np.testing.assert_allclose(tip, scene.SOLE_FORCE_SCALE * np.array([f.x, f.y, f.z]),
+                                   atol=1e-12)
+    hip = [marker for m in by_topic["/markers"] for marker in m.ros_msg.markers
+           if marker.ns == "hip_path"][-1]
+    odom = {stamp(m.ros_msg): m.ros_msg.pose.pose.position for m in by_topic["/odom"]}
+    assert len(hip.points) == int(stamp(hip) / 100_000_000) + 1 >= 20
+    for k, point in enumerate(hip.points):
+        expected = odom[k * 100_000_000]
+        assert (point.x, point.y, point.z) == (expected.x, expected.y, expected.z)

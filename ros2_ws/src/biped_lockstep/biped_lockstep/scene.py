@@ -8,8 +8,14 @@ everywhere and publishes them live where their Python types import.
 Markers (``visualization_msgs/MarkerArray`` on ``/markers``, frame ``odom``), by namespace:
 ``obstacles`` (cylinders and boxes, 0.5 m tall, drawn once), ``leader`` (the leader's
 intended hand position p_L, a sphere), ``leader_path`` (p_L so far, a line of a point every
-0.1 s, sent every second), ``hand_force`` (the hand force as an arrow from the hand,
-``FORCE_SCALE`` m per N), ``footsteps`` (a disc at each footstep, kept).
+0.1 s, sent every second), ``hip_path`` (the hip's path so far, the same way),
+``hand_force`` (the hand force as an arrow from the hand, ``FORCE_SCALE`` m per N),
+``sole_forces`` (the ground's force on each sole as an arrow in its contact frame,
+``SOLE_FORCE_SCALE`` m per N: none in swing), ``footsteps`` (a disc at each footstep, kept).
+
+``/biped/phase`` (``sensor_msgs/JointState``) carries what Fig. 2 (d) and (e) plot, which no
+other topic holds: the stance leg angle theta and the heading q1 (position [rad]) and their
+rates (velocity [rad/s]), of the plant's state in the stance chart.
 """
 from __future__ import annotations
 
@@ -23,6 +29,12 @@ import numpy as np
 
 #: Length of the hand-force arrow [m] per newton.
 FORCE_SCALE = 0.02
+#: Length of a sole-force arrow [m] per newton (the weight, some 300 N, is 0.6 m).
+SOLE_FORCE_SCALE = 0.002
+#: The contact frames the sole forces act in (odom axes at the sole), left then right.
+SOLE_FRAMES = ("l_sole_contact", "r_sole_contact")
+#: The names of ``/biped/phase``'s entries.
+PHASE_NAMES = ("theta", "q1")
 OBSTACLE_HEIGHT = 0.5
 
 
@@ -84,14 +96,14 @@ def impulse_message(ns: int, impulse, frame: str) -> bytes:
 
 
 def _marker(ns: int, namespace: str, ident: int, kind: str, position, scale, color,
-            orientation=(0.0, 0.0, 0.0, 1.0), points=()):
+            orientation=(0.0, 0.0, 0.0, 1.0), points=(), frame="odom"):
     types = _types()[1]
     marker = types["visualization_msgs/msg/Marker"]
     point = types["geometry_msgs/msg/Point"]
     zero = types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0)     # forever
     r, g, b, a = color
     return marker(
-        header=_header(ns, "odom"), ns=namespace, id=ident, type=getattr(marker, kind),
+        header=_header(ns, frame), ns=namespace, id=ident, type=getattr(marker, kind),
         action=marker.ADD,
         pose=types["geometry_msgs/msg/Pose"](
             position=point(x=float(position[0]), y=float(position[1]),
@@ -154,6 +166,27 @@ def path_marker(ns: int, points) -> bytes:
                            (0.1, 0.4, 1.0, 0.6), points=points)])
 
 
+def hip_path_marker(ns: int, points) -> bytes:
+    """Encode the hip's path so far, as a line through ``points`` [m]."""
+    return _array([_marker(ns, "hip_path", 0, "LINE_STRIP", (0, 0, 0), (0.01, 0.0, 0.0),
+                           (0.2, 0.2, 0.9, 0.8), points=points)])
+
+
+def _sole_markers(ns: int, values) -> bytes:
+    tips = np.reshape(values, (2, 3))
+    return _array([_marker(ns, "sole_forces", side, "ARROW", (0, 0, 0), (0.015, 0.03, 0.04),
+                           (0.9, 0.7, 0.1, 1.0), points=((0.0, 0.0, 0.0), tip), frame=frame)
+                   for side, (frame, tip) in enumerate(zip(SOLE_FRAMES, tips))])
+
+
+def _phase(ns: int, values) -> bytes:
+    types = _types()[1]
+    position, velocity = np.reshape(values, (2, 2))
+    return _serialize(types["sensor_msgs/msg/JointState"](
+        header=_header(ns, ""), name=list(PHASE_NAMES), position=position,
+        velocity=velocity, effort=np.zeros(0)), "sensor_msgs/msg/JointState")
+
+
 def footstep_marker(ns: int, step: int, position) -> bytes:
     return _array([_marker(ns, "footsteps", step, "CYLINDER",
                            (position[0], position[1], 0.002), (0.08, 0.08, 0.004),
@@ -171,6 +204,8 @@ class SceneCodec:
         self.tree = tree
         self._tf = None
         self._leader = cdr.SampledLayout(_leader_markers, 9)
+        self._soles = cdr.SampledLayout(_sole_markers, 6)
+        self._phase = cdr.SampledLayout(_phase, 4)
 
     def tf(self, ns: int, transforms) -> bytes:
         """``tf2_msgs/TFMessage`` of ``tree.transforms(...)`` (always the same frames)."""
@@ -197,3 +232,12 @@ class SceneCodec:
         values[0], values[1] = intended, hand
         values[2] = values[1] + FORCE_SCALE * np.asarray(force, float)
         return self._leader.encode(ns, values)
+
+    def sole_forces(self, ns: int, left, right) -> bytes:
+        """Encode the ground's force on each sole [N] as an arrow from its contact frame."""
+        return self._soles.encode(ns, SOLE_FORCE_SCALE * np.concatenate([left, right]))
+
+    def phase(self, ns: int, theta: float, q1: float, theta_rate: float,
+              q1_rate: float) -> bytes:
+        """Encode ``/biped/phase``: theta and q1 [rad], their rates [rad/s]."""
+        return self._phase.encode(ns, (theta, q1, theta_rate, q1_rate))

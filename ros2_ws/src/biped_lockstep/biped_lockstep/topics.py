@@ -26,6 +26,8 @@ ROBOT_DESCRIPTION = "/robot_description"
 MARKERS = "/markers"
 #: The impulse [N s] of each impact, stamped with its exact time.
 IMPACT_IMPULSE = "/impact_impulse"
+#: Fig. 2 (d), (e): theta and q1 and their rates, with /tf (``biped_lockstep.scene``).
+PHASE = "/biped/phase"
 
 #: topic -> ROS type name (package/msg/Type), in recording order.
 TYPES = {
@@ -46,10 +48,11 @@ TYPES = {
     ROBOT_DESCRIPTION: "std_msgs/msg/String",
     MARKERS: "visualization_msgs/msg/MarkerArray",
     IMPACT_IMPULSE: "geometry_msgs/msg/Vector3Stamped",
+    PHASE: "sensor_msgs/msg/JointState",
 }
 #: The plant's topics for 3D views, published live where their Python types import
 #: (``tf2_msgs`` is not in the rclpy wheels) and always recorded.
-SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE)
+SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE, PHASE)
 #: Topics a late subscriber must still get (transient local, like robot_state_publisher's).
 LATCHED = (TF_STATIC, ROBOT_DESCRIPTION)
 

@@ -19,6 +19,7 @@ import time
 
 from biped_description.fields import FieldError
 from biped_description.joints import NJ, PHYSICAL_JOINTS
+from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
 from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
@@ -51,7 +52,8 @@ ABSURD_TORQUE = 1e4
 ABSURD_COMMAND = (10.0, 10.0)
 #: How long the end of a run waits for the last intended poses [s].
 DRAIN_TIMEOUT = 2.0
-#: The leader's path marker: a point every 0.1 s of sim time, the line sent every second.
+#: The leader's and the hip's path markers: a point every 0.1 s of sim time, the line sent
+#: every second.
 PATH_POINT_NS, PATH_MARKER_NS = 100_000_000, 1_000_000_000
 #: Exit code of a run aborted because its record could not be written (disk full).
 RECORD_WRITE_FAILED = 6
@@ -171,6 +173,7 @@ class PlantNode(Node):
         self.link.on_arrival = self._on_arrival
         self._leader_scene = {}                  # ns -> (hand [m], hand force [N])
         self._leader_path = []                   # p_L [m] every PATH_POINT_NS
+        self._hip_path = []                      # the base's position [m], the same
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         self.last_command_ns = None
@@ -306,6 +309,15 @@ class PlantNode(Node):
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
+        q, dq = self.state.q, self.state.dq
+        self.link.publish(t.PHASE, self.scene.phase(ns, theta(q), q[0], theta_rate(dq), dq[0]),
+                          ns)
+        self.link.publish(t.MARKERS, self.scene.sole_forces(ns, sensors.left_sole_force,
+                                                            sensors.right_sole_force), ns)
+        if ns % PATH_POINT_NS == 0:
+            self._hip_path.append(sensors.base_position)
+        if ns % PATH_MARKER_NS == 0:
+            self.link.publish(t.MARKERS, scene.hip_path_marker(ns, self._hip_path), ns)
         if t.INTENDED_POSE not in self.link.arriving:
             return                           # an external leader sends no intended pose
         self._leader_scene[ns] = (sensors.hand_position, hand_force)
