@@ -304,9 +304,11 @@ def test_a_viewer_steers_a_live_run_and_another_sees_its_commands(tmp_path):
         by_topic.setdefault(message.channel.topic, []).append(message)
     commands = [(m.log_time_ns * 1e-9, m.ros_msg.angular.z) for m in by_topic["/cmd_vel"]]
     assert {round(w, 3) for _, w in commands} == {0.0, 0.25}
-    # The turn the commands ask for, as heard in sim time (the ramps in and out cancel).
+    # The turn the commands ask for, as heard in sim time (the ramps in and out cancel): 0.5 rad
+    # when the run keeps pace, less when it lags the wall clock (2 s of the viewer's turn are
+    # then less sim time; 0.22 rad seen on a loaded machine, 13 s behind).
     asked = sum(w * (t1 - t0) for (t0, w), (t1, _) in zip(commands, commands[1:]))
-    assert 0.3 < asked < 0.7, asked
+    assert 0.1 < asked < 0.55, asked
     poses = np.array([(m.log_time_ns * 1e-9, m.ros_msg.pose.position.x,
                        m.ros_msg.pose.position.y) for m in by_topic["/leader/intended_pose"]])
     last_second = poses[poses[:, 0] > poses[-1, 0] - 1.0]
