@@ -1,10 +1,11 @@
 """
 A process on a run's domain that floods one topic with unsigned messages, as fast as it can.
 
-``python flooder.py TOPIC [SECONDS]`` (ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE from the
-environment, no run key) publishes well-formed messages of the topic's type with stamps near
-the run's current tick (followed on /clock), for SECONDS of wall time from its first message
-(default: until killed), then prints how many it sent and idles until killed.
+``python flooder.py TOPIC [SECONDS [FIELD=VALUE ...]]`` (ROS_DOMAIN_ID and
+ROS_AUTOMATIC_DISCOVERY_RANGE from the environment, no run key) publishes well-formed messages
+of the topic's type with stamps near the run's current tick (followed on /clock) and the given
+fields set (e.g. ``linear.x=0.5``), for SECONDS of wall time from its first message (default:
+until killed), then prints how many it sent and idles until killed.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from rclpy.serialization import serialize_message
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def main(topic: str, seconds: float) -> None:
+def main(topic: str, seconds: float, fields=()) -> None:
     rclpy.init()
     node = rclpy.create_node("flooder")
     kind = t.message_class(topic)
@@ -33,6 +34,13 @@ def main(topic: str, seconds: float) -> None:
 
     node.create_subscription(t.message_class(t.CLOCK), t.CLOCK, on_clock, QOS, raw=True)
     message = kind()
+    for field in fields:
+        path, _, value = field.partition("=")
+        *parents, name = path.split(".")
+        target = message
+        for parent in parents:
+            target = getattr(target, parent)
+        setattr(target, name, float(value))
     sent, started, batch = 0, None, []
     try:
         while rclpy.ok():
@@ -63,4 +71,4 @@ def main(topic: str, seconds: float) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], float(sys.argv[2]) if len(sys.argv) > 2 else float("inf"))
+    main(sys.argv[1], float(sys.argv[2]) if len(sys.argv) > 2 else float("inf"), sys.argv[3:])

@@ -26,6 +26,8 @@ ROBOT_DESCRIPTION = "/robot_description"
 MARKERS = "/markers"
 #: The impulse [N s] of each impact, stamped with its exact time.
 IMPACT_IMPULSE = "/impact_impulse"
+#: Fig. 2 (d), (e): theta and q1 and their rates, with /tf (``biped_lockstep.scene``).
+PHASE = "/biped/phase"
 
 #: topic -> ROS type name (package/msg/Type), in recording order.
 TYPES = {
@@ -46,6 +48,7 @@ TYPES = {
     ROBOT_DESCRIPTION: "std_msgs/msg/String",
     MARKERS: "visualization_msgs/msg/MarkerArray",
     IMPACT_IMPULSE: "geometry_msgs/msg/Vector3Stamped",
+    PHASE: "sensor_msgs/msg/JointState",
 }
 #: Each peer's count of the messages it refused (``biped_lockstep.peer``), for the plant's
 #: status and the summary: signed, not recorded (the plant's status carries the counts).
@@ -53,7 +56,7 @@ PEER_STATUS = "/biped/peer_status"
 UNRECORDED_TYPES = {PEER_STATUS: "diagnostic_msgs/msg/DiagnosticArray"}
 #: The plant's topics for 3D views, published live where their Python types import
 #: (``tf2_msgs`` is not in the rclpy wheels) and always recorded.
-SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE)
+SCENE_TOPICS = (TF, TF_STATIC, ROBOT_DESCRIPTION, MARKERS, IMPACT_IMPULSE, PHASE)
 #: Topics a late subscriber must still get (transient local, like robot_state_publisher's).
 LATCHED = (TF_STATIC, ROBOT_DESCRIPTION)
 

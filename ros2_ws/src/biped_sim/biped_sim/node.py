@@ -19,6 +19,7 @@ import time
 
 from biped_description.fields import FieldError
 from biped_description.joints import NJ, PHYSICAL_JOINTS
+from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
 from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
@@ -49,7 +50,8 @@ ABSURD_TORQUE = 1e4
 #: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
 #: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
 ABSURD_COMMAND = (10.0, 10.0)
-#: The leader's path marker: a point every 0.1 s of sim time, the line sent every second.
+#: The leader's and the hip's path markers: a point every 0.1 s of sim time, the line sent
+#: every second.
 PATH_POINT_NS, PATH_MARKER_NS = 100_000_000, 1_000_000_000
 #: Exit code of a run aborted because its record could not be written (disk full).
 RECORD_WRITE_FAILED = 6
@@ -146,8 +148,12 @@ class PlantNode(Node):
         self.view = None
         if viz_port >= 0 and output:
             from biped_lockstep.live_view import LiveView
-            self.view = LiveView(viz_port, self.tf_every * self.period_ns)
-            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}")
+            self.view = LiveView(viz_port, self.tf_every * self.period_ns,
+                                 steer=self._viewer_steer() if self.command_topic else None,
+                                 command_topic=self.command_topic)
+            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}"
+                                   + (f" (viewers may publish Twists on {t.CMD_VEL})"
+                                      if self.command_topic else ""))
         if opening_record is not None:
             opening_record()
         self.recorder = Recorder(output, embed) if output else None
@@ -163,6 +169,7 @@ class PlantNode(Node):
                                  bus=bus,
                                  peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
         self._leader_path = []                   # p_L [m] every PATH_POINT_NS
+        self._hip_path = []                      # the base's position [m], the same
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         self.last_command_ns = None
@@ -189,6 +196,22 @@ class PlantNode(Node):
             self.last_command_ns = self.current_ns
         if self.recorder is not None:
             self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
+
+    def _viewer_steer(self):
+        """
+        Return what sends a viewer's Twist on the run's command topic, over DDS.
+
+        A plain Twist, as any outside source sends it: the leader and this node hear it as
+        they hear ``biped teleop``, with the same checks and limits.
+        """
+        from geometry_msgs.msg import Twist, Vector3
+        publisher = self.create_publisher(Twist, self.command_topic, 10)
+
+        def steer(linear, angular) -> None:
+            publisher.publish(Twist(linear=Vector3(x=linear[0], y=linear[1], z=linear[2]),
+                                    angular=Vector3(x=angular[0], y=angular[1],
+                                                    z=angular[2])))
+        return steer
 
     def input_stale(self) -> bool | None:
         """Return whether a live leader's commands have stopped (None: no live leader)."""
@@ -276,10 +299,24 @@ class PlantNode(Node):
             self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
 
     def _scene(self, ns: int, sensors, hand_force, replies: dict) -> None:
-        """Publish the transforms of every link, and the leader's markers."""
+        """
+        Publish what a 3D view and the layout's plots draw at this tick.
+
+        The transforms of every link, the phase (theta, q1 and their rates), the soles' forces,
+        the hip's and the leader's paths and the leader's markers.
+        """
         transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
                                           dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
         self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
+        q, dq = self.state.q, self.state.dq
+        self.link.publish(t.PHASE, self.scene.phase(ns, theta(q), q[0], theta_rate(dq), dq[0]),
+                          ns)
+        self.link.publish(t.MARKERS, self.scene.sole_forces(ns, sensors.left_sole_force,
+                                                            sensors.right_sole_force), ns)
+        if ns % PATH_POINT_NS == 0:
+            self._hip_path.append(sensors.base_position)
+        if ns % PATH_MARKER_NS == 0:
+            self.link.publish(t.MARKERS, scene.hip_path_marker(ns, self._hip_path), ns)
         pose = replies.get(t.INTENDED_POSE)
         if pose is None:
             return                           # an external leader sends no intended pose
@@ -497,6 +534,8 @@ def main(args=None, peers=()) -> int:
                 code = RECORD_WRITE_FAILED
             if node.view is not None:
                 node.view.close()
+                if node.view.commands is not None:
+                    node.get_logger().info(f"live view: {node.view.commands.summary()}")
             for peer in composed:
                 if peer.ticks:
                     peer.get_logger().info(peer.timing())
