@@ -19,6 +19,7 @@ import threading
 import time
 
 from biped_bringup.runner import run_scenario
+from biped_bringup.summary import summarize
 from biped_bringup.scenario import load_scenario
 from biped_lockstep.network import localhost_environment
 from mcap_ros2.reader import read_ros2_messages
@@ -27,6 +28,7 @@ import pytest
 import yaml
 
 TWIST_SCRIPT = Path(__file__).with_name("twist_script.py")
+FLOODER = Path(__file__).with_name("flooder.py")
 
 
 def live_scenario(tmp_path: Path, duration: float) -> Path:
@@ -113,6 +115,30 @@ def test_the_biped_follows_velocity_commands_straight_then_left_then_slower(tmp_
     refused = re.search(r"refused commands \(not finite or absurd\): (\d+)",
                         (result.logs / "biped_sim.log").read_text())
     assert refused and int(refused.group(1)) >= 5           # 20 Hz for half a second
+
+
+def test_a_twist_flood_costs_each_tick_one_command_and_the_record_one_per_tick(tmp_path):
+    # Two processes send the gait's speed as fast as they can: the leader takes the latest
+    # command before each tick, and the plant records that one.
+    scenario = load_scenario(live_scenario(tmp_path, 3.0))
+    floods = []
+
+    def start(_):
+        env = localhost_environment(domain_of(tmp_path / "run_out"))
+        floods.extend(subprocess.Popen([sys.executable, str(FLOODER), "/cmd_vel", "60",
+                                        "linear.x=0.577"], env=env, stdout=subprocess.DEVNULL)
+                      for _ in range(2))
+    try:
+        result = run_scenario(scenario, tmp_path / "run_out", realtime=True, compose=True,
+                              on_start=start)
+    finally:
+        for process in floods:
+            stop(process)
+    assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
+    times = [m.log_time_ns for m in recorded(result.bag, ["/cmd_vel"])["/cmd_vel"]]
+    commands = summarize(result, scenario)["commands"]
+    assert len(times) == len(set(times)) == commands["recorded"] > 0, commands
+    assert commands["heard"] >= commands["recorded"]
 
 
 def tmux(*args) -> str:

@@ -131,6 +131,19 @@ def _pacing(status: dict | None, sim_time: float, scenario) -> dict | None:
 REFUSED_BY = "refused_by_"
 
 
+def _commands(status: dict | None) -> dict | None:
+    """
+    A live leader's commands: how many the plant heard and recorded (None: no live leader).
+
+    The plant records the latest command of each tick, so ``heard - recorded`` were replaced
+    by a later one within a tick (a flood, or a source faster than the control rate).
+    """
+    if "commands_heard" not in (status or {}):
+        return None
+    return {"heard": int(status["commands_heard"]),
+            "recorded": int(status["commands_recorded"])}
+
+
 def _refused(status: dict | None) -> dict:
     """
     Count the messages each node refused, per topic: node -> {topic: count}.
@@ -216,6 +229,7 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
         "real_time_factor": sim_time / result.wall_time if result.wall_time > 0 else None,
         "realtime": _pacing(status, sim_time, scenario),
         "refused_messages": _refused(status),
+        "commands": _commands(status),
         "domain_id": result.domain_id,
         "exit_codes": result.codes,
         "record": {"intact": record.intact, "problem": record.problem,

@@ -27,6 +27,9 @@ from biped_lockstep.trust import read_refused, refused_text, Trust
 FLOOD_RETRIES = 120
 #: Refusals within one wait that make it a flood: a reader's history depth (topics.QOS).
 FLOOD_MESSAGES = 50
+#: With the peers in this process (a bus), the messages taken from each of its own DDS
+#: subscriptions in a tick at most: a reader's history depth (topics.QOS).
+TAKEN_PER_TICK = 50
 #: With the peers in this process (a bus), the ticks between two spins of the executor for
 #: its other work (services, timers): 10 ms at 1 kHz.
 OTHERS_EVERY = 10
@@ -109,7 +112,9 @@ class TickExchange:
     def _take(self, topic: str, data: bytes) -> None:
         ns = stamp_of(data)
         box = self._replies[topic]
-        if ns >= self.current_ns and ns not in box:     # stale and duplicate ignored
+        # Only the tick in flight is answered: a stale, future or repeated stamp (a flood on an
+        # open topic) is dropped, so that a box never holds more than one reply.
+        if ns == self.current_ns and ns not in box:
             box[ns] = data
 
     def _on_peer_status(self, data: bytes) -> None:
@@ -168,8 +173,11 @@ class TickExchange:
                                    for subscription in node.subscriptions]
         for subscription in self._subscriptions:
             with subscription.handle:
-                while (taken := subscription.handle.take_message(
-                        subscription.msg_type, subscription.raw)) is not None:
+                for _ in range(TAKEN_PER_TICK):         # a flood waits for the next tick
+                    taken = subscription.handle.take_message(subscription.msg_type,
+                                                             subscription.raw)
+                    if taken is None:
+                        break
                     subscription.callback(taken[0])
         self._waits += 1
         if self._waits % OTHERS_EVERY == 0:
@@ -226,8 +234,7 @@ class TickExchange:
         """
         self.current_ns = ns
         for box in self._replies.values():
-            for old in [n for n in box if n < ns]:
-                del box[old]
+            box.clear()
         signed = {topic: self.trust.sign(topic, data) for topic, data in sensors.items()}
         for topic, data in signed.items():
             self._send(topic, sensors[topic], data)

@@ -15,6 +15,7 @@ stamped in the frame where they act (``l_sole_contact``, ``r_sole_contact``,
 from __future__ import annotations
 
 import functools
+import math
 import struct
 
 from biped_description.joints import NJ, PHYSICAL_JOINTS
@@ -226,6 +227,19 @@ def pose_message(ns: int, position, heading: float) -> bytes:
 
 
 # -- the plant's status and footsteps -----------------------------------------------------------
+def read_twist_command(data: bytes) -> tuple:
+    """
+    Return (linear.x [m/s], angular.z [rad/s]) of a serialized ``geometry_msgs/Twist``.
+
+    NaNs for bytes that hold no Twist, which a live leader refuses as it refuses a NaN.
+    """
+    try:
+        speed, *_, turn_rate = struct.unpack_from("<6d" if data[1] else ">6d", data, 4)
+    except (struct.error, IndexError):
+        return math.nan, math.nan
+    return speed, turn_rate
+
+
 def status_message(ns: int, values: dict, error: bool, text: str,
                    name: str = "biped_sim") -> bytes:
     """

@@ -33,6 +33,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
+#: Stamps whose inputs are gathered at once, at most.
+MAX_PENDING = 8
 #: The shortest time between two reports of a peer's refusals [s]: a few per reply timeout.
 REPORT_PERIOD = 0.05
 
@@ -144,7 +146,17 @@ class ReplyingNode(Node):
             return
         if self._answered_ns is not None and ns < self._answered_ns:
             return                                    # stale
-        box = self._pending.setdefault(ns, {})
+        box = self._pending.get(ns)
+        if box is None:
+            # Honest inputs span a tick or two; more stamps are a flood on an open topic. The
+            # earliest are kept: the tick in flight is always among them.
+            if len(self._pending) >= MAX_PENDING:
+                latest = max(self._pending)
+                if ns > latest:
+                    return
+                del self._pending[latest]
+                self._prepared.pop(latest, None)
+            box = self._pending[ns] = {}
         if topic in box:
             return                                    # a re-request before the answer
         box[topic] = data

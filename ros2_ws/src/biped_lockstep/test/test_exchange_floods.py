@@ -112,3 +112,13 @@ def test_a_trickle_of_refusals_is_no_flood():
     with pytest.raises(PeerSilent) as silence:
         link.exchange(TICK, sensors())
     assert silence.value.nodes == ["leader"]
+
+
+def test_a_reply_stamped_ahead_of_its_tick_is_not_taken_for_it():
+    # Unsigned (an open topic's) wrenches for ticks to come, sent before those ticks: dropped,
+    # so that the reply that answers the tick is the one used, and nothing piles up.
+    link = exchange_with(silent_requests=0)
+    for k in range(1000):
+        link._take(t.LEADER_WRENCH, messages.wrench_message(TICK + k * TICK, np.full(3, 9.0)))
+    replies = link.exchange(TICK, sensors())
+    assert np.all(messages.read_wrench(replies[t.LEADER_WRENCH])[1] == 0.0)

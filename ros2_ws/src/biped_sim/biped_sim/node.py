@@ -13,7 +13,6 @@ import gc
 import math
 from pathlib import Path
 import signal
-import struct
 import sys
 import time
 
@@ -173,6 +172,7 @@ class PlantNode(Node):
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         self.last_command_ns = None
+        self._command, self.commands_heard, self.commands_recorded = None, 0, 0
         if self.command_topic:
             from geometry_msgs.msg import Twist
             self.create_subscription(Twist, self.command_topic, self._on_command, 10,
@@ -186,16 +186,24 @@ class PlantNode(Node):
         self.get_logger().warning(f"refusing messages on {topic} {why}")
 
     def _on_command(self, data: bytes) -> None:
+        # The latest command of a tick is the one that counts (the leader takes it so too):
+        # a flood costs the tick one assignment per message, and the record one command.
+        self.commands_heard += 1
+        self._command = data
+
+    def _take_command(self) -> None:
+        """Record the latest command heard since the last tick; note it if it is live."""
+        data, self._command = self._command, None
+        if data is None:
+            return
         # The leader's own test (finite, not absurd) decides what counts as a live command.
-        try:
-            speed, *_, turn_rate = struct.unpack_from("<6d", data, 4)
-        except struct.error:
-            speed = turn_rate = math.nan
+        speed, turn_rate = messages.read_twist_command(data)
         if (math.isfinite(speed) and math.isfinite(turn_rate) and abs(speed) <= ABSURD_COMMAND[0]
                 and abs(turn_rate) <= ABSURD_COMMAND[1]):
             self.last_command_ns = self.current_ns
+        self.commands_recorded += 1
         if self.recorder is not None:
-            self.recorder.write_serialized(t.CMD_VEL, data, max(self.current_ns, 0))
+            self.recorder.write_serialized(t.CMD_VEL, data, self.current_ns)
 
     def _viewer_steer(self):
         """
@@ -226,7 +234,9 @@ class PlantNode(Node):
                   "failure": failure}
         stale = self.input_stale()
         if stale is not None:
-            values["leader_input"] = "stale" if stale else "live"
+            values.update(leader_input="stale" if stale else "live",
+                          commands_heard=self.commands_heard,
+                          commands_recorded=self.commands_recorded)
             if stale and state == "running" and not text:
                 text = "leader input stale"
         if self.trust.refused:
@@ -356,6 +366,7 @@ class PlantNode(Node):
                 ns = self.current_ns = t.tick_ns(k, self.period_ns)
                 self.check_stop()
                 self.pacer.wait(k)
+                self._take_command()
                 started = time.perf_counter()
                 sensors = self.measure(self.state, ground)
                 self.compute_time += time.perf_counter() - started

@@ -43,15 +43,23 @@ class LeaderNode(peer.ReplyingNode):
             return
         self.leader = CommandedLeader(CommandLimits(
             **{field: getattr(p, name) for name, field in LIMIT_FIELDS.items()}), impedance)
-        self.create_subscription(Twist, p.command_topic, self._on_command, 10)
-        self._time, self._stale = 0.0, None
+        self.create_subscription(Twist, p.command_topic, self._on_command, 10, raw=True)
+        self._command, self._stale = None, None
 
-    def _on_command(self, message: Twist) -> None:
-        if not self.leader.command(self._time, message.linear.x, message.angular.z):
-            if self.leader.refused == 1:
-                self.get_logger().warning(
-                    f"refusing a command (linear.x {message.linear.x}, angular.z "
-                    f"{message.angular.z}): not finite or absurd; keeping the last good one")
+    def _on_command(self, data: bytes) -> None:
+        # The latest command before a tick is the one it takes: a flood costs a tick one
+        # assignment per message.
+        self._command = data
+
+    def _take_command(self, t: float) -> None:
+        data, self._command = self._command, None
+        if data is None:
+            return
+        speed, turn_rate = messages.read_twist_command(data)
+        if not self.leader.command(t, speed, turn_rate) and self.leader.refused == 1:
+            self.get_logger().warning(
+                f"refusing a command (linear.x {speed}, angular.z {turn_rate}): not finite, "
+                "absurd or no Twist; keeping the last good one")
 
     def _report_staleness(self, t: float) -> None:
         stale = self.leader.stale(t)
@@ -73,8 +81,8 @@ class LeaderNode(peer.ReplyingNode):
                     t.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
         _, hand, velocity = messages.hand_motion(inputs[t.HAND_ODOM])
         if isinstance(self.leader, CommandedLeader):
-            self._time = ns * 1e-9
-            self._report_staleness(self._time)
+            self._take_command(ns * 1e-9)
+            self._report_staleness(ns * 1e-9)
         force, intended = self.compute(self.leader.respond, ns * 1e-9, hand, velocity)
         return {t.LEADER_WRENCH: messages.wrench_message(ns, force),
                 t.INTENDED_POSE: messages.pose_message(ns, intended.position,
