@@ -228,17 +228,36 @@ def rtps_ports(domain_id: int, participants: int = 10) -> set:
                                for i in range(participants)}
 
 
-def test_dds_listens_on_loopback_only(scenario, tmp_path):
+def owned_shared_memory(pid: int) -> dict:
+    """Path -> mode of the Fast DDS shared-memory files a process created (it holds their locks)."""
+    modes = {}
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            lock = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if lock.startswith("/dev/shm/fastrtps_") and lock.endswith("_el"):
+            for path in (lock, lock[:-3]):
+                try:
+                    modes[path] = os.stat(path).st_mode & 0o777
+                except OSError:
+                    pass
+    return modes
+
+
+def test_dds_listens_on_loopback_only_and_shares_memory_with_no_other_user(scenario, tmp_path):
     domain_id = free_domain()
-    seen = {}
+    seen, shared = {}, {}
 
     def inspect(processes):
-        # Every socket a node holds at any time of its life, sampled until the nodes exit:
-        # no wait guesses when the transports are open, however fast or slow the run.
+        # Every socket and shared-memory file a node holds at any time of its life, sampled
+        # until the nodes exit: no wait guesses when they are made, however fast the run.
         while any(process.poll() is None for process in processes.values()):
             for name, process in processes.items():
                 try:
                     seen.setdefault(name, set()).update(udp_sockets(process.pid))
+                    # The latest mode of each file counts: a node narrows them once it is up.
+                    shared.setdefault(name, {}).update(owned_shared_memory(process.pid))
                 except OSError:
                     pass                     # it has just exited
             time.sleep(0.02)
@@ -254,6 +273,12 @@ def test_dds_listens_on_loopback_only(scenario, tmp_path):
         # network); nothing else is bound off loopback.
         elsewhere = [s for s in sockets if s[0] != "127.0.0.1"]
         assert len(elsewhere) <= 2 and not {p for _, p in elsewhere} & ports, sockets
+    # Each node's segments: its user's alone (Fast DDS makes them 0644).
+    assert set(shared) == set(seen)
+    for name, modes in shared.items():
+        segments = [path for path in modes if not path.endswith("_el")]
+        assert segments, (name, modes)
+        assert all(modes[path] == 0o600 for path in segments), (name, modes)
 
 
 # -- the nodes live and die with biped run ---------------------------------------------------

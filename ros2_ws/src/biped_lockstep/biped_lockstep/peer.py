@@ -23,6 +23,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.messages import stamp_of, status_message
+from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.parameters import PEER_PARAMETERS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.trust import Trust
@@ -56,6 +57,7 @@ class ReplyingNode(Node):
         DDS (every other process still hears its outputs over DDS).
         """
         super().__init__(reply.node, **kwargs)
+        restrict_shared_memory()
         self.bus = bus
         self.reply = reply
         self.trust = trust if trust is not None else Trust.from_environment(

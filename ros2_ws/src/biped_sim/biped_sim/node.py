@@ -30,6 +30,7 @@ from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
+from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
@@ -122,6 +123,7 @@ class PlantNode(Node):
         (``biped_lockstep.bus``). opening_record: called just before the record is opened.
         """
         super().__init__("biped_sim", **kwargs)
+        restrict_shared_memory()
         self.check_stop = stop or (lambda: None)
         p = declare(self, PLANT_PARAMETERS)
         self.period, self.duration = p.control_period, p.duration
