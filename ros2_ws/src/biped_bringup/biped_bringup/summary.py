@@ -133,7 +133,7 @@ REFUSED_BY = "refused_by_"
 
 def _commands(status: dict | None) -> dict | None:
     """
-    A live leader's commands: how many the plant heard and recorded (None: no live leader).
+    Count a live leader's commands the plant heard and recorded (None: no live leader).
 
     The plant records the latest command of each tick, so ``heard - recorded`` were replaced
     by a later one within a tick (a flood, or a source faster than the control rate).
