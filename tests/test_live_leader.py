@@ -19,8 +19,8 @@ import threading
 import time
 
 from biped_bringup.runner import run_scenario
-from biped_bringup.summary import summarize
 from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np

@@ -47,6 +47,7 @@ DEPENDENCIES = {
     "mcap_ros2": ("mcap-ros2-support", "mcap-ros2-support"),
     "rosbags": ("python3-rosbags-pip", "rosbags"),
     "foxglove": ("python3-foxglove-sdk-pip", "foxglove-sdk"),
+    "websockets": ("python3-websockets", "websockets"),
     "distributed": ("python3-distributed-pip", "distributed"),
     "pyarrow": ("python3-pyarrow-pip", "pyarrow"),
     "rclpy": ("rclpy", None),

@@ -229,7 +229,7 @@ def rtps_ports(domain_id: int, participants: int = 10) -> set:
 
 
 def owned_shared_memory(pid: int) -> dict:
-    """Path -> mode of the Fast DDS shared-memory files a process created (it holds their locks)."""
+    """Path -> mode of the Fast DDS shared-memory files a process made (it holds their locks)."""
     modes = {}
     for fd in os.listdir(f"/proc/{pid}/fd"):
         try:

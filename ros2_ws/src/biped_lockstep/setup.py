@@ -19,6 +19,7 @@ setup(
         "mcap",
         "mcap-ros2-support",
         "foxglove-sdk",
+        "websockets",
         "biped_description",
     ],
     zip_safe=True,
