@@ -253,14 +253,9 @@ def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    def importable(topic):
-        try:
-            return message_class(topic) is not None
-        except ImportError:              # tf2_msgs: not in the wheels, so not replayed
-            return False
-    recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()
-                if importable(topic)}
-    assert "/joint_states" in recorded and "/markers" in recorded
+    # Every recorded topic, /tf and /tf_static too (tf2_msgs is generated at setup).
+    recorded = {topic: len(found) for topic, found in raw_messages(dds_run.bag).items()}
+    assert {"/joint_states", "/markers", "/tf", "/tf_static"} <= set(recorded)
     received = dict.fromkeys(recorded, 0)
 
     def count(topic, _message):

@@ -15,9 +15,15 @@ import sys
 import time
 
 from biped_bringup.records import open_record, RecordFile
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from biped_lockstep.topics import LATCHED
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+#: For the topics the plant latches (/tf_static, /robot_description), as rosbag2 replays them
+#: with the QoS they were offered with: a transient-local reader (tf2's /tf_static listener,
+#: RViz's robot model) matches no volatile writer, and one that joins late still gets them.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: How long the end of a replay waits for the subscribers' acknowledgements [s].
 DELIVERY_TIMEOUT = 30.0
 
@@ -40,7 +46,8 @@ class PlayResult:
     published: int
     unconfirmed: dict
     note: str = ""
-    #: topic -> the type this install has no Python class for (tf2_msgs with the wheels).
+    #: topic -> the type this install has no Python class for (tf2_msgs in a virtualenv
+    #: made before scripts/setup generated it).
     skipped: dict = None
 
 
@@ -76,14 +83,16 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
             skipped[topic] = types[topic]
     if topics and skipped:
         raise ValueError(f"no Python type here for {', '.join(sorted(set(skipped.values())))}"
-                         f" (topics {', '.join(skipped)}): a ROS install has them")
+                         f" (topics {', '.join(skipped)}): scripts/setup generates tf2_msgs,"
+                         " a ROS install has them")
     wanted = set(classes)
     rclpy.init()
     node = rclpy.create_node("biped_play")
     count, per_topic = 0, dict.fromkeys(wanted, 0)
     try:
-        publishers = {topic: node.create_publisher(kind, topic, QOS)
-                      for topic, kind in classes.items()}
+        publishers = {topic: node.create_publisher(
+            kind, topic, LATCHED_QOS if topic in LATCHED else QOS)
+            for topic, kind in classes.items()}
         deadline = time.monotonic() + wait_subscribers
         while wait_subscribers and time.monotonic() < deadline and not all(
                 p.get_subscription_count() > 0 for p in publishers.values()):
@@ -149,7 +158,7 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
     if played.skipped:
         _say("not published, no Python type here: "
              + ", ".join(f"{topic} ({kind})" for topic, kind in played.skipped.items())
-             + " (a ROS install has them)")
+             + " (scripts/setup generates tf2_msgs, a ROS install has them)")
     if played.unconfirmed:
         _say(f"published {played.published} messages; the subscribers did not confirm "
              f"delivery within {DELIVERY_TIMEOUT:.0f} s on "

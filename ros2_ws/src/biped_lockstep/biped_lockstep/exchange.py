@@ -66,7 +66,11 @@ class TickExchange:
         for topic in t.SCENE_TOPICS:
             try:
                 kind = t.message_class(topic)
-            except ImportError:                 # no tf2_msgs in the wheels: record only
+            except ImportError as error:
+                # A virtualenv made before scripts/setup generated tf2_msgs: record only.
+                node.get_logger().warning(
+                    f"{topic} is recorded but not published: {error} (scripts/setup "
+                    "generates tf2_msgs for a pip install; a ROS install has it)")
                 continue
             self._publishers[topic] = node.create_publisher(
                 kind, topic, t.LATCHED_QOS if topic in t.LATCHED else t.QOS)

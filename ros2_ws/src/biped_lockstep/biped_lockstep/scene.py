@@ -2,8 +2,8 @@
 What a 3D view draws of a run: the transform tree, the robot's URDF, and markers.
 
 The messages are serialized by rosbags' typestore, whose padding is zero (equal runs give
-equal bytes) and which has ``tf2_msgs`` (the rclpy wheels do not): the plant records them
-everywhere and publishes them live where their Python types import.
+equal bytes) and which has ``tf2_msgs`` without its Python package: the plant records them
+everywhere and publishes them live (scripts/setup generates ``tf2_msgs`` for a pip install).
 
 Markers (``visualization_msgs/MarkerArray`` on ``/markers``, frame ``odom``), by namespace:
 ``obstacles`` (cylinders and boxes, 0.5 m tall, drawn once), ``leader`` (the leader's

@@ -44,6 +44,6 @@ PLANT_PARAMETERS = ParameterTable(
               "stream what is recorded to Foxglove over WebSocket on 127.0.0.1 at this port "
               "(0: any free port; -1: off)", range=(-1, 65535)),
     Parameter("tf_period", float, 0.01, "s",
-              "record (and, where tf2_msgs imports, publish) /tf and the markers every this "
-              "much sim time; at least every tick", range=(1e-5, 0.01)),
+              "record and publish /tf and the markers every this much sim time; at least "
+              "every tick", range=(1e-5, 0.01)),
 )

@@ -38,6 +38,6 @@
     # stream what is recorded to Foxglove over WebSocket on 127.0.0.1 at this port (0: any free
     # port; -1: off) [-]; [-1, 65535]
     viz_port: -1
-    # record (and, where tf2_msgs imports, publish) /tf and the markers every this much sim time;
-    # at least every tick [s]; [1e-05, 0.01]
+    # record and publish /tf and the markers every this much sim time; at least every tick [s];
+    # [1e-05, 0.01]
     tf_period: 0.01
