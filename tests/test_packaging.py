@@ -32,8 +32,8 @@ WORKSPACE = tuple(sorted(p.name for p in SRC.iterdir() if (p / "package.xml").ex
 
 #: Import name -> (rosdep key, PyPI distribution; None for a package of the ROS install).
 #: Keys ending in ``-pip`` follow rosdep's naming of libraries that exist on PyPI only;
-#: python3-rosbags-pip is in the rosdep database, the others have to be added to a rosdep
-#: source before ``rosdep install`` can resolve them.
+#: python3-rosbags-pip is in the rosdep database, the others are defined by the workspace's
+#: own rosdep source, ros2_ws/rosdep.yaml (ROSDEP_SOURCE).
 DEPENDENCIES = {
     "numpy": ("python3-numpy", "numpy"),
     "scipy": ("python3-scipy", "scipy"),
@@ -67,6 +67,24 @@ DEPENDENCIES = {
 }
 RUN_TAGS = ("depend", "exec_depend")
 TEST_TAGS = (*RUN_TAGS, "test_depend")
+ALL_TAGS = (*TEST_TAGS, "build_depend", "buildtool_depend", "build_export_depend")
+#: The keys of the workspace's package.xml files that ros/rosdistro defines, read there at
+#: commit 8468e88 (2026-08-22): system keys in rosdep/base.yaml and rosdep/python.yaml, ROS
+#: packages in jazzy/distribution.yaml. A key added to a package.xml must be found there and
+#: added here, or defined in ROSDEP_SOURCE.
+ROSDISTRO_KEYS = frozenset({
+    # rosdep/base.yaml
+    "eigen", "pybind11-dev",
+    # rosdep/python.yaml
+    "python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-pil",
+    "python3-pytest", "python3-rosbags-pip", "mcap-ros2-support",
+    # jazzy/distribution.yaml
+    "ament_flake8", "ament_pep257", "ament_index_python", "rclpy", "rcl_interfaces",
+    "builtin_interfaces", "diagnostic_msgs", "geometry_msgs", "nav_msgs", "rosgraph_msgs",
+    "sensor_msgs", "std_msgs", "tf2_msgs", "visualization_msgs", "pinocchio",
+})
+ROSDEP_SOURCE = SRC.parent / "rosdep.yaml"
+LOCK = SRC.parents[1] / "requirements.lock"
 
 
 def imported_names(path: Path) -> set:
@@ -190,3 +208,24 @@ def test_an_undeclared_import_fails(tmp_path):
         "package.xml lacks <test_depend>geometry_msgs</test_depend> for geometry_msgs "
         "(test_demo.py)",
     ]
+
+
+def locked_distributions() -> set:
+    """Return the PEP 503 names that requirements.lock pins."""
+    return {normalized(line.split("==")[0]) for line in LOCK.read_text().splitlines()
+            if line and not line.startswith("#")}
+
+
+def test_every_rosdep_key_resolves_from_rosdistro_or_the_shipped_source():
+    import yaml
+
+    source = yaml.safe_load(ROSDEP_SOURCE.read_text())
+    used = set().union(*(declared_keys(SRC / name, ALL_TAGS) for name in WORKSPACE))
+    unresolved = used - set(WORKSPACE) - ROSDISTRO_KEYS - set(source)
+    assert unresolved == set(), "define these in ros2_ws/rosdep.yaml or check them in rosdistro"
+    assert set(source) <= used, "ros2_ws/rosdep.yaml defines keys no package.xml uses"
+    assert not set(source) & ROSDISTRO_KEYS, "a shipped key would shadow rosdistro's"
+    locked = locked_distributions()
+    for key, rule in source.items():
+        packages = rule["*"]["pip"]["packages"]
+        assert packages and {normalized(name) for name in packages} <= locked, key
