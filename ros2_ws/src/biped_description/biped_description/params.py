@@ -7,6 +7,7 @@ Every model of the robot (simulator, controller, analysis, URDF) is built from a
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from pathlib import Path
 
 from biped_description.fields import (FieldError, mapping, number_field, required, shown,
@@ -64,6 +65,14 @@ class RobotParams:
     upper_arm: Link
     forearm: Link
     limits: Limits
+    #: (joint kind, lower, upper) [rad] for each kind of JOINT_KINDS, both legs alike: the
+    #: joints' position ranges, for the URDF (viewers, ros2_control). The model and the plant
+    #: do not use them.
+    joint_range: tuple = ()
+
+    def range_of(self, kind: str) -> tuple[float, float]:
+        """Return (lower, upper) [rad] of a kind of joint (``hip_pitch``, ``elbow``, ...)."""
+        return next((low, high) for name, low, high in self.joint_range if name == kind)
 
     @property
     def total_mass(self) -> float:
@@ -77,6 +86,9 @@ class RobotParams:
 #: 1e300 kg shin, which would pass a mere positivity check and wreck the dynamics. The
 #: torque bound is the plant's (``biped_sim.node.ABSURD_TORQUE``): beyond it a command is
 #: refused as bad input.
+#: The kinds of joint, each with one position range (``joint_range`` in the robot file).
+JOINT_KINDS = ("ankle_roll", "hip_roll", "hip_pitch", "knee", "shoulder_yaw", "shoulder_pitch",
+               "elbow")
 PLAUSIBLE = {
     "mass": (0.0, 1000.0, "kg"),
     "length": (0.0, 5.0, "m"),
@@ -130,7 +142,8 @@ def params_from_dict(data) -> RobotParams:
     if not isinstance(data, dict):
         raise FieldError(f"top level: expected a mapping of fields, got {shown(data)}")
     unknown(data, {"schema_version", "gravity", "torso", "hip_width", "body_radius", "thigh",
-                   "shin", "shoulder_position", "upper_arm", "forearm", "limits"}, "")
+                   "shin", "shoulder_position", "upper_arm", "forearm", "limits",
+                   "joint_range"}, "")
     version = data.get("schema_version")
     if version != SCHEMA_VERSION:
         raise FieldError(f"schema_version: expected {SCHEMA_VERSION}, got {shown(version)}")
@@ -159,9 +172,25 @@ def params_from_dict(data) -> RobotParams:
             friction_coefficient=_plausible(limits, "friction_coefficient", "limits.",
                                             "friction_coefficient"),
         ),
+        joint_range=_joint_range(data),
     )
     _check_proportions(params)
     return params
+
+
+def _joint_range(data: dict) -> tuple:
+    """Return ``joint_range`` as (kind, lower, upper) [rad], within half a turn, lower < upper."""
+    section = _section(data, "joint_range", set(JOINT_KINDS))
+    ranges = []
+    for kind in JOINT_KINDS:
+        where = f"joint_range.{kind}"
+        low, high = vector(required(section, kind, "joint_range."), where, 2, -math.pi,
+                           math.pi, "rad")
+        if not low < high:
+            raise FieldError(f"{where}: the lower end {low:g} rad is not below the upper "
+                             f"{high:g} rad")
+        ranges.append((kind, low, high))
+    return tuple(ranges)
 
 
 def _check_proportions(params: RobotParams) -> None:

@@ -51,3 +51,19 @@ limits:
   foot_roll_torque: 50.0            # N m, the stance foot's roll actuator (q3)
   arm_torque: 30.0                  # N m, shoulder and elbow
   friction_coefficient: 0.6         # Coulomb friction at the feet
+
+# Joint position ranges [rad], [lower, upper], both legs alike: for the URDF (viewers,
+# ros2_control); the model and the plant do not use them. The paper and the design table give
+# none, so these are human-like ranges wide enough for what the robot does: walking the shipped
+# steering and straight scenarios (in one process, through the sensors) the joints stayed within
+# the ranges in the comments, far inside these. Signs (REP 103, zero = leg straight down, arm
+# straight forward): +x roll moves the left leg outward and the right leg inward, +y pitch swings
+# a leg backward, bends a knee backward and lowers the arm, a negative elbow bends the forearm up.
+joint_range:
+  ankle_roll: [-0.6, 0.6]           # walked: left 0.08 to 0.16, right -0.16 to -0.08
+  hip_roll: [-0.6, 0.6]             # walked: left -0.23 to 0.01, right -0.01 to 0.23
+  hip_pitch: [-2.0, 0.6]            # walked: -0.47 to 0.04 (swing forward is negative)
+  knee: [-0.1, 2.4]                 # walked: 0.01 to 0.78 (a little hyperextension allowed)
+  shoulder_yaw: [-1.6, 1.6]         # walked: -0.17 to 0.18
+  shoulder_pitch: [-1.6, 2.6]       # walked: 1.23 to 1.40
+  elbow: [-2.6, 0.0]                # walked: -1.84 to -1.67

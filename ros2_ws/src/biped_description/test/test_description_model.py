@@ -49,6 +49,43 @@ def test_committed_urdf_is_what_the_generator_produces():
         "ros2_ws/src/biped_description/urdf/biped.urdf")
 
 
+#: URDF joint -> the kind of joint whose range the robot file gives.
+JOINT_KIND = {**{f"{side}_{kind}": kind for side in "lr"
+                 for kind in ("hip_roll", "hip_pitch", "knee", "ankle_roll")},
+              "shoulder_yaw": "shoulder_yaw", "shoulder_pitch": "shoulder_pitch",
+              "elbow": "elbow"}
+
+
+def test_urdf_limits_collisions_and_materials_are_the_robot_files():
+    """Read as a viewer or ros2_control would: every joint's limits, every shape's two uses."""
+    import xml.etree.ElementTree as ElementTree
+
+    params = load_params()
+    robot = ElementTree.parse(PACKAGE / "urdf" / "biped.urdf").getroot()
+    colours = {m.get("name"): m.find("color").get("rgba") for m in robot.findall("material")}
+    effort = {"hip_roll": params.limits.leg_torque, "hip_pitch": params.limits.leg_torque,
+              "knee": params.limits.leg_torque, "ankle_roll": params.limits.foot_roll_torque,
+              "shoulder_yaw": params.limits.arm_torque,
+              "shoulder_pitch": params.limits.arm_torque, "elbow": params.limits.arm_torque}
+    revolute = [j for j in robot.findall("joint") if j.get("type") == "revolute"]
+    assert sorted(j.get("name") for j in revolute) == sorted(PHYSICAL_JOINTS)
+    for joint in revolute:
+        kind, limit = JOINT_KIND[joint.get("name")], joint.find("limit")
+        lower, upper = params.range_of(kind)
+        assert (float(limit.get("lower")), float(limit.get("upper"))) == (lower, upper)
+        assert float(limit.get("effort")) == effort[kind]
+        assert -3.14 < lower < upper < 3.14
+    drawn = [link for link in robot.findall("link") if link.find("visual") is not None]
+    assert len(drawn) == 9          # torso, 2 thighs, 2 shins, 2 feet, 2 arm links
+    for link in drawn:
+        visual, collision = link.find("visual"), link.find("collision")
+        assert collision is not None, link.get("name")
+        assert [(shape.tag, shape.attrib) for shape in collision.find("geometry")] == [
+            (shape.tag, shape.attrib) for shape in visual.find("geometry")]
+        assert collision.find("origin").attrib == visual.find("origin").attrib
+        assert colours[visual.find("material").get("name")].count(" ") == 3
+
+
 def test_mass_matrix_is_the_hessian_of_an_independent_kinetic_energy(biped):
     chart, params = biped["left"], biped.params
     data = chart.model.createData()

@@ -62,6 +62,15 @@ MALFORMED = {
                             r"gravity: 1e\+06 m/s\^2 is outside \(0, 100\]"),
     "implausible torque": (edited("leg_torque: 150.0", "leg_torque: 1e9"),
                            r"limits.leg_torque: 1e\+09 N m is outside \(0, 10000\] N m"),
+    "joint range missing a joint": (edited("  elbow: [-2.6, 0.0]", ""),
+                                    "joint_range.elbow: missing"),
+    "joint range reversed": (edited("knee: [-0.1, 2.4]", "knee: [2.4, -0.1]"),
+                             "joint_range.knee: the lower end 2.4 rad is not below the upper"),
+    "joint range beyond a half turn": (
+        edited("hip_pitch: [-2.0, 0.6]", "hip_pitch: [-4.0, 0.6]"),
+        r"joint_range.hip_pitch\[0\]: -4 rad is outside \[-3.14159, 3.14159\] rad"),
+    "joint range of an unknown joint": (edited("joint_range:", "joint_range:\n  wrist: [0, 1]"),
+                                        "joint_range: unknown field.* wrist"),
 }
 
 

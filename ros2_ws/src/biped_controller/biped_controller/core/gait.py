@@ -46,7 +46,7 @@ from biped_description.fields import (FieldError, listed, mapping, number, numbe
                                       required, shown, unknown, vector)
 from biped_description.model import check_side, LEFT, MIRROR_SIGNS
 from biped_description.params import PLAUSIBLE
-from biped_description.urdf import JOINT_ANGLE_LIMIT, JOINT_VELOCITY_LIMIT
+from biped_description.urdf import JOINT_VELOCITY_LIMIT
 import numpy as np
 
 FORMAT = "biped-gait/1"
@@ -155,15 +155,15 @@ def _plain(value):
 
 
 #: Plausibility bounds of what a gait file may hold, past which no walker of this robot's
-#: kind could be meant. Leg coefficients are joint angles and stay within the robot's joint
-#: range (``biped_description.urdf``); the hand stays within the reach of the longest arm
-#: a robot file may give (``biped_description.params``); theta, the stance leg's angle from
-#: the vertical, stays above the ground; a step spans at least MIN_STEP_SPAN, since the
-#: phase divides by the span; the start state's velocities stay within a few times the
-#: joints' velocity limit.
+#: kind could be meant. Leg coefficients are joint angles and stay within half a turn (a
+#: bound for any robot file, wider than this robot's joint_range); the hand stays within the
+#: reach of the longest arm a robot file may give (``biped_description.params``); theta, the
+#: stance leg's angle from the vertical, stays above the ground; a step spans at least
+#: MIN_STEP_SPAN, since the phase divides by the span; the start state's velocities stay
+#: within a few times the joints' velocity limit.
 THETA_RANGE = (-math.pi / 2, math.pi / 2)
 MIN_STEP_SPAN = 0.01
-LEG_RANGE = (-JOINT_ANGLE_LIMIT, JOINT_ANGLE_LIMIT)
+LEG_RANGE = (-3.14, 3.14)
 ARM_RANGE = (-2 * PLAUSIBLE["length"][1], 2 * PLAUSIBLE["length"][1])
 START_ANGLE_RANGE = (-2 * math.pi, 2 * math.pi)
 START_RATE_RANGE = (-5 * JOINT_VELOCITY_LIMIT, 5 * JOINT_VELOCITY_LIMIT)
