@@ -26,11 +26,9 @@ def urdf_limits() -> dict:
 
 
 def test_the_steering_scenario_keeps_every_joint_inside_its_urdf_limits(biped):
-    scenario = load_scenario()
-    # Its first 12 s: the turns and the acceleration of Fig. 2 (a third of the wall time of
-    # the 30 s).
+    scenario = load_scenario()          # the main job: Fig. 2's turns and acceleration, 30 s
     result = walk(biped, load_gait(scenario.gait), 10 ** 6, leader=scenario_leader(scenario),
-                  through_sensors=True, record=True, max_time=12.0)
+                  through_sensors=True, record=True, max_time=scenario.duration - 1e-9)
     assert result.failure is None
     angles = np.asarray(result.series["joint_positions"])
     limits = urdf_limits()
