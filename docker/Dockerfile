@@ -18,7 +18,7 @@ RUN pip3 install --no-cache-dir --break-system-packages --no-deps \
       locket==1.0.0 lz4==4.4.5 markupsafe==3.0.4 mcap==1.6.0 mcap-ros2-support==0.6.0 \
       msgpack==1.2.4 packaging==26.4 partd==1.4.2 psutil==7.2.2 pyarrow==26.0.1 \
       rosbags==0.11.9 ruamel-yaml==0.19.1 sortedcontainers==2.4.0 tblib==3.2.2 toolz==1.2.0 \
-      tornado==6.6.2 zict==3.0.0 zstandard==0.26.0
+      tornado==6.6.2 websockets==17.4 zict==3.0.0 zstandard==0.26.0
 WORKDIR /ws
 COPY ros2_ws/src src
 RUN . /opt/ros/jazzy/setup.sh && colcon build --symlink-install

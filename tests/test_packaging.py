@@ -78,7 +78,7 @@ ROSDISTRO_KEYS = frozenset({
     "eigen", "pybind11-dev",
     # rosdep/python.yaml
     "python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-pil",
-    "python3-pytest", "python3-rosbags-pip", "mcap-ros2-support",
+    "python3-pytest", "python3-rosbags-pip", "mcap-ros2-support", "python3-websockets",
     # jazzy/distribution.yaml
     "ament_flake8", "ament_pep257", "ament_index_python", "rclpy", "rcl_interfaces",
     "builtin_interfaces", "diagnostic_msgs", "geometry_msgs", "nav_msgs", "rosgraph_msgs",
