@@ -22,10 +22,11 @@ from biped_controller.core.schedule import controller_for, GaitLibrary
 from biped_controller.gait_file import load_gait
 from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
-from biped_gait.closed_loop import StepRecord, walk, WalkResult
+from biped_gait.closed_loop import walk, WalkResult
 from biped_gait.footsteps import step_length_and_width
 from biped_gait.gaits import FIRST_WALK, gait_path
 from biped_gait.robustness import mass_error_biped, NoisySensing, VelocityNoise
+from biped_gait.step_records import StepRecord
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
