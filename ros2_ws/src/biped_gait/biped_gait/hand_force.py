@@ -9,16 +9,16 @@ small adapter below.
 """
 from __future__ import annotations
 
-from typing import Callable, NamedTuple, Protocol
+from typing import Callable, Protocol
 
 from biped_description.sensors import Sensors
 from biped_sim.core.integrator import PlantState
 import numpy as np
 
 
-class TickInput(NamedTuple):
+class TickInput:
     """
-    What a tick starts from.
+    What a tick starts from (read it, do not change it).
 
     stamp [s]: the tick's index times the control period, from 0 at the loop's first tick (the
     time the ROS nodes read from a tick's stamp; the plant's ``state.t`` sums the periods and
@@ -26,9 +26,12 @@ class TickInput(NamedTuple):
     when nothing in the loop reads them.
     """
 
-    stamp: float
-    state: PlantState
-    sensors: Sensors | None
+    # A slotted class, not a NamedTuple or a frozen dataclass: one is made every tick, and
+    # this is the cheapest to make.
+    __slots__ = ("stamp", "state", "sensors")
+
+    def __init__(self, stamp: float, state: PlantState, sensors: Sensors | None):
+        self.stamp, self.state, self.sensors = stamp, state, sensors
 
 
 class HandForce(Protocol):
