@@ -2,7 +2,9 @@
 import math
 
 from biped_description.kinematics import theta
-from biped_gait.closed_loop import start_state, walk
+from biped_gait.closed_loop import ClosedLoop, start_state, walk
+from biped_gait.hand_force import ConstantForce, TickInput
+from biped_gait.walk_observers import WalkObserver
 from biped_sim.core.integrator import PlantState
 import numpy as np
 import pytest
@@ -76,3 +78,77 @@ def test_yaw_rotation_of_the_start_rotates_the_whole_walk(biped, gait, unforced)
         np.testing.assert_allclose(b.foot[:2], turn @ a.foot[:2], atol=1e-9)
         assert b.heading == pytest.approx(a.heading + angle, abs=1e-9)
         assert b.duration == pytest.approx(a.duration, abs=1e-9)
+
+
+class CountingObserver(WalkObserver):
+    """Hears everything; keeps what it heard."""
+
+    def __init__(self):
+        self.ticks, self.steps, self.ended = [], [], None
+
+    def on_tick(self, tick, command, hand_force):
+        self.ticks.append((tick.stamp, tick.state.t, tick.sensors is not None))
+
+    def on_step(self, record):
+        self.steps.append(record)
+
+    def on_end(self, records):
+        self.ended = list(records)
+
+
+def test_an_observer_hears_every_tick_and_each_step_once_it_is_finished(biped, gait):
+    observer = CountingObserver()
+    loop = ClosedLoop(biped, gait, observers=(observer,))
+    result = loop.run(3)
+    assert len(observer.ticks) == loop.ticks == round(result.final.t / 1e-3)
+    # Nothing read the sensors, so the loop did not measure them.
+    assert not any(sensed for _, _, sensed in observer.ticks)
+    assert observer.ticks[10][0] == pytest.approx(observer.ticks[10][1], abs=1e-12)
+    # Each step is heard once its next footprint gives it a length; the last one is not.
+    assert [r.step for r in observer.steps] == [0, 1]
+    assert all(not math.isnan(r.step_length) for r in observer.steps)
+    assert observer.ended == result.steps and math.isnan(result.steps[-1].step_length)
+
+
+class SensedPush:
+    """A push [N] along +x while the measured hand is below 1 m: a force that reads sensors."""
+
+    needs_sensors = True
+
+    def __init__(self):
+        self.heard = 0
+
+    def force(self, tick: TickInput):
+        self.heard += 1
+        return np.array([2.0 if tick.sensors.hand_position[2] < 1.0 else 0.0, 0.0, 0.0])
+
+
+def test_a_hand_force_that_reads_the_sensors_is_given_them(biped, gait):
+    push = SensedPush()
+    sensed = ClosedLoop(biped, gait, hand_force=push).run(2)
+    assert push.heard > 500 and sensed.failure is None
+
+
+def test_a_constant_force_walks_as_the_same_force_given_as_a_function(biped, gait):
+    constant = ClosedLoop(biped, gait, hand_force=ConstantForce((2.0, 0.0, 0.0))).run(2)
+    as_function = walk(biped, gait, 2, force=lambda t, state: np.array([2.0, 0.0, 0.0]))
+    assert [s.foot.tolist() for s in constant.steps] == [s.foot.tolist()
+                                                         for s in as_function.steps]
+    assert constant.final.t == as_function.final.t
+
+
+def test_the_loop_ticks_on_its_own_from_where_it_was_left(biped, gait):
+    loop = ClosedLoop(biped, gait)
+    for _ in range(250):
+        loop.tick()
+    assert loop.ticks == 250 and loop.state.t == pytest.approx(0.25)
+    assert len(loop.run(1).steps) == 1
+
+
+def test_the_hand_takes_one_force_and_says_which_was_wrong(biped, gait):
+    with pytest.raises(ValueError, match="a force or a leader, not both"):
+        walk(biped, gait, 1, force=lambda t, state: np.zeros(3), leader=object())
+    with pytest.raises(ValueError, match="ConstantForce: expected 3 finite numbers"):
+        ConstantForce((1.0, float("nan"), 0.0))
+    with pytest.raises(ValueError, match="ConstantForce: expected 3 finite numbers"):
+        ConstantForce((1.0, 0.0))
