@@ -107,19 +107,22 @@ class Sensing:
 
 class ClosedLoop:
     """
-    The plant and the controller, one tick at a time.
+    The plant and the controller, one tick at a time (``tick``), or a walk of steps (``run``).
 
-    gait: one gait, or a library whose gaits the law moves between (``ScheduledController``).
-    dt [s]: the control period. hand_force: the force on the hand (``hand_force.HandForce``;
-    default none). through_sensors: the controller rebuilds its state from the plant's
-    ``Sensors`` (as the ROS controller node does) instead of reading the plant's state.
-    start: the plant's first state (default: the gait's). limits: the plant's checks
-    (default: the robot's own limits). fast: plant and law on the compiled chart kernels;
-    False: on their numpy references. plant_biped: the robot the plant simulates and senses,
-    when it is not the controller's model ``biped`` (``robustness.mass_error_biped``). noise:
-    Gaussian noise on the joint velocities the controller measures (``robustness.
-    VelocityNoise``); it needs ``through_sensors``, as it corrupts the encoder rates the
-    controller rebuilds its state from. observers: ``walk_observers.WalkObserver``s.
+    biped: the controller's model of the robot; gait: one gait, or a library whose gaits the
+    law moves between (``ScheduledController``); dt [s]: the control period.
+    hand_force: the force on the hand (``hand_force.HandForce``; default: none).
+    through_sensors: the controller rebuilds its state from the plant's ``Sensors`` (as the
+    ROS controller node does) instead of reading the plant's state.
+    start: the plant's first state (default: the gait's); gains: the law's (``Gains``).
+    limits: the plant's checks (default: the robot's own limits).
+    fast: plant and law on the compiled chart kernels; False: on their numpy references.
+    plant_biped: the robot the plant simulates and senses, when it is not ``biped``
+    (``robustness.mass_error_biped``: links heavier or lighter).
+    noise: Gaussian noise on the joint velocities the controller measures
+    (``robustness.VelocityNoise``); it needs ``through_sensors``, as it corrupts the encoder
+    rates the controller rebuilds its state from.
+    observers: ``walk_observers.WalkObserver`` instances that hear the walk.
     """
 
     def __init__(self, biped: Biped, gait: Gait | GaitLibrary, *, dt: float = 1e-3,
@@ -129,8 +132,8 @@ class ClosedLoop:
                  plant_biped: Biped | None = None, noise: VelocityNoise | None = None,
                  observers: tuple[WalkObserver, ...] = ()):
         if noise is not None and noise.active and not through_sensors:
-            raise ValueError("walk: velocity noise corrupts the sensors the controller reads; "
-                             "walk through_sensors=True")
+            raise ValueError("closed loop: velocity noise corrupts the sensors the controller "
+                             "reads; walk through_sensors=True")
         plant_biped = biped if plant_biped is None else plant_biped
         self.plant = HybridPlant(plant_biped, dt=dt, limits=limits, fast=fast)
         self.controller = controller_for(biped, gait, gains, fast=fast)
