@@ -163,7 +163,9 @@ class ClosedLoop:
         self.ticks += 1
         if self.sensing is not None:
             self.sensing.ground_reaction = result.ground_reaction
-        self.steps.max_condition = max(self.steps.max_condition, command.condition)
+        steps = self.steps
+        if command.condition > steps.max_condition:
+            steps.max_condition = command.condition
         for event in result.impacts:
             self._impact(event, result.failure)
         self.state, self.failure = result.state, result.failure
@@ -183,10 +185,10 @@ class ClosedLoop:
         max_time defaults to 3 s a step and 1 s more. The observers hear the walk's end.
         """
         max_time = max_time if max_time is not None else 3.0 * steps + 1.0
-        records = self.steps.records
+        records, tick = self.steps.records, self.tick
         wall_start = time.perf_counter()
         while len(records) < steps and self.state.t < max_time and self.failure is None:
-            self.tick()
+            tick()
         wall = time.perf_counter() - wall_start
         for observer in self.observers:
             observer.on_end(records)
