@@ -70,6 +70,104 @@ def test_every_crc_is_written_and_checks_out(small_run):
     assert record.intact and set(record.embedded) == {"gait", "scenario"}
 
 
+#: A record as the plant wrote it before its chunks were compressed (0.02 s of the steering
+#: scenario, made by commit dddb2fe): what a record of that time holds, metadata.yaml too.
+UNCOMPRESSED_RUN = Path(__file__).parent / "data" / "uncompressed_run"
+
+
+def chunk_records(path) -> list:
+    """Return the Chunk records of an MCAP file, read as a stream with every CRC checked."""
+    with open(path, "rb") as stream:
+        return [record for record in StreamReader(stream, validate_crcs=True,
+                                                  emit_chunks=True).records
+                if type(record).__name__ == "Chunk"]
+
+
+def read_by_rosbags(bag: Path) -> dict:
+    """
+    Return topic -> messages of a rosbag2 directory, each decoded by rosbags.
+
+    rosbags has a reader of its own, for metadata.yaml and MCAP with its chunks, and a CDR
+    decoder of its own with Jazzy's message definitions (tf2_msgs too).
+    """
+    from rosbags.rosbag2 import Reader
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import get_typestore, Stores
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    decoded = {}
+    with Reader(bag) as reader:
+        for connection, _, data in reader.messages():
+            try:
+                message = store.deserialize_cdr(data, connection.msgtype)
+            except SerdeError:
+                # rclpy's serializer (Fast CDR) aligns the empty effort array of a JointState
+                # with velocities to 8 bytes: 4 zero bytes more than rosbags allows at the end.
+                assert connection.topic == "/joint_states" and data[-4:] == bytes(4)
+                message = store.deserialize_cdr(data[:-4], connection.msgtype)
+            decoded.setdefault(connection.topic, []).append(message)
+        assert reader.message_count == sum(len(found) for found in decoded.values())
+    return decoded
+
+
+def test_every_chunk_is_zstd_compressed_and_an_independent_reader_decodes_it_all(small_run):
+    from biped_lockstep.recorder import ROS_DISTRO
+    from biped_description.yaml_file import parse
+
+    path = next(small_run.bag.glob("*.mcap"))
+    chunks = chunk_records(path)
+    assert chunks and {chunk.compression for chunk in chunks} == {"zstd"}
+    # Compressed, the steering scenario's ticks take less than a third of their size.
+    assert sum(len(chunk.data) for chunk in chunks) * 3 < sum(
+        chunk.uncompressed_size for chunk in chunks)
+    decoded = read_by_rosbags(small_run.bag)
+    assert [message.clock.nanosec for message in decoded["/clock"]] == [
+        k * 1_000_000 for k in range(300)]
+    assert decoded["/tf"][0].transforms and decoded["/robot_description"][0].data
+    recorded = {}
+    for _, channel, _ in open_record(small_run.bag).messages():
+        recorded[channel.topic] = recorded.get(channel.topic, 0) + 1
+    assert {topic: len(found) for topic, found in decoded.items()} == recorded
+    # The distro is the one of the message definitions, in metadata.yaml and in the file.
+    info = parse((small_run.bag / "metadata.yaml").read_text())
+    assert info["rosbag2_bagfile_information"]["ros_distro"] == ROS_DISTRO == "jazzy"
+    with open(path, "rb") as stream:
+        serialized = [record.metadata["serialized_metadata"] for record in
+                      make_reader(stream).iter_metadata() if record.name == "rosbag2"]
+    assert len(serialized) == 1 and parse(serialized[0])["ros_distro"] == "jazzy"
+
+
+def test_the_distro_is_set_on_its_own_line_only():
+    from biped_lockstep.recorder import with_distro
+
+    text = ('custom_data:\n  scenario: "a: 1\\nros_distro: rosbags\\n"\n'
+            'ros_distro: rosbags\nversion: 9\n')
+    assert with_distro(text) == text.replace("\nros_distro: rosbags\n", "\nros_distro: jazzy\n")
+    with pytest.raises(ValueError, match="ros_distro"):
+        with_distro("version: 9\n")
+
+
+def test_a_record_written_uncompressed_before_is_read_as_ever(tmp_path, capsys):
+    from biped_bringup.plots import read_recording
+
+    path = next((UNCOMPRESSED_RUN / "run").glob("*.mcap"))
+    assert {chunk.compression for chunk in chunk_records(path)} == {""}
+    record = open_record(UNCOMPRESSED_RUN)
+    assert record.intact and set(record.embedded) == {"gait", "scenario"}
+    decoded = read_by_rosbags(UNCOMPRESSED_RUN / "run")
+    assert len(decoded["/clock"]) == 20 and len(decoded["/joint_states"]) == 20
+    assert len(read_recording(UNCOMPRESSED_RUN).t) == 20
+    # Cut short, it is recovered into a record of today: compressed, every tick kept.
+    cut = tmp_path / "cut" / "run"
+    cut.mkdir(parents=True)
+    data = path.read_bytes()
+    (cut / "run.mcap").write_bytes(data[:len(data) * 3 // 4])
+    assert cli.main(["recover", str(cut.parent)]) == 0, capsys.readouterr().err
+    recovered = clock_ticks(cut / "run.mcap")
+    assert recovered == list(range(len(recovered))) and len(recovered) >= 10
+    assert {chunk.compression for chunk in chunk_records(cut / "run.mcap")} == {"zstd"}
+
+
 def damaged_copies(source: Path, where: Path) -> dict:
     """Map names to paths of damaged copies of ``source`` (or of a file that is no record)."""
     data = source.read_bytes()
@@ -94,7 +192,7 @@ def damaged_copies(source: Path, where: Path) -> dict:
 #: name -> (exit code of `biped plot`, what its one line about the record says)
 DAMAGE = {
     "truncated": (0, "truncated after"),
-    "flipped": (0, "is damaged: crc validation failed"),
+    "flipped": (0, "is damaged: "),
     "flipped_summary": (0, "summary CRC mismatch"),
     "not_mcap": (2, "not an MCAP file"),
     "empty": (2, "empty file (0 bytes)"),
@@ -120,6 +218,27 @@ def test_a_damaged_record_is_refused_or_salvaged_in_one_line(name, damaged, tmp_
     if code == 0:    # salvaged: the figures of what is intact
         assert "reading what is intact" in about[0]
         assert (tmp_path / "theta.png").exists()
+
+
+def test_a_byte_flipped_anywhere_in_a_compressed_chunk_is_found_in_one_line(
+        small_run, tmp_path):
+    """Compressed data may fail to decompress before its CRC is checked: damage all the same."""
+    path = next(small_run.bag.glob("*.mcap"))
+    data = path.read_bytes()
+    with open(path, "rb") as stream:
+        starts = [chunk.chunk_start_offset for chunk in make_reader(stream).get_summary()
+                  .chunk_indexes]
+    first, second = starts[len(starts) // 2:len(starts) // 2 + 2]
+    copy = tmp_path / "run"
+    copy.mkdir()
+    problems = set()
+    for at in range(first + 40, second, max((second - first) // 60, 1)):
+        (copy / "run.mcap").write_bytes(data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1:])
+        record = open_record(copy)        # never raises: read up to the damage
+        assert not record.intact and "\n" not in record.note()
+        problems.add(record.problem.split(": ")[1] if "is damaged" in record.problem
+                     else record.problem)
+    assert any("crc validation failed" in problem for problem in problems), problems
 
 
 @pytest.mark.parametrize("name", [n for n, (code, _) in DAMAGE.items() if code])

@@ -23,6 +23,7 @@ setup(
         "pillow",
         "pyyaml",
         "mcap",
+        "zstandard",
         "mcap-ros2-support",
         "dask",
         "distributed",

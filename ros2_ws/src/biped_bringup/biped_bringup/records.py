@@ -27,6 +27,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import (breakup_chunk, CRCValidationError, get_chunk_data_stream,
                                 StreamReader)
+from zstandard import ZstdError
 
 MAGIC = b"\x89MCAP0\r\n"
 CLOCK = "/clock"
@@ -210,7 +211,8 @@ def open_record(run, salvage: bool = True) -> RecordFile:
                     chunks += 1
                     try:
                         get_chunk_data_stream(item, validate_crc=True)
-                    except (McapError, ValueError) as err:   # CRC, compression
+                    except (McapError, ValueError, ZstdError) as err:   # CRC, compression
+                        # A damaged zstd chunk may not decompress at all, before its CRC.
                         problem = f"chunk {chunks} (byte {offset}) is damaged: {err}"
                         break
                     record.chunk_offsets.append(offset)

@@ -7,9 +7,20 @@ writes ``metadata.yaml``; the plant node calls it on every way out (normal end, 
 Ctrl-C, SIGTERM).
 
 rosbags' ``Writer`` keeps the rosbag2 side (connections, message definitions, QoS, the
-``rosbag2`` metadata record and ``metadata.yaml``); the file itself is written by the
-``mcap`` package's ``Writer``, which computes the CRC of every chunk, of the data section
-and of the summary (rosbags writes zeros there, so a flipped byte went unnoticed).
+``rosbag2`` metadata record and ``metadata.yaml``, whose ``ros_distro`` is set to the
+distro whose message definitions the record carries, ``jazzy``, where rosbags writes its
+own name); the file itself is written by the ``mcap`` package's ``Writer``, which computes
+the CRC of every chunk, of the data section and of the summary (rosbags writes zeros there,
+so a flipped byte went unnoticed).
+
+**Compression.** Every chunk is compressed with zstd (``CHUNK_COMPRESSION``), which
+rosbag2's MCAP storage, Foxglove and every MCAP reader read: a record is about 3.6 times
+smaller than uncompressed (the message indexes beside the chunks stay uncompressed). It is
+done in the plant's thread as each chunk closes, since it costs little there: about 70 us
+once every 10 ticks, 8 us a tick on average, against some 75 us a tick of recording
+without it (``bench/bench_record.py``). A writer thread would not take that off the tick:
+the Python part of writing holds the interpreter lock, which the tick would then wait for.
+Records written uncompressed before are read as ever (a chunk says how it is compressed).
 
 **Bounded loss.** Every ``FLUSH_INTERVAL_NS`` of sim time (10 ms: 10 ticks at 1 kHz) the
 chunk in progress is closed and handed to the operating system, and no chunk grows beyond
@@ -27,6 +38,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 import errno
 from pathlib import Path
+import re
 
 from biped_lockstep.topics import LATCHED, TYPES
 import mcap
@@ -50,6 +62,29 @@ FLUSH_INTERVAL_NS = 10_000_000
 CHUNK_SIZE = 64 * 1024
 #: The metadata record written first, with the embedded texts (name -> text).
 EMBEDDED_METADATA = "biped_custom_data"
+#: How every chunk is compressed (rosbag2's MCAP storage reads zstd chunks); NONE only to
+#: measure what compression costs (bench/bench_record.py).
+CHUNK_COMPRESSION = CompressionType.ZSTD
+
+
+#: The ROS distro of the record's message definitions (rosbags' Jazzy typestore), which
+#: rosbag2 writes as ``ros_distro`` in the bag's metadata.
+ROS_DISTRO = "jazzy"
+#: rosbags' value of that field: its own name.
+_ROSBAGS_DISTRO = re.compile(r"^(\s*)ros_distro: rosbags$", re.MULTILINE)
+
+
+def with_distro(metadata: str) -> str:
+    """
+    Return rosbag2 metadata (YAML) with the record's ``ros_distro`` in place of rosbags'.
+
+    The key is a line of its own (every text under ``custom_data`` is one quoted scalar, its
+    line breaks escaped), so only that line changes and the rest stays as rosbags wrote it.
+    """
+    replaced, count = _ROSBAGS_DISTRO.subn(rf"\1ros_distro: {ROS_DISTRO}", metadata)
+    if count != 1:
+        raise ValueError(f"rosbag2 metadata without rosbags' ros_distro line ({count} found)")
+    return replaced
 
 
 class RecordWriteError(Exception):
@@ -71,7 +106,7 @@ class _CheckedMcapStorage:
         self.path = path / f"{path.name}.mcap"
         self._file = self.path.open("xb")
         self.writer = McapFileWriter(self._file, chunk_size=CHUNK_SIZE,
-                                     compression=CompressionType.NONE, enable_crcs=True,
+                                     compression=CHUNK_COMPRESSION, enable_crcs=True,
                                      enable_data_crcs=True)
         self.writer.start(profile="ros2", library=f"biped_lockstep, mcap {mcap.__version__}")
         self._schemas, self._channels = {}, {}
@@ -91,7 +126,7 @@ class _CheckedMcapStorage:
         self.writer.add_message(self._channels[connection.id], timestamp, data, timestamp)
 
     def close(self, _version: int, metadata: str) -> None:
-        self.writer.add_metadata("rosbag2", {"serialized_metadata": metadata})
+        self.writer.add_metadata("rosbag2", {"serialized_metadata": with_distro(metadata)})
         self.writer.finish()
         self._file.close()
 
@@ -184,6 +219,13 @@ class Recorder:
         if self.mirror is not None:
             self.mirror(topic, data, int(time_ns))
 
+    def _write_distro(self) -> None:
+        """Put the record's distro into ``metadata.yaml`` (rosbags wrote its own name)."""
+        metadata = self._writer.metapath
+        fixed = metadata.with_suffix(".yaml.tmp")
+        fixed.write_text(with_distro(metadata.read_text()))
+        fixed.replace(metadata)
+
     def close(self) -> bool:
         """
         Finalize the file (summary, index, CRCs) and write ``metadata.yaml``.
@@ -195,6 +237,7 @@ class Recorder:
             try:
                 with self._writing("finalize"):
                     self._writer.close()
+                    self._write_distro()
             except RecordWriteError:
                 pass
         return self.failure is None
