@@ -40,7 +40,7 @@ def run(args) -> int:
 
     return run_main_job(args.scenario, args.out, duration=args.duration,
                         realtime=args.realtime, compose=args.compose,
-                        viz_port=args.viz_port if args.viz else -1)
+                        viz_port=args.viz_port if args.viz else -1, domain_id=args.domain_id)
 
 
 def plot(args) -> int:
@@ -249,6 +249,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "(WebSocket on 127.0.0.1) as it goes: the robot, markers, forces")
     run_parser.add_argument("--viz-port", type=port, default=8765,
                             help="port of the live view (default 8765, Foxglove's)")
+    run_parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to run on, e.g. "
+                            "that of a viewer (default: the environment's ROS_DOMAIN_ID, "
+                            "else a free one); refused if another process of this machine "
+                            "holds it; discovery stays on localhost")
     run_parser.set_defaults(handler=run)
 
     plot_parser = commands.add_parser(
@@ -266,7 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
                              help="wait up to this long [s] for a subscriber per topic")
     play_parser.add_argument("--domain-id", type=int,
                              help="ROS_DOMAIN_ID (default: the environment's, else a free "
-                                  "one); discovery stays on localhost")
+                                  "one); refused if a run of this machine holds it; "
+                                  "discovery stays on localhost")
     play_parser.set_defaults(handler=play_run)
 
     recover_parser = commands.add_parser(
@@ -281,8 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
                                help="the run's directory (its --out; default runs/latest): "
                                     "its domain id and the leader's limits")
     teleop_parser.add_argument("--domain-id", type=int,
-                               help="ROS_DOMAIN_ID instead of a run's (discovery stays on "
-                                    "localhost)")
+                               help="ROS_DOMAIN_ID to steer on instead of a run directory's "
+                                    "(the environment's is not used: the run directory says "
+                                    "its domain); discovery stays on localhost")
     teleop_parser.add_argument("--topic", help="Twist topic (default: the run's, /cmd_vel)")
     teleop_parser.add_argument("--rate", type=positive, default=20.0,
                                help="commands per second [Hz] (default 20)")

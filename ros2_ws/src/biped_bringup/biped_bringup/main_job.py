@@ -11,7 +11,8 @@ import signal
 import sys
 import time
 
-from biped_bringup.runner import check_options, run_scenario
+from biped_bringup.runner import (check_options, refuse_held_domain, requested_domain,
+                                  run_scenario)
 from biped_bringup.scenario import load_scenario
 
 #: Exit code of a run whose summary.json or figures could not be written (a full disk, a
@@ -43,20 +44,26 @@ def default_run_directory() -> Path:
 
 
 def run_main_job(scenario_file: str | None, out: str | None, duration: float | None = None,
-                 realtime: bool = False, compose: bool = False, viz_port: int = -1) -> int:
+                 realtime: bool = False, compose: bool = False, viz_port: int = -1,
+                 domain_id: int | None = None) -> int:
     """
     Run the scenario (default: the steering experiment) into ``out`` and summarize it.
 
     The exit code is 0 when the run completed.
 
     duration [s] of sim time (default: the scenario's); realtime, compose, viz_port:
-    ``run_scenario``'s. A malformed scenario or options the nodes cannot run with are
-    refused (ValueError) before any node starts or any file is written.
+    ``run_scenario``'s; domain_id: the ROS domain to run on (default: the environment's
+    ROS_DOMAIN_ID, else a free one). A malformed scenario, options the nodes cannot run with
+    and a domain that another process of this machine holds are refused (ValueError) before
+    any node starts or any file is written.
     """
     from biped_bringup.summary import summarize, unreadable_record_summary
 
+    domain_id, given_as = requested_domain(domain_id)
     scenario = load_scenario(scenario_file)
     check_options(scenario, duration, realtime, compose, viz_port)
+    if domain_id is not None:
+        refuse_held_domain(domain_id, given_as)
     # Ctrl-C, SIGTERM or SIGHUP (the terminal closed) stops the nodes once and lets the
     # plant finalize its recording.
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -74,7 +81,7 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
              "Open connection, Foxglove WebSocket; the layout is "
              "ros2_ws/src/biped_bringup/config/foxglove/biped_layout.json)")
     result = run_scenario(scenario, out, duration=duration, progress=True, realtime=realtime,
-                          compose=compose, viz_port=viz_port)
+                          compose=compose, viz_port=viz_port, domain_id=domain_id)
     if result.recovered:
         _say(result.recovered)
     from biped_bringup.records import RecordError

@@ -127,20 +127,30 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
     Replay ``run`` on ``domain_id``, localhost only (``biped play``).
 
     ``domain_id`` defaults to the environment's ROS_DOMAIN_ID, else to a free one reserved
-    for the replay. The exit code is 0 when every message was confirmed delivered.
+    for the replay. A domain that a run of this machine holds is refused (ValueError): the
+    replay would publish a run's topics into a live one. One that a listener of this machine
+    holds is joined, and a free one is reserved while the replay lasts. The exit code is 0
+    when every message was confirmed delivered.
     """
-    from biped_bringup.runner import DomainReservation
+    from biped_bringup.runner import (DomainHeldError, DomainReservation, refuse_held_domain,
+                                      requested_domain)
     from biped_lockstep.network import localhost_environment
 
+    domain_id, given_as = requested_domain(domain_id)
     record = open_record(run)   # refused here, before any node starts
-    if domain_id is None and os.environ.get("ROS_DOMAIN_ID", "").isdigit():
-        domain_id = int(os.environ["ROS_DOMAIN_ID"])
+    holder = f"biped play (pid {os.getpid()}) of {record.path.resolve()}"
     reservation = None
     if domain_id is None:
-        reservation = DomainReservation()
-        domain_id = reservation.domain_id
+        reservation = DomainReservation(holder=holder)
+        domain_id, given_as = reservation.domain_id, "a free one"
+    else:
+        refuse_held_domain(domain_id, given_as, runs_only=True)
+        try:
+            reservation = DomainReservation(domain_id, holder=holder)
+        except DomainHeldError:
+            pass     # a listener of this machine holds it (a test, a viewer): join it
     os.environ.update(localhost_environment(domain_id))
-    _say(f"on ROS_DOMAIN_ID={domain_id}, localhost only")
+    _say(f"on ROS_DOMAIN_ID={domain_id} ({given_as}), localhost only")
     try:
         played = play(record, rate=rate, topics=topics, wait_subscribers=wait_subscribers)
     finally:

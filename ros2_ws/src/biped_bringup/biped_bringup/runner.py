@@ -39,7 +39,82 @@ NODES = (("leader", "leader_node.node"), ("biped_controller", "biped_controller.
 COMPOSED = "biped_bringup.compose"
 #: ROS 2 domain ids valid on Linux without port clashes are 0..101; runs pick from these.
 DOMAIN_IDS = range(1, 101)
+#: The largest domain id one may ask for: Fast DDS's ports (7400 + 250 id + ...) stay below
+#: 65536 up to 232 (102 to 214 can clash with the ephemeral ports of other programs).
+LARGEST_DOMAIN_ID = 232
 LOCK_DIRECTORY = Path("/tmp")
+#: How the lock file of a domain held by ``run_scenario`` begins (then its pid and --out).
+RUN_HOLDER = "biped run"
+
+
+class DomainHeldError(ValueError, RuntimeError):
+    """The domain asked for is reserved by another process of this machine; the text says which."""
+
+
+def _lock_path(domain_id: int) -> Path:
+    return LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock"
+
+
+def domain_holder(domain_id: int) -> str | None:
+    """
+    Return who holds ``domain_id``'s lock on this machine (as its holder wrote it), or None.
+
+    The probe takes a shared lock for an instant, which a reservation made at that very
+    instant would take for a holder.
+    """
+    try:
+        handle = open(_lock_path(domain_id))
+    except FileNotFoundError:
+        return None
+    except OSError:
+        return f"another user (its lock file {_lock_path(domain_id)} is not readable)"
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return handle.read().strip() or "another process (its lock file names none)"
+        fcntl.flock(handle, fcntl.LOCK_UN)
+    return None
+
+
+def check_domain_id(domain_id: int, given_as: str = "--domain-id") -> int:
+    """Return ``domain_id`` if ROS 2 can use it; ValueError naming ``given_as`` otherwise."""
+    if not 0 <= domain_id <= LARGEST_DOMAIN_ID:
+        raise ValueError(f"{given_as} {domain_id}: a ROS 2 domain id is 0 to "
+                         f"{LARGEST_DOMAIN_ID}")
+    return domain_id
+
+
+def requested_domain(flag: int | None, environ=os.environ) -> tuple[int | None, str]:
+    """
+    Return the domain asked for and how: ``--domain-id``, else ``ROS_DOMAIN_ID``, else none.
+
+    As every ROS 2 program does, ``biped run`` and ``biped play`` take the environment's
+    ROS_DOMAIN_ID when it is set (an empty one counts as unset); (None, "") means that no
+    domain was asked for, so a free one is reserved. ValueError for one that is no domain id.
+    """
+    if flag is not None:
+        return check_domain_id(flag), "--domain-id"
+    text = environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None, ""
+    given_as = "ROS_DOMAIN_ID (from the environment)"
+    if not text.isdigit():
+        raise ValueError(f"{given_as} is {text!r}, not a domain id: set it to 0 to "
+                         f"{LARGEST_DOMAIN_ID}, unset it, or pass --domain-id")
+    return check_domain_id(int(text), given_as), given_as
+
+
+def refuse_held_domain(domain_id: int, given_as: str, runs_only: bool = False) -> None:
+    """
+    Refuse a domain held by another process of this machine (only by a run if ``runs_only``).
+
+    ValueError names the domain, how it was asked for and its holder.
+    """
+    holder = domain_holder(domain_id)
+    if holder is not None and (not runs_only or holder.startswith(RUN_HOLDER)):
+        raise DomainHeldError(f"{given_as} {domain_id} is held by {holder}; choose another "
+                              "domain, or none: a free one is reserved")
 
 
 class DomainReservation:
@@ -47,22 +122,35 @@ class DomainReservation:
     An exclusive lock on a ROS domain id for the life of a run.
 
     Concurrent runs (and tests) on one machine thus never share a domain and feed each other
-    replies.
+    replies. ``holder`` is written into the lock file, so that a process refused the domain
+    can say who holds it (default: this process's id and program).
     """
 
-    def __init__(self, preferred: int | None = None):
+    def __init__(self, preferred: int | None = None, holder: str | None = None):
+        holder = holder or f"process {os.getpid()} ({Path(sys.argv[0]).name})"
         candidates = [preferred] if preferred is not None else random.sample(
             list(DOMAIN_IDS), len(DOMAIN_IDS))
         for domain_id in candidates:
             try:
-                handle = open(LOCK_DIRECTORY / f"biped-ros-domain-{domain_id}.lock", "w")
+                # Opened without truncating it: a held file keeps its holder's name.
+                handle = os.fdopen(os.open(_lock_path(domain_id), os.O_RDWR | os.O_CREAT,
+                                           0o666), "r+")
             except OSError:                  # another user's lock file: not ours to take
-                continue
+                if preferred is None:
+                    continue
+                raise DomainHeldError(f"ROS domain {domain_id}: its lock file "
+                                      f"{_lock_path(domain_id)} is another user's") from None
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 handle.close()
-                continue
+                if preferred is None:
+                    continue
+                holder = domain_holder(domain_id) or "another process"
+                raise DomainHeldError(f"ROS domain {domain_id} is held by {holder}") from None
+            handle.truncate(0)
+            handle.write(f"{holder}\n")
+            handle.flush()
             self.domain_id, self._handle = domain_id, handle
             return
         raise RuntimeError(f"no free ROS domain id among {candidates[:5]}...")
@@ -302,8 +390,11 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
             (params_dir / f"{node}.yaml").write_text(yaml.safe_dump(
                 {"/**": {"ros__parameters": parameters[node]}}))
     # From here on the domain is reserved: whatever happens, the finally below frees it.
-    reservation = DomainReservation(domain_id)
+    reservation = DomainReservation(domain_id, holder=f"{RUN_HOLDER} (pid {os.getpid()}) "
+                                    f"writing {out.resolve()}")
     domain_id = reservation.domain_id
+    if progress:
+        print(f"  on ROS_DOMAIN_ID={domain_id}, localhost only", file=sys.stderr)
     env = localhost_environment(domain_id)
     env[KEY_VARIABLE] = new_key()
     # A device cannot sign; nothing else is heard unsigned, whatever the caller exported.

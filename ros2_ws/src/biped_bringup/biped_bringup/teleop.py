@@ -15,6 +15,7 @@ import curses
 import math
 import os
 from pathlib import Path
+import sys
 import time
 
 from biped_lockstep.pacing import BEHIND_THRESHOLD
@@ -62,7 +63,9 @@ class Observer:
     behind the wall clock [s] and status text.
     """
 
-    def __init__(self):
+    def __init__(self, unheard: str = "(not heard yet)"):
+        #: The run line before the run is heard (it may say why it is not).
+        self.unheard = unheard
         self.step_speed = math.nan
         self.hand_force = (math.nan, math.nan, math.nan)
         self.state, self.sim_time, self.behind, self.text = "", math.nan, 0.0, ""
@@ -91,7 +94,7 @@ class Observer:
     def run_line(self) -> str:
         """Return the run's state in a line: sim time and, when it lags, by how much."""
         if not self.state:
-            return "(not heard yet)"
+            return self.unheard
         line = f"{self.state}, sim t = {self.sim_time:.1f} s"
         if self.behind > BEHIND_THRESHOLD:
             line += f": BEHIND REAL TIME BY {self.behind:.1f} s (commands act that much later)"
@@ -140,8 +143,13 @@ def _draw(screen, topic: str, rate: float, command: Command, observer: Observer,
 
 
 def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
-           max_speed: float = 1.0, max_turn_rate: float = 0.6) -> int:
-    """Run the keyboard teleop until q or Ctrl-C; the number of Twists sent."""
+           max_speed: float = 1.0, max_turn_rate: float = 0.6,
+           unheard: str = "(not heard yet)") -> int:
+    """
+    Run the keyboard teleop until q or Ctrl-C; the number of Twists sent.
+
+    ``unheard``: the run line until the run's status is heard.
+    """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
@@ -154,7 +162,7 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("biped_teleop")
     publisher = node.create_publisher(Twist, topic, 10)
-    observer = Observer()
+    observer = Observer(unheard)
     # The run's messages carry a tag after their CDR payload, which a typed reader skips.
     node.create_subscription(PoseStamped, topics.FOOTSTEP, observer.on_footstep, 10)
     node.create_subscription(WrenchStamped, topics.LEADER_WRENCH, observer.on_wrench, 10)
@@ -205,8 +213,11 @@ def steer(run: str | Path, domain_id: int | None = None, rate: float = 20.0,
     The leader is that of the run in directory ``run`` (with its domain id and limits), or
     of any run on ``domain_id`` (with the leader's default limits); ``overrides`` (topic,
     speed [m/s], max_speed [m/s], max_turn_rate [rad/s]) replace those that are not None.
-    Return the number of Twists sent and their topic.
+    The teleop joins the run's domain, which the run holds: steering it is what it is for.
+    A run directory that does not exist is refused at once (FileNotFoundError). Return the
+    number of Twists sent and their topic.
     """
+    from biped_bringup.runner import check_domain_id, domain_holder, RUN_HOLDER
     from biped_lockstep.network import localhost_environment
     from leader_node.parameters import LEADER_PARAMETERS
 
@@ -215,22 +226,37 @@ def steer(run: str | Path, domain_id: int | None = None, rate: float = 20.0,
     settings = {"topic": defaults["command_topic"], "speed": defaults["fallback_speed"],
                 "max_speed": defaults["max_speed"], "max_turn_rate": defaults["max_turn_rate"]}
     if domain_id is not None:
-        settings["domain_id"] = domain_id
+        settings["domain_id"] = check_domain_id(domain_id)
     else:
         settings.update(run_settings(Path(run)))
     settings.update({name: value for name, value in overrides.items() if value is not None})
-    os.environ.update(localhost_environment(settings.pop("domain_id")))
-    return teleop(rate=rate, **settings), settings["topic"]
+    domain_id = settings.pop("domain_id")
+    holder = domain_holder(domain_id)
+    held = holder is not None and holder.startswith(RUN_HOLDER)
+    print(f"biped teleop: on ROS_DOMAIN_ID={domain_id}, localhost only; "
+          + (f"held by {holder}" if held else "no run of this machine holds it"),
+          file=sys.stderr)
+    unheard = ("(not heard yet)" if held else
+               f"(not heard yet: no run of this machine is on domain {domain_id})")
+    os.environ.update(localhost_environment(domain_id))
+    return teleop(rate=rate, unheard=unheard, **settings), settings["topic"]
 
 
 def run_settings(run: Path, wait: float = 30.0) -> dict:
     """
     Return the domain id and the live leader's limits of a run directory from ``biped run``.
 
-    Wait up to ``wait`` [s] for the run to start.
+    A directory that does not exist is refused at once (FileNotFoundError); in one that does,
+    wait up to ``wait`` [s] for its run to start.
     """
+    if not run.is_dir():
+        raise FileNotFoundError(f"{run}: no such run directory (give the --out of a "
+                                "`biped run` started first, or --domain-id)")
     domain_file = run / "domain_id"
     deadline = time.monotonic() + wait
+    if not domain_file.exists():
+        print(f"biped teleop: waiting up to {wait:g} s for the run in {run} to start",
+              file=sys.stderr)
     while not domain_file.exists():
         if time.monotonic() > deadline:
             raise FileNotFoundError(f"{run}: no domain_id after {wait:g} s; is `biped run` "
