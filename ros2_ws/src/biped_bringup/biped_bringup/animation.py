@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from biped_bringup.progress import Progress
 from biped_description.kinematics import link_poses
 from biped_description.model import load_biped
 from biped_description.obstacles import Circle, Obstacle
@@ -378,18 +379,23 @@ def frames(recording, ticks=None):
         plt.close(scene.figure)
 
 
-def write_animation(recording, path: Path) -> Path:
+def write_animation(recording, path: Path, progress=None) -> Path:
     """
     Write ``walk.gif`` of ``recording`` to ``path``: :data:`FRAME_SIZE` px, looping.
 
     One frame per ``1 / FRAME_RATE`` s of sim time (:func:`frame_ticks`). Frames go to the
     file as they are drawn: Pillow's ``save_all`` would hold all of them (some 300 MB for a
-    30 s run) until the end.
+    30 s run) until the end. ``progress(text)``: told how many frames are drawn, about once a
+    second (None: silent).
     """
     path = Path(path)
     delay_ms = int(round(1000 / FRAME_RATE))
+    total = len(frame_ticks(recording.t))
+    told = Progress(progress)
+    told.now(f"drawing {path.name}: {total} frames")
     with open(path, "wb") as stream:
         for number, (_, image) in enumerate(frames(recording)):
+            told.every(lambda: f"drawing {path.name}: frame {number + 1} of {total}")
             if number == 0:
                 header, _ = GifImagePlugin.getheader(image, info={"loop": 0})
                 stream.writelines(header)

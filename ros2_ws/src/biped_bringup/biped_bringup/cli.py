@@ -44,20 +44,27 @@ def run(args) -> int:
 
 
 def plot(args) -> int:
+    from biped_bringup.records import bag_file
+
+    def say(text):
+        print(f"biped plot: {text}", file=sys.stderr)
+    bag_file(args.run)          # a missing run is refused at once, before matplotlib loads
     from biped_bringup.plots import make_figures, read_recording
 
-    recording = read_recording(args.run)
+    recording = read_recording(args.run, say)
     if recording.note:
-        print(f"biped plot: {recording.note}", file=sys.stderr)
-    figures = make_figures(args.run, args.out, recording)
-    print(f"biped plot: wrote {', '.join(str(f) for f in figures)}", file=sys.stderr)
+        say(recording.note)
+    figures = make_figures(args.run, args.out, recording, say)
+    say(f"wrote {', '.join(str(f) for f in figures)}")
     return 0
 
 
 def recover_run(args) -> int:
     from biped_bringup.records import recover
 
-    print(f"biped recover: {recover(args.run)}", file=sys.stderr)
+    def say(text):
+        print(f"biped recover: {text}", file=sys.stderr)
+    say(recover(args.run, say))
     return 0
 
 
@@ -233,8 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser(
         "run", help="run a scenario: plant, controller and leader over DDS, recorded")
-    run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: steering, "
-                            "the paper's Fig. 2 experiment)")
+    run_parser.add_argument("scenario", nargs="?", help="scenario file or a shipped "
+                            "scenario's name (steering, straight, slow_leader, sharp_turn, "
+                            "live; default: steering, the paper's Fig. 2 experiment)")
     run_parser.add_argument("--out", help="output directory (default: runs/<date-time>, "
                             "linked from runs/latest)")
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
@@ -303,7 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
     walk_parser.add_argument("--gait", help="gait file or a shipped gait's name (default: "
                              "follow)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
-                             "instead (the numbers of `biped run` without the middleware)")
+                             "instead (the numbers of `biped run` without the middleware): "
+                             "a file or a shipped scenario's name")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
                              help=f"steps to walk (default {WALK_STEPS})")
     walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")

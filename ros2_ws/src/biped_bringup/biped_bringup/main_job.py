@@ -134,10 +134,10 @@ def _write_outputs(out: Path, result, summary: dict) -> str | None:
     from biped_bringup.plots import make_figures, read_recording     # matplotlib: slow
 
     try:
-        recording = read_recording(result.bag)
+        recording = read_recording(result.bag, _say)
         if recording.note:
             _say(recording.note)
-        figures = make_figures(result.bag, out, recording)
+        figures = make_figures(result.bag, out, recording, _say)
     except OSError as err:
         where = f" {err.filename}" if err.filename else ""
         _say(f"cannot write the figures{where} ({err.strerror or err})")

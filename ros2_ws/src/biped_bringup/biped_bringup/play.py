@@ -104,6 +104,9 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
                       f"{(message.log_time - start_log) * 1e-9:.2f} s", file=sys.stderr)
         # Destroying a reliable writer drops what its readers have not acknowledged yet
         # (at --rate 20 the last few percent): wait for the acknowledgements instead.
+        if progress and any(p.get_subscription_count() for p in publishers.values()):
+            print(f"  published {count} messages; waiting up to {delivery_timeout:g} s for "
+                  "the subscribers to confirm them", file=sys.stderr)
         deadline = time.monotonic() + delivery_timeout
         unconfirmed = {}
         for topic, publisher in publishers.items():

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from biped_bringup.animation import write_animation
+from biped_bringup.progress import Progress
 from biped_bringup.records import open_record
 from biped_controller.core.gait import gait_from_dict
 from biped_controller.core.reconstruction import state_from_sensors
@@ -68,14 +69,23 @@ class Recording:
     note: str = ""
 
 
-def read_recording(run) -> Recording:
+def read_recording(run, progress=None) -> Recording:
+    """
+    Read a run's record into per-tick arrays.
+
+    ``progress(text)``: told how far the reading is, about once a second (None: silent).
+    """
     record = open_record(run)
     path, embedded = record.path, record.embedded
     ticks, feet = {}, []
     per_tick = (topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
                 topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
                 topics.HAND_ODOM)
+    told = Progress(progress)
+    told.now(f"reading {path}")
+    end = f" of {record.end_ns * 1e-9:.1f} s" if record.end_ns else ""
     for _, channel, message in record.messages(topics=[*per_tick, topics.FOOTSTEP]):
+        told.every(lambda: f"reading the record: t = {message.log_time * 1e-9:.1f} s{end}")
         if channel.topic == topics.FOOTSTEP:
             p = messages.read_pose(message.data)[1]
             feet.append((message.log_time * 1e-9, p[0], p[1]))
@@ -89,6 +99,7 @@ def read_recording(run) -> Recording:
     required = len(per_tick) - (not leader_poses)
     unknown = np.full(3, np.nan)
     for ns in sorted(ticks):
+        told.every(lambda: f"rebuilding the chart state: t = {ns * 1e-9:.1f} s{end}")
         box = ticks[ns]
         if len(box) < required:
             continue
@@ -153,13 +164,16 @@ def _phase_plot(ax, x, y, stance, **style):
     ax.plot(np.insert(x, jumps, np.nan), np.insert(y, jumps, np.nan), **style)
 
 
-def make_figures(run, out: Path | None = None, recording: Recording | None = None) -> list:
+def make_figures(run, out: Path | None = None, recording: Recording | None = None,
+                 progress=None) -> list:
     """
     Write the five figures and ``walk.gif`` next to the recording (or into ``out``).
 
-    Return their paths. ``recording``: already read from ``run``.
+    Return their paths. ``recording``: already read from ``run``; ``progress(text)``: told
+    what is being drawn, about once a second (None: silent).
     """
-    recording = recording or read_recording(run)
+    recording = recording or read_recording(run, progress)
+    told = Progress(progress)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -173,6 +187,7 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
         paths.append(out / name)
         fig.savefig(paths[-1], dpi=120)
         plt.close(fig)
+        told.now(f"wrote {paths[-1]}")
 
     # (a) workspace
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -230,6 +245,8 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
     # (d), (e) phase portraits
     thetas = np.array([theta(x) for x in recording.q])
     rates = np.array([theta_rate(x) for x in recording.dq])
+    if recording.gait:
+        told.now("walking the gait's unforced cycle for (d) and (e)")
     cycle = _unforced_cycle(recording.gait) if recording.gait else None
     for name, title, x, y, labels, index in (
             ("theta.png", "(d) stance leg angle", thetas, rates,
@@ -249,5 +266,6 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
         ax.legend(loc="best")
         ax.set_title(title)
         save(fig, name)
-    paths.append(write_animation(recording, out / "walk.gif"))
+    paths.append(write_animation(recording, out / "walk.gif", progress))
+    told.now(f"wrote {paths[-1]}")
     return paths

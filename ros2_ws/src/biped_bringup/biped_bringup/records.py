@@ -248,26 +248,29 @@ def open_record(run, salvage: bool = True) -> RecordFile:
     return record
 
 
-def recover(run) -> str:
+def recover(run, progress=None) -> str:
     """
     Rewrite a record that was not finalized (or is damaged) from what is intact.
 
     The result is a finalized record with summary, index, CRCs and ``metadata.yaml``; the original
     is kept as ``<file>.before-recover``. Returns one line saying what was done.
+    ``progress(text)``: told how far the rewriting is, about once a second (None: silent).
     """
     from biped_lockstep.recorder import RecordWriteError
 
     try:
-        return _recover(run)
+        return _recover(run, progress)
     except RecordWriteError as err:
         # The recovered copy goes next to the original: on a full disk it cannot be written.
         raise RecordError(f"cannot write the recovered record: {err}") from None
 
 
-def _recover(run) -> str:
+def _recover(run, progress=None) -> str:
+    from biped_bringup.progress import Progress
     from biped_lockstep.recorder import Recorder
     from biped_lockstep.topics import TYPES
 
+    told = Progress(progress)
     source = open_record(run)
     bag = source.path.parent
     if source.intact and (bag / "metadata.yaml").exists():
@@ -280,6 +283,7 @@ def _recover(run) -> str:
         recorder = Recorder(work / source.path.stem, texts=source.embedded)
         written, ticks = 0, 0
         for _, channel, message in source.messages(log_time_order=False):
+            told.every(lambda: f"rewriting: t = {message.log_time * 1e-9:.1f} s")
             if channel.topic not in TYPES:
                 raise RecordError(f"{source.path}: topic {channel.topic} is not one of a "
                                   f"run's; not a record of the plant")

@@ -32,6 +32,8 @@ from leader_node.core.commanded import CommandLimits
 from leader_node.parameters import LEADER_PARAMETERS, LIMIT_FIELDS, SPEED_RANGE
 
 DEFAULT_SCENARIO = "config/scenarios/steering.yaml"
+#: Where the shipped scenarios are, in biped_bringup's share directory.
+SCENARIO_DIRECTORY = "config/scenarios"
 
 #: The leader's path is resampled 400 times per segment, so its memory grows with this.
 MAX_WAYPOINTS = 1000
@@ -377,9 +379,32 @@ def scenario_from_dict(data, base: Path | None = None) -> Scenario:
         raise ScenarioError(str(err)) from None
 
 
+def shipped_scenarios() -> list:
+    """Return the names of the shipped scenarios (``steering``, ``live``, ...)."""
+    directory = share_path("biped_bringup", DEFAULT_SCENARIO).parent
+    return sorted(path.stem for path in directory.glob("*.yaml"))
+
+
+def scenario_path(text: str | Path) -> Path:
+    """
+    Return the scenario file ``text`` names: a file, else a shipped scenario by its name.
+
+    A bare name (``steering`` or ``steering.yaml``, no folder) that is no file here is a shipped
+    scenario's; ScenarioError lists the shipped ones when it is neither.
+    """
+    path = Path(text)
+    if path.exists() or path.parent != Path("."):
+        return path                     # a file, or a path whose reading says what is wrong
+    name = path.stem if path.suffix == ".yaml" else path.name
+    if name in shipped_scenarios():
+        return share_path("biped_bringup", f"{SCENARIO_DIRECTORY}/{name}.yaml")
+    raise ScenarioError(f"{text}: no such file, nor a shipped scenario "
+                        f"({', '.join(shipped_scenarios())})")
+
+
 def load_scenario(path: str | Path | None = None) -> Scenario:
-    """Read a scenario (default: the shipped steering scenario)."""
-    path = Path(path) if path else share_path("biped_bringup", DEFAULT_SCENARIO)
+    """Read a scenario: a file, or a shipped one by name (default: the steering scenario)."""
+    path = scenario_path(path) if path else share_path("biped_bringup", DEFAULT_SCENARIO)
     try:
         data = read_yaml(path)
         if data is None:

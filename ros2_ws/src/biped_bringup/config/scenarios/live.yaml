@@ -1,6 +1,7 @@
 # A person leads: steer the biped live with `biped teleop` (or any geometry_msgs/Twist
 # source on /cmd_vel) between the two obstacles of the steering experiment.
-#   biped run --realtime --compose ros2_ws/src/biped_bringup/config/scenarios/live.yaml
+#   .venv/bin/biped run --realtime --compose live --out runs/live
+#   .venv/bin/biped teleop runs/live      (in another terminal)
 # The leader starts at the gait's speed along +x. With no command for `hold` seconds it
 # keeps walking straight ahead at the gait's speed. Units: m, s, m/s, rad/s, N/m, N s/m, Hz.
 scenario: live
