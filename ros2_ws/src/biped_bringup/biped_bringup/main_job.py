@@ -86,7 +86,7 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
         _say(result.recovered)
     from biped_bringup.records import RecordError
     try:
-        summary = summarize(result, scenario)
+        summary = summarize(result, scenario, progress=_say)
     except (RecordError, OSError) as err:
         summary = unreadable_record_summary(result, scenario, err)
     unwritten = _write_outputs(out, result, summary)

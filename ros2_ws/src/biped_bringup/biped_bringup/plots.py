@@ -18,7 +18,7 @@ from pathlib import Path
 
 from biped_bringup.animation import write_animation
 from biped_bringup.progress import Progress
-from biped_bringup.records import open_record
+from biped_bringup.records import bag_file, open_record
 from biped_controller.core.gait import gait_from_dict
 from biped_controller.core.reconstruction import state_from_sensors
 from biped_description import obstacles
@@ -75,14 +75,14 @@ def read_recording(run, progress=None) -> Recording:
 
     ``progress(text)``: told how far the reading is, about once a second (None: silent).
     """
+    told = Progress(progress)
+    told.now(f"reading {bag_file(run)}")      # the check below reads the whole file once
     record = open_record(run)
     path, embedded = record.path, record.embedded
     ticks, feet = {}, []
     per_tick = (topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
                 topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH, topics.INTENDED_POSE,
                 topics.HAND_ODOM)
-    told = Progress(progress)
-    told.now(f"reading {path}")
     end = f" of {record.end_ns * 1e-9:.1f} s" if record.end_ns else ""
     for _, channel, message in record.messages(topics=[*per_tick, topics.FOOTSTEP]):
         told.every(lambda: f"reading the record: t = {message.log_time * 1e-9:.1f} s{end}")

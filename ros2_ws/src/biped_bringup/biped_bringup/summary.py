@@ -134,7 +134,7 @@ def _refused(status: dict | None) -> dict:
             (item.rpartition(" ") for item in text.split(", ") if item)}
 
 
-def summarize(result, scenario, body_radius: float | None = None) -> dict:
+def summarize(result, scenario, body_radius: float | None = None, progress=None) -> dict:
     """
     Summarize a run (DESIGN.md section 9).
 
@@ -143,16 +143,22 @@ def summarize(result, scenario, body_radius: float | None = None) -> dict:
 
     body_radius [m]: the biped's (default: the scenario's robot's), reported next to the
     base's clearance. Tracking error: horizontal distance [m] from the hand to the leader's
-    intended position, per tick.
+    intended position, per tick. progress(text): told how far the reading is, about once a
+    second (None: silent).
     """
+    from biped_bringup.progress import Progress
+
     if body_radius is None:
         body_radius = load_params(scenario.robot).body_radius
+    told = Progress(progress)
+    told.now(f"summarizing {result.bag}")
     record = open_record(result.bag)
     decoders = DecoderFactory()
     series = {topic: [] for topic in TOPICS}
     status = None
     for schema, channel, message in record.messages(topics=TOPICS):
         topic, t = channel.topic, message.log_time * 1e-9
+        told.every(lambda: f"summarizing the record: t = {t:.1f} s")
         msg = decoders.decoder_for(channel.message_encoding, schema)(message.data)
         if topic == "/biped/status":
             status = {kv.key: kv.value for kv in msg.status[0].values}
