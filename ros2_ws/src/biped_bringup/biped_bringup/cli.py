@@ -48,7 +48,8 @@ def plot(args) -> int:
 
     def say(text):
         print(f"biped plot: {text}", file=sys.stderr)
-    bag_file(args.run)          # a missing run is refused at once, before matplotlib loads
+    # A missing run is refused at once, and the first line comes before matplotlib loads.
+    say(f"reading {bag_file(args.run)}")
     from biped_bringup.plots import make_figures, read_recording
 
     recording = read_recording(args.run, say)

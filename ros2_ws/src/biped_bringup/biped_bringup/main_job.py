@@ -131,6 +131,7 @@ def _write_outputs(out: Path, result, summary: dict) -> str | None:
     if summary["record"]["intact"] is None:
         _say(f"{summary['record']['problem']}; no figures")
         return None
+    _say(f"the figures: reading {result.bag}")
     from biped_bringup.plots import make_figures, read_recording     # matplotlib: slow
 
     try:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from biped_bringup.animation import write_animation
 from biped_bringup.progress import Progress
-from biped_bringup.records import bag_file, open_record
+from biped_bringup.records import open_record
 from biped_controller.core.gait import gait_from_dict
 from biped_controller.core.reconstruction import state_from_sensors
 from biped_description import obstacles
@@ -76,7 +76,6 @@ def read_recording(run, progress=None) -> Recording:
     ``progress(text)``: told how far the reading is, about once a second (None: silent).
     """
     told = Progress(progress)
-    told.now(f"reading {bag_file(run)}")      # the check below reads the whole file once
     record = open_record(run)
     path, embedded = record.path, record.embedded
     ticks, feet = {}, []
