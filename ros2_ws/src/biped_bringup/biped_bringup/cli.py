@@ -70,9 +70,15 @@ def recover_run(args) -> int:
 
 
 def play_run(args) -> int:
+    from biped_bringup.records import open_record
+
+    def say(text):
+        print(f"biped play: {text}", file=sys.stderr)
+    # Checked before rclpy loads: a record that cannot be played is refused at once.
+    record = open_record(args.run, progress=say)
     from biped_bringup.play import play_on_domain
 
-    return play_on_domain(args.run, rate=args.rate, topics=args.topics,
+    return play_on_domain(record, rate=args.rate, topics=args.topics,
                           wait_subscribers=args.wait_subscribers, domain_id=args.domain_id)
 
 

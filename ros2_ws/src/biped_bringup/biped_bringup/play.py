@@ -140,7 +140,8 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
     from biped_lockstep.network import localhost_environment
 
     domain_id, given_as = requested_domain(domain_id)
-    record = open_record(run)   # refused here, before any node starts
+    # Refused here, before any node starts.
+    record = run if isinstance(run, RecordFile) else open_record(run)
     holder = f"biped play (pid {os.getpid()}) of {record.path.resolve()}"
     reservation = None
     if domain_id is None:

@@ -76,7 +76,7 @@ def read_recording(run, progress=None) -> Recording:
     ``progress(text)``: told how far the reading is, about once a second (None: silent).
     """
     told = Progress(progress)
-    record = open_record(run)
+    record = open_record(run, progress=progress)
     path, embedded = record.path, record.embedded
     ticks, feet = {}, []
     per_tick = (topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,

@@ -183,13 +183,17 @@ def _check_summary_crc(stream, footer: Footer, footer_end: int) -> str | None:
     return None
 
 
-def open_record(run, salvage: bool = True) -> RecordFile:
+def open_record(run, salvage: bool = True, progress=None) -> RecordFile:
     """
     Check a record and say how it can be read.
 
     RecordError (one line) for a missing, empty, non-MCAP or unreadable file, and for a damaged one
-    unless ``salvage``.
+    unless ``salvage``. ``progress(text)``: told how far the check is, about once a second
+    (None: silent): it reads the whole file.
     """
+    from biped_bringup.progress import Progress
+
+    told = Progress(progress)
     path = bag_file(run)
     size = path.stat().st_size
     if size == 0:
@@ -207,6 +211,7 @@ def open_record(run, salvage: bool = True) -> RecordFile:
         try:
             for item in reader.records:
                 end = stream.tell()
+                told.every(lambda: f"checking {path}: {end / size:.0%} read")
                 if isinstance(item, Chunk):
                     chunks += 1
                     try:
@@ -271,7 +276,7 @@ def _recover(run, progress=None) -> str:
     from biped_lockstep.topics import TYPES
 
     told = Progress(progress)
-    source = open_record(run)
+    source = open_record(run, progress=progress)
     bag = source.path.parent
     if source.intact and (bag / "metadata.yaml").exists():
         return f"{source.path}: intact and finalized; nothing to recover"

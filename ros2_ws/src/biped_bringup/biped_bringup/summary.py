@@ -152,7 +152,7 @@ def summarize(result, scenario, body_radius: float | None = None, progress=None)
         body_radius = load_params(scenario.robot).body_radius
     told = Progress(progress)
     told.now(f"summarizing {result.bag}")
-    record = open_record(result.bag)
+    record = open_record(result.bag, progress=progress)
     decoders = DecoderFactory()
     series = {topic: [] for topic in TOPICS}
     status = None
