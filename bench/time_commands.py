@@ -6,9 +6,10 @@ Runs each command as a user would (``python -m biped_bringup.cli ...``, output i
 temporary folder, DDS on localhost and on a domain the run reserves) one after another and
 prints, per command, its wall time, how long it took to print its first line, and the
 longest silence between two lines (a command that takes over 2 s should never be silent
-longer than that). The commands that need a record use the one the first ``run`` wrote.
-Interactive commands (teleop, a live run) and the long ones (sweep, gait optimize) are not
-timed. Nothing here fails on a slow machine; the exit code is 1 only if a command failed.
+longer than that), with the line that ended it. The commands that need a record use the
+one the first ``run`` wrote. Interactive commands (teleop, a live run) and the long ones
+(sweep, gait optimize) are not timed. Nothing here fails on a slow machine; the exit code
+is 1 only if a command failed.
 """
 from __future__ import annotations
 
@@ -35,7 +36,11 @@ COMMANDS = {
 
 
 def timed(argv: list) -> dict:
-    """Run ``biped argv``; return its exit code, wall time, first line and longest silence [s]."""
+    """
+    Run ``biped argv``; return its exit code, wall time, first line and longest silence [s].
+
+    ``after``: the output that ended the longest silence (its first 60 characters).
+    """
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.pop("ROS_DOMAIN_ID", None)       # each run and replay reserves a free domain
     started = time.monotonic()
@@ -43,7 +48,7 @@ def timed(argv: list) -> dict:
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     selector = selectors.DefaultSelector()
     selector.register(process.stdout, selectors.EVENT_READ)
-    last, first, silence, tail = started, None, 0.0, b""
+    last, first, silence, tail, after = started, None, 0.0, b"", ""
     while True:
         if not selector.select(timeout=1.0):
             continue
@@ -53,13 +58,16 @@ def timed(argv: list) -> dict:
             break
         if b"\n" in chunk or b"\r" in chunk:
             first = now - started if first is None else first
-            silence = max(silence, now - last)
+            if now - last > silence:
+                silence, after = now - last, chunk.decode(errors="replace").strip()[:60]
             last = now
         tail = (tail + chunk)[-400:]
     code = process.wait()
     ended = time.monotonic()
-    return {"code": code, "wall": ended - started, "first": first,
-            "silence": max(silence, ended - last), "tail": tail.decode(errors="replace")}
+    if ended - last > silence:
+        silence, after = ended - last, "(the end)"
+    return {"code": code, "wall": ended - started, "first": first, "silence": silence,
+            "after": after, "tail": tail.decode(errors="replace")}
 
 
 def main() -> int:
@@ -81,7 +89,7 @@ def main() -> int:
             found = timed(argv)
             first = "-" if found["first"] is None else f"{found['first']:.1f}"
             print(f"{name:28} {found['code']:>4} {found['wall']:9.1f} {first:>15} "
-                  f"{found['silence']:20.1f}", flush=True)
+                  f"{found['silence']:20.1f}  (ended by: {found['after']})", flush=True)
             if found["code"] not in (0,):
                 failed = 1
                 print(f"  its last output: {found['tail'].strip()}")

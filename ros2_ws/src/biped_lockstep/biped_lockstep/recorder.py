@@ -15,12 +15,14 @@ so a flipped byte went unnoticed).
 
 **Compression.** Every chunk is compressed with zstd (``CHUNK_COMPRESSION``), which
 rosbag2's MCAP storage, Foxglove and every MCAP reader read: a record is about 3.6 times
-smaller than uncompressed (the message indexes beside the chunks stay uncompressed). It is
-done in the plant's thread as each chunk closes, since it costs little there: about 70 us
-once every 10 ticks, 8 us a tick on average, against some 75 us a tick of recording
-without it (``bench/bench_record.py``). A writer thread would not take that off the tick:
-the Python part of writing holds the interpreter lock, which the tick would then wait for.
-Records written uncompressed before are read as ever (a chunk says how it is compressed).
+smaller than uncompressed (the message indexes beside the chunks, which rosbags and
+Foxglove's indexed reader need, stay uncompressed). It is done in the plant's thread as
+each chunk closes, since it costs little there: 50 to 90 us once every 10 ticks, that is
+under 10 us a tick on average, against 75 to 90 us a tick that recording costs without it
+(``bench/bench_record.py``, three sittings). A writer thread would not take that off the
+tick: the Python part of writing holds the interpreter lock, which the tick would then
+wait for, and a chunk waiting in a queue is one more that a killed plant loses. Records
+written uncompressed before are read as ever (each chunk says how it is compressed).
 
 **Bounded loss.** Every ``FLUSH_INTERVAL_NS`` of sim time (10 ms: 10 ticks at 1 kHz) the
 chunk in progress is closed and handed to the operating system, and no chunk grows beyond
