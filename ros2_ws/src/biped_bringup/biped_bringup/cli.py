@@ -199,7 +199,7 @@ def gait_verify(args) -> int:
     gait = load_gait(path, check_measured=False)
     say = (lambda text: print(text, file=sys.stderr))
     say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton on the "
-        "FHZD), then the full model there (about ten seconds)")
+        "FHZD), then the full model there (about five seconds)")
     report = verify(biped, gait, progress=say)
     if args.write:
         fresh = report.as_dict()
