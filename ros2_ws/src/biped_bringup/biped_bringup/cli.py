@@ -40,31 +40,45 @@ def run(args) -> int:
 
     return run_main_job(args.scenario, args.out, duration=args.duration,
                         realtime=args.realtime, compose=args.compose,
-                        viz_port=args.viz_port if args.viz else -1)
+                        viz_port=args.viz_port if args.viz else -1, domain_id=args.domain_id)
 
 
 def plot(args) -> int:
+    from biped_bringup.records import bag_file
+
+    def say(text):
+        print(f"biped plot: {text}", file=sys.stderr)
+    # A missing run is refused at once, and the first line comes before matplotlib loads.
+    say(f"reading {bag_file(args.run)}")
     from biped_bringup.plots import make_figures, read_recording
 
-    recording = read_recording(args.run)
+    recording = read_recording(args.run, say)
     if recording.note:
-        print(f"biped plot: {recording.note}", file=sys.stderr)
-    figures = make_figures(args.run, args.out, recording)
-    print(f"biped plot: wrote {', '.join(str(f) for f in figures)}", file=sys.stderr)
+        say(recording.note)
+    figures = make_figures(args.run, args.out, recording, say)
+    say(f"wrote {', '.join(str(f) for f in figures)}")
     return 0
 
 
 def recover_run(args) -> int:
     from biped_bringup.records import recover
 
-    print(f"biped recover: {recover(args.run)}", file=sys.stderr)
+    def say(text):
+        print(f"biped recover: {text}", file=sys.stderr)
+    say(recover(args.run, say))
     return 0
 
 
 def play_run(args) -> int:
+    from biped_bringup.records import open_record
+
+    def say(text):
+        print(f"biped play: {text}", file=sys.stderr)
+    # Checked before rclpy loads: a record that cannot be played is refused at once.
+    record = open_record(args.run, progress=say)
     from biped_bringup.play import play_on_domain
 
-    return play_on_domain(args.run, rate=args.rate, topics=args.topics,
+    return play_on_domain(record, rate=args.rate, topics=args.topics,
                           wait_subscribers=args.wait_subscribers, domain_id=args.domain_id)
 
 
@@ -185,7 +199,7 @@ def gait_verify(args) -> int:
     gait = load_gait(path, check_measured=False)
     say = (lambda text: print(text, file=sys.stderr))
     say(f"biped gait verify: {gait.name}: fixed point of the step map (Newton on the "
-        "FHZD), then the full model there (about ten seconds)")
+        "FHZD), then the full model there (about five seconds)")
     report = verify(biped, gait, progress=say)
     if args.write:
         fresh = report.as_dict()
@@ -233,8 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     run_parser = commands.add_parser(
         "run", help="run a scenario: plant, controller and leader over DDS, recorded")
-    run_parser.add_argument("scenario", nargs="?", help="scenario YAML (default: steering, "
-                            "the paper's Fig. 2 experiment)")
+    run_parser.add_argument("scenario", nargs="?", help="scenario file or a shipped "
+                            "scenario's name (steering, straight, slow_leader, sharp_turn, "
+                            "live; default: steering, the paper's Fig. 2 experiment)")
     run_parser.add_argument("--out", help="output directory (default: runs/<date-time>, "
                             "linked from runs/latest)")
     run_parser.add_argument("--duration", type=positive, help="sim time [s] (default: the "
@@ -249,6 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "(WebSocket on 127.0.0.1) as it goes: the robot, markers, forces")
     run_parser.add_argument("--viz-port", type=port, default=8765,
                             help="port of the live view (default 8765, Foxglove's)")
+    run_parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to run on, e.g. "
+                            "that of a viewer (default: the environment's ROS_DOMAIN_ID, "
+                            "else a free one); refused if another process of this machine "
+                            "holds it; discovery stays on localhost")
     run_parser.set_defaults(handler=run)
 
     plot_parser = commands.add_parser(
@@ -266,7 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
                              help="wait up to this long [s] for a subscriber per topic")
     play_parser.add_argument("--domain-id", type=int,
                              help="ROS_DOMAIN_ID (default: the environment's, else a free "
-                                  "one); discovery stays on localhost")
+                                  "one); refused if a run of this machine holds it; "
+                                  "discovery stays on localhost")
     play_parser.set_defaults(handler=play_run)
 
     recover_parser = commands.add_parser(
@@ -281,8 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
                                help="the run's directory (its --out; default runs/latest): "
                                     "its domain id and the leader's limits")
     teleop_parser.add_argument("--domain-id", type=int,
-                               help="ROS_DOMAIN_ID instead of a run's (discovery stays on "
-                                    "localhost)")
+                               help="ROS_DOMAIN_ID to steer on instead of a run directory's "
+                                    "(the environment's is not used: the run directory says "
+                                    "its domain); discovery stays on localhost")
     teleop_parser.add_argument("--topic", help="Twist topic (default: the run's, /cmd_vel)")
     teleop_parser.add_argument("--rate", type=positive, default=20.0,
                                help="commands per second [Hz] (default 20)")
@@ -297,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     walk_parser.add_argument("--gait", help="gait file or a shipped gait's name (default: "
                              "follow)")
     walk_parser.add_argument("--scenario", help="walk this scenario's leader and duration "
-                             "instead (the numbers of `biped run` without the middleware)")
+                             "instead (the numbers of `biped run` without the middleware): "
+                             "a file or a shipped scenario's name")
     walk_parser.add_argument("--steps", type=lambda t: max(1, int(t)),
                              help=f"steps to walk (default {WALK_STEPS})")
     walk_parser.add_argument("--json", action="store_true", help="JSON lines, one per step")

@@ -27,6 +27,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import (breakup_chunk, CRCValidationError, get_chunk_data_stream,
                                 StreamReader)
+from zstandard import ZstdError
 
 MAGIC = b"\x89MCAP0\r\n"
 CLOCK = "/clock"
@@ -182,13 +183,17 @@ def _check_summary_crc(stream, footer: Footer, footer_end: int) -> str | None:
     return None
 
 
-def open_record(run, salvage: bool = True) -> RecordFile:
+def open_record(run, salvage: bool = True, progress=None) -> RecordFile:
     """
     Check a record and say how it can be read.
 
     RecordError (one line) for a missing, empty, non-MCAP or unreadable file, and for a damaged one
-    unless ``salvage``.
+    unless ``salvage``. ``progress(text)``: told how far the check is, about once a second
+    (None: silent): it reads the whole file.
     """
+    from biped_bringup.progress import Progress
+
+    told = Progress(progress)
     path = bag_file(run)
     size = path.stat().st_size
     if size == 0:
@@ -206,11 +211,13 @@ def open_record(run, salvage: bool = True) -> RecordFile:
         try:
             for item in reader.records:
                 end = stream.tell()
+                told.every(lambda: f"checking {path}: {end / size:.0%} read")
                 if isinstance(item, Chunk):
                     chunks += 1
                     try:
                         get_chunk_data_stream(item, validate_crc=True)
-                    except (McapError, ValueError) as err:   # CRC, compression
+                    except (McapError, ValueError, ZstdError) as err:   # CRC, compression
+                        # A damaged zstd chunk may not decompress at all, before its CRC.
                         problem = f"chunk {chunks} (byte {offset}) is damaged: {err}"
                         break
                     record.chunk_offsets.append(offset)
@@ -246,27 +253,30 @@ def open_record(run, salvage: bool = True) -> RecordFile:
     return record
 
 
-def recover(run) -> str:
+def recover(run, progress=None) -> str:
     """
     Rewrite a record that was not finalized (or is damaged) from what is intact.
 
     The result is a finalized record with summary, index, CRCs and ``metadata.yaml``; the original
     is kept as ``<file>.before-recover``. Returns one line saying what was done.
+    ``progress(text)``: told how far the rewriting is, about once a second (None: silent).
     """
     from biped_lockstep.recorder import RecordWriteError
 
     try:
-        return _recover(run)
+        return _recover(run, progress)
     except RecordWriteError as err:
         # The recovered copy goes next to the original: on a full disk it cannot be written.
         raise RecordError(f"cannot write the recovered record: {err}") from None
 
 
-def _recover(run) -> str:
+def _recover(run, progress=None) -> str:
+    from biped_bringup.progress import Progress
     from biped_lockstep.recorder import Recorder
     from biped_lockstep.topics import TYPES
 
-    source = open_record(run)
+    told = Progress(progress)
+    source = open_record(run, progress=progress)
     bag = source.path.parent
     if source.intact and (bag / "metadata.yaml").exists():
         return f"{source.path}: intact and finalized; nothing to recover"
@@ -278,6 +288,7 @@ def _recover(run) -> str:
         recorder = Recorder(work / source.path.stem, texts=source.embedded)
         written, ticks = 0, 0
         for _, channel, message in source.messages(log_time_order=False):
+            told.every(lambda: f"rewriting: t = {message.log_time * 1e-9:.1f} s")
             if channel.topic not in TYPES:
                 raise RecordError(f"{source.path}: topic {channel.topic} is not one of a "
                                   f"run's; not a record of the plant")
