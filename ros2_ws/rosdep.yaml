@@ -1,6 +1,6 @@
 # rosdep keys the workspace's package.xml files use that ros/rosdistro does not define
 # (checked against rosdistro's rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml):
-# Python libraries that are on PyPI only, named the way rosdistro names such keys (-pip).
+# Python libraries that rosdistro has no key for, named the way it names such keys (-pip).
 # Every other key resolves from rosdistro itself. To use these (README, "Installing it the ROS
 # way"):
 #   echo "yaml file://$PWD/ros2_ws/rosdep.yaml" | \
@@ -24,3 +24,7 @@ python3-pyarrow-pip:
   '*':
     pip:
       packages: [pyarrow]
+python3-zstandard-pip:
+  '*':
+    pip:
+      packages: [zstandard]

@@ -44,7 +44,7 @@ DEPENDENCIES = {
     "pytest": ("python3-pytest", "pytest"),
     "pinocchio": ("pinocchio", "pin"),
     "mcap": ("python3-mcap-pip", "mcap"),
-    "zstandard": ("python3-zstandard", "zstandard"),
+    "zstandard": ("python3-zstandard-pip", "zstandard"),
     "mcap_ros2": ("mcap-ros2-support", "mcap-ros2-support"),
     "rosbags": ("python3-rosbags-pip", "rosbags"),
     "foxglove": ("python3-foxglove-sdk-pip", "foxglove-sdk"),
