@@ -3,8 +3,27 @@ Every run a test starts gets a ROS domain of its own.
 
 `biped run` joins an exported ``ROS_DOMAIN_ID`` (as ROS 2 tools do), and CI exports one for
 any stray process; without it here, each run the tests start reserves a free domain, and a
-test that wants a given one sets it itself.
+test that wants a given one sets it itself (``ros_domain``, for rclpy in the test's process).
 """
 import os
 
+import pytest
+
 os.environ.pop("ROS_DOMAIN_ID", None)
+
+
+@pytest.fixture()
+def ros_domain(monkeypatch):
+    """Initialize rclpy in this process on a domain of its own, localhost only; its id."""
+    import rclpy
+
+    from biped_bringup.runner import DomainReservation
+
+    with DomainReservation() as reservation:
+        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(reservation.domain_id))
+        rclpy.init()
+        try:
+            yield reservation.domain_id
+        finally:
+            rclpy.shutdown()

@@ -28,21 +28,6 @@ TF_TYPE = "tf2_msgs/msg/TFMessage"
 DURATION = 3.0
 
 
-@pytest.fixture()
-def ros_domain(monkeypatch):
-    """Initialize rclpy in this process on a domain of its own, localhost only."""
-    import rclpy
-
-    with DomainReservation() as reservation:
-        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        monkeypatch.setenv("ROS_DOMAIN_ID", str(reservation.domain_id))
-        rclpy.init()
-        try:
-            yield reservation.domain_id
-        finally:
-            rclpy.shutdown()
-
-
 def jazzy_store():
     from rosbags.typesys import get_typestore, Stores
 
