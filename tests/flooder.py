@@ -13,18 +13,16 @@ import struct
 import sys
 import time
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
+from biped_lockstep.qos import QOS
 import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
-
-QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def main(topic: str, seconds: float, fields=()) -> None:
     rclpy.init()
     node = rclpy.create_node("flooder")
-    kind = t.message_class(topic)
+    kind = topics.message_class(topic)
     publisher = node.create_publisher(kind, topic, QOS)
     now = {"ns": None}
 
@@ -32,7 +30,8 @@ def main(topic: str, seconds: float, fields=()) -> None:
         sec, nanosec = struct.unpack_from("<iI", data, 4)
         now["ns"] = sec * 1_000_000_000 + nanosec
 
-    node.create_subscription(t.message_class(t.CLOCK), t.CLOCK, on_clock, QOS, raw=True)
+    node.create_subscription(topics.message_class(topics.CLOCK), topics.CLOCK, on_clock, QOS,
+                             raw=True)
     message = kind()
     for field in fields:
         path, _, value = field.partition("=")

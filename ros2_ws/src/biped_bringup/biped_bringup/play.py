@@ -15,15 +15,9 @@ import sys
 import time
 
 from biped_bringup.records import open_record, RecordFile
+from biped_lockstep.qos import REPLAY_LATCHED_QOS, REPLAY_QOS
 from biped_lockstep.topics import LATCHED
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-#: For the topics the plant latches (/tf_static, /robot_description), as rosbag2 replays them
-#: with the QoS they were offered with: a transient-local reader (tf2's /tf_static listener,
-#: RViz's robot model) matches no volatile writer, and one that joins late still gets them.
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: How long the end of a replay waits for the subscribers' acknowledgements [s].
 DELIVERY_TIMEOUT = 30.0
 
@@ -91,7 +85,7 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
     count, per_topic = 0, dict.fromkeys(wanted, 0)
     try:
         publishers = {topic: node.create_publisher(
-            kind, topic, LATCHED_QOS if topic in LATCHED else QOS)
+            kind, topic, REPLAY_LATCHED_QOS if topic in LATCHED else REPLAY_QOS)
             for topic, kind in classes.items()}
         deadline = time.monotonic() + wait_subscribers
         while wait_subscribers and time.monotonic() < deadline and not all(

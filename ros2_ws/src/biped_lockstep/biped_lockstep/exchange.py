@@ -19,16 +19,17 @@ import time
 from biped_lockstep import topics as t
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.messages import stamp_of
+from biped_lockstep.qos import LATCHED_QOS, QOS
 from biped_lockstep.protocol import PEERS, silent_peers
 from biped_lockstep.trust import read_refused, refused_text, Trust
 
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
 #: ``max_retries``: 30 s at the default reply timeout.
 FLOOD_RETRIES = 120
-#: Refusals within one wait that make it a flood: a reader's history depth (topics.QOS).
+#: Refusals within one wait that make it a flood: a reader's history depth (qos.QOS).
 FLOOD_MESSAGES = 50
 #: With the peers in this process (a bus), the messages taken from each of its own DDS
-#: subscriptions in a tick at most: a reader's history depth (topics.QOS).
+#: subscriptions in a tick at most: a reader's history depth (qos.QOS).
 TAKEN_PER_TICK = 50
 #: With the peers in this process (a bus), the ticks between two spins of the executor for
 #: its other work (services, timers): 10 ms at 1 kHz.
@@ -73,7 +74,7 @@ class TickExchange:
         self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
-        self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, t.QOS)
+        self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, QOS)
                             for topic in (*t.SENSOR_TOPICS, t.FOOTSTEP, t.STATUS)}
         for topic in t.SCENE_TOPICS:
             try:
@@ -85,7 +86,7 @@ class TickExchange:
                     "generates tf2_msgs for a pip install; a ROS install has it)")
                 continue
             self._publishers[topic] = node.create_publisher(
-                kind, topic, t.LATCHED_QOS if topic in t.LATCHED else t.QOS)
+                kind, topic, LATCHED_QOS if topic in t.LATCHED else QOS)
         self.awaited = tuple(topic for peer in peers for topic in peer.outputs)
         self._replies = {topic: {} for topic in self.awaited}
         for topic in self.awaited:
@@ -93,14 +94,14 @@ class TickExchange:
                 bus.subscribe(topic, partial(self._take, topic))
             else:
                 node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                         t.QOS, raw=True)
+                                         QOS, raw=True)
         #: peer node -> {topic: messages it refused}, as it last reported.
         self.peer_refused = {}
         if bus is not None:
             bus.subscribe(t.PEER_STATUS, self._take_peer_status)
         else:
             node.create_subscription(t.message_class(t.PEER_STATUS), t.PEER_STATUS,
-                                     self._on_peer_status, t.QOS, raw=True)
+                                     self._on_peer_status, QOS, raw=True)
         self.current_ns = t.PROBE_NS
         self.wait_time = 0.0
         self._waits = 0

@@ -25,6 +25,7 @@ from biped_lockstep.declaration import declare
 from biped_lockstep.messages import stamp_of, status_message
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.parameters import PEER_PARAMETERS
+from biped_lockstep.qos import QOS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.trust import Trust
 from diagnostic_msgs.msg import DiagnosticArray
@@ -66,7 +67,7 @@ class ReplyingNode(Node):
             self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process "
                                       "on this ROS domain")
         self.watchdog_timeout = declare(self, PEER_PARAMETERS).watchdog_timeout
-        self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, t.QOS)
+        self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, QOS)
                          for topic in (*reply.outputs, t.PEER_STATUS)}
         for topic in reply.inputs:
             self._subscribe(topic, partial(self._on, topic))
@@ -109,7 +110,7 @@ class ReplyingNode(Node):
             self.bus.subscribe(topic, take)     # this process's own messages: no tag to check
         else:
             self.create_subscription(t.message_class(topic), topic,
-                                     partial(self._accept, topic, take), t.QOS, raw=True)
+                                     partial(self._accept, topic, take), QOS, raw=True)
 
     def _accept(self, topic: str, take, data: bytes) -> None:
         payload = self.trust.accept(topic, data)

@@ -52,11 +52,12 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
 #: The QoS of a transient-local topic (/tf_static, /robot_description) in the record, so
-#: that a replay latches them as robot_state_publisher does.
+#: that a replay latches them as robot_state_publisher does (``biped_lockstep.qos.LATCHED_QOS``
+#: as rosbag2 describes it).
 _FOREVER = QosTime(sec=2147483647, nsec=4294967295)
-LATCHED_QOS = (Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
-                   QosDurability.TRANSIENT_LOCAL, _FOREVER, _FOREVER, QosLiveliness.AUTOMATIC,
-                   _FOREVER, False),)
+RECORD_LATCHED_QOS = (Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
+                          QosDurability.TRANSIENT_LOCAL, _FOREVER, _FOREVER,
+                          QosLiveliness.AUTOMATIC, _FOREVER, False),)
 
 #: Sim time between two hand-overs of the record to the operating system [ns].
 FLUSH_INTERVAL_NS = 10_000_000
@@ -176,7 +177,7 @@ class Recorder:
                 self._storage.writer.add_metadata(EMBEDDED_METADATA, custom)
             self._connections = {topic: self._writer.add_connection(
                 topic, kind, typestore=typestore,
-                offered_qos_profiles=LATCHED_QOS if topic in LATCHED else ())
+                offered_qos_profiles=RECORD_LATCHED_QOS if topic in LATCHED else ())
                 for topic, kind in TYPES.items()}
             self._storage.writer.flush()
         self.counts = dict.fromkeys(TYPES, 0)
