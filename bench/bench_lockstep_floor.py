@@ -25,7 +25,7 @@ def peer(role: str) -> None:
     from biped_lockstep import messages
     from biped_lockstep import peer as peer_module
     from biped_lockstep import protocol
-    from biped_lockstep import topics as t
+    from biped_lockstep import topics
 
     reply = protocol.LEADER if role == "leader" else protocol.CONTROLLER
 
@@ -36,9 +36,9 @@ def peer(role: str) -> None:
 
         def answer(self, ns, inputs, prepared=None):
             if role == "leader":
-                return {t.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
-                        t.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
-            return {t.JOINT_COMMANDS: messages.command_message(ns, np.zeros(11))}
+                return {topics.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
+                        topics.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
+            return {topics.JOINT_COMMANDS: messages.command_message(ns, np.zeros(11))}
 
     sys.exit(peer_module.run(Fixed))
 
@@ -46,7 +46,7 @@ def peer(role: str) -> None:
 def owner(ticks: int, record: str) -> None:
     from biped_description.sensors import Sensors
     from biped_lockstep import messages
-    from biped_lockstep import topics as t
+    from biped_lockstep import topics
     from biped_lockstep.exchange import TickExchange
     from biped_lockstep.recorder import Recorder
     import rclpy
@@ -62,18 +62,18 @@ def owner(ticks: int, record: str) -> None:
     z3, quat = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
     sensors = Sensors(0.0, np.zeros(11), np.zeros(11), z3, quat, z3, z3, z3, quat, z3, z3,
                       z3, z3)
-    if link.handshake(messages.sensor_messages(sensors, t.PROBE_NS), 60.0):
+    if link.handshake(messages.sensor_messages(sensors, topics.PROBE_NS), 60.0):
         sys.exit("handshake failed")
     started = time.perf_counter()
     for k in range(ticks):
         ns = k * 1_000_000
         replies = link.exchange(ns, messages.sensor_messages(sensors, ns))
-        messages.read_command(replies[t.JOINT_COMMANDS])
-        messages.read_wrench(replies[t.LEADER_WRENCH])
+        messages.read_command(replies[topics.JOINT_COMMANDS])
+        messages.read_wrench(replies[topics.LEADER_WRENCH])
     wall = time.perf_counter() - started
     link.record_queued()
-    link.publish(t.STATUS, messages.status_message(ns, {"state": "finished"}, False,
-                                                   "finished"), ns)
+    link.publish(topics.STATUS, messages.status_message(ns, {"state": "finished"}, False,
+                                                        "finished"), ns)
     if recorder is not None:
         recorder.close()
     print(f"{1e6 * wall / ticks:.0f}")

@@ -8,7 +8,7 @@ import re
 import time
 
 from biped_lockstep import protocol
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.pacing import Pacer
 import pytest
 from test_core_purity import imported_roots, SRC
@@ -42,20 +42,21 @@ def test_the_protocol_covers_every_reply_topic_once():
     for peer in protocol.PEERS:
         assert set(peer.prepared_from) <= set(peer.inputs)
         for topic in (*peer.inputs, *peer.outputs):
-            assert topic in t.TYPES
+            assert topic in topics.TYPES
         # Every input is the plant's sensors or an earlier peer's output.
         earlier = {x for p in protocol.PEERS[:protocol.PEERS.index(peer)] for x in p.outputs}
-        assert set(peer.inputs) <= set(t.SENSOR_TOPICS) | earlier
+        assert set(peer.inputs) <= set(topics.SENSOR_TOPICS) | earlier
     # Besides the protocol's topics the plant publishes footsteps, its status and the
     # scene, and records a live leader's commands.
-    assert set(t.TYPES) == (set(t.SENSOR_TOPICS) | set(outputs) | set(t.SCENE_TOPICS)
-                            | {t.FOOTSTEP, t.STATUS, t.CMD_VEL})
+    assert set(topics.TYPES) == (set(topics.SENSOR_TOPICS) | set(outputs)
+                                 | set(topics.SCENE_TOPICS)
+                                 | {topics.FOOTSTEP, topics.STATUS, topics.CMD_VEL})
 
 
 def test_the_first_silent_peer_in_the_flow_is_named():
-    assert protocol.silent_peers([t.LEADER_WRENCH, t.JOINT_COMMANDS]) == ["leader"]
-    assert protocol.silent_peers([t.JOINT_COMMANDS]) == ["biped_controller"]
-    assert protocol.silent_peers([t.INTENDED_POSE]) == ["leader"]
+    assert protocol.silent_peers([topics.LEADER_WRENCH, topics.JOINT_COMMANDS]) == ["leader"]
+    assert protocol.silent_peers([topics.JOINT_COMMANDS]) == ["biped_controller"]
+    assert protocol.silent_peers([topics.INTENDED_POSE]) == ["leader"]
     assert protocol.silent_peers([]) == []
 
 
@@ -177,8 +178,8 @@ def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, b
     plant = PlantNode(parameter_overrides=[
         Parameter("start_state", value=str(default_gait_file()))])
     try:
-        replies = {t.JOINT_COMMANDS: messages.command_message(0, np.full(NJ, torque)),
-                   t.LEADER_WRENCH: messages.wrench_message(0, np.array([force, 0.0, 0.0]))}
+        replies = {topics.JOINT_COMMANDS: messages.command_message(0, np.full(NJ, torque)),
+                   topics.LEADER_WRENCH: messages.wrench_message(0, np.array([force, 0.0, 0.0]))}
         with pytest.raises(RunEnded, match=f"from {blamed}:") as end:
             plant._inputs(0, 0, replies)
         assert end.value.failure == "bad_input"

@@ -18,7 +18,7 @@ from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_lockstep import messages, peer
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import CONTROLLER
 import numpy as np
@@ -47,7 +47,7 @@ class ControllerNode(peer.ReplyingNode):
 
         Return it, or the error that kept it from being computed.
         """
-        if ns == t.PROBE_NS:
+        if ns == topics.PROBE_NS:
             return None
         try:
             return self.compute(self._prepare_law, inputs)
@@ -55,19 +55,19 @@ class ControllerNode(peer.ReplyingNode):
             return err
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
-        if ns == t.PROBE_NS:
-            return {t.JOINT_COMMANDS: messages.command_message(ns, np.zeros(NJ))}
+        if ns == topics.PROBE_NS:
+            return {topics.JOINT_COMMANDS: messages.command_message(ns, np.zeros(NJ))}
         try:
             if isinstance(prepared, Exception):
                 raise prepared
-            _, force = messages.read_wrench(inputs[t.LEADER_WRENCH])
+            _, force = messages.read_wrench(inputs[topics.LEADER_WRENCH])
             torques = self.compute(self.law.finish, prepared, force).joint_torques
         except COMPUTE_ERRORS as err:
             # Answer anyway, with torques the plant refuses: the run ends as bad input
             # naming this node, not as a silent peer.
             self.get_logger().error(f"cannot compute torques for t = {ns * 1e-9:.3f} s: {err}")
             torques = np.full(NJ, np.nan)
-        return {t.JOINT_COMMANDS: messages.command_message(ns, torques)}
+        return {topics.JOINT_COMMANDS: messages.command_message(ns, torques)}
 
 
 def main(args=None) -> int:

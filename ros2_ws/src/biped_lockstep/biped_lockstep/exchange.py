@@ -16,11 +16,11 @@ from __future__ import annotations
 from functools import partial
 import time
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.messages import stamp_of
-from biped_lockstep.qos import LATCHED_QOS, QOS
 from biped_lockstep.protocol import PEERS, silent_peers
+from biped_lockstep.qos import LATCHED_QOS, QOS
 from biped_lockstep.trust import read_refused, refused_text, Trust
 
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
@@ -74,11 +74,11 @@ class TickExchange:
         self.trust = trust or Trust(None)
         self.reply_timeout, self.max_retries, self.peers = reply_timeout, max_retries, peers
         self.stop = stop or (lambda: None)
-        self._publishers = {topic: node.create_publisher(t.message_class(topic), topic, QOS)
-                            for topic in (*t.SENSOR_TOPICS, t.FOOTSTEP, t.STATUS)}
-        for topic in t.SCENE_TOPICS:
+        self._publishers = {topic: node.create_publisher(topics.message_class(topic), topic, QOS)
+                            for topic in (*topics.SENSOR_TOPICS, topics.FOOTSTEP, topics.STATUS)}
+        for topic in topics.SCENE_TOPICS:
             try:
-                kind = t.message_class(topic)
+                kind = topics.message_class(topic)
             except ImportError as error:
                 # A virtualenv made before scripts/setup generated tf2_msgs: record only.
                 node.get_logger().warning(
@@ -86,23 +86,23 @@ class TickExchange:
                     "generates tf2_msgs for a pip install; a ROS install has it)")
                 continue
             self._publishers[topic] = node.create_publisher(
-                kind, topic, LATCHED_QOS if topic in t.LATCHED else QOS)
+                kind, topic, LATCHED_QOS if topic in topics.LATCHED else QOS)
         self.awaited = tuple(topic for peer in peers for topic in peer.outputs)
         self._replies = {topic: {} for topic in self.awaited}
         for topic in self.awaited:
             if bus is not None:     # from this process: no tag to check
                 bus.subscribe(topic, partial(self._take, topic))
             else:
-                node.create_subscription(t.message_class(topic), topic, partial(self._on, topic),
-                                         QOS, raw=True)
+                node.create_subscription(topics.message_class(topic), topic,
+                                         partial(self._on, topic), QOS, raw=True)
         #: peer node -> {topic: messages it refused}, as it last reported.
         self.peer_refused = {}
         if bus is not None:
-            bus.subscribe(t.PEER_STATUS, self._take_peer_status)
+            bus.subscribe(topics.PEER_STATUS, self._take_peer_status)
         else:
-            node.create_subscription(t.message_class(t.PEER_STATUS), t.PEER_STATUS,
+            node.create_subscription(topics.message_class(topics.PEER_STATUS), topics.PEER_STATUS,
                                      self._on_peer_status, QOS, raw=True)
-        self.current_ns = t.PROBE_NS
+        self.current_ns = topics.PROBE_NS
         self.wait_time = 0.0
         self._waits = 0
         self._subscriptions = None                      # served without the executor (a bus)
@@ -123,7 +123,7 @@ class TickExchange:
             box[ns] = data
 
     def _on_peer_status(self, data: bytes) -> None:
-        payload = self.trust.accept(t.PEER_STATUS, data)
+        payload = self.trust.accept(topics.PEER_STATUS, data)
         if payload is not None:
             self._take_peer_status(payload)
 
@@ -139,11 +139,11 @@ class TickExchange:
         return self.trust.refused_total + sum(sum(counts.values())
                                               for counts in self.peer_refused.values())
 
-    def _missing(self, ns: int, topics) -> list:
-        return [topic for topic in topics if ns not in self._replies[topic]]
+    def _missing(self, ns: int, wanted) -> list:
+        return [topic for topic in wanted if ns not in self._replies[topic]]
 
-    def _wait(self, ns: int, topics, timeout: float) -> list:
-        """Spin until every topic has its reply stamped ``ns``; the topics still missing."""
+    def _wait(self, ns: int, wanted, timeout: float) -> list:
+        """Spin until every wanted topic has its reply stamped ``ns``; those still missing."""
         started = time.perf_counter()
         deadline = time.monotonic() + timeout
         spin_once = self.executor.spin_once
@@ -151,7 +151,7 @@ class TickExchange:
             while True:
                 if self.bus is not None:
                     self.bus.deliver()
-                missing = self._missing(ns, topics)
+                missing = self._missing(ns, wanted)
                 remaining = deadline - time.monotonic()
                 if not missing:
                     if self.bus is not None:
@@ -225,9 +225,9 @@ class TickExchange:
             while time.monotonic() < deadline:
                 for topic, data in signed.items():
                     self._send(topic, probe[topic], data)
-                if not self._wait(t.PROBE_NS, self.awaited, 0.05):
+                if not self._wait(topics.PROBE_NS, self.awaited, 0.05):
                     return []
-            return silent_peers(self._wait(t.PROBE_NS, self.awaited, 0.0), self.peers)
+            return silent_peers(self._wait(topics.PROBE_NS, self.awaited, 0.0), self.peers)
         finally:
             self.wait_time = 0.0            # the ticks' waiting, not the handshake's
 

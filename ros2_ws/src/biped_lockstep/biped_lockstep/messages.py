@@ -21,7 +21,7 @@ import struct
 from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.sensors import rotation, Sensors
 from biped_lockstep import cdr
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 import numpy as np
 
 CLOCK = cdr.clock_layout()
@@ -33,8 +33,9 @@ BASE_ODOM = cdr.odometry_layout("odom", "base_link")
 HAND_ODOM = cdr.odometry_layout("odom", "hand")
 #: Each wrench is stamped in the frame at its point of action, with odom's axes
 #: (``biped_description.tf_tree.CONTACT_FRAMES``), so that 3D views draw it where it acts.
-WRENCH_FRAMES = {t.LEFT_SOLE_WRENCH: "l_sole_contact", t.RIGHT_SOLE_WRENCH: "r_sole_contact",
-                 t.LEADER_WRENCH: "hand_contact"}
+WRENCH_FRAMES = {topics.LEFT_SOLE_WRENCH: "l_sole_contact",
+                 topics.RIGHT_SOLE_WRENCH: "r_sole_contact",
+                 topics.LEADER_WRENCH: "hand_contact"}
 WRENCHES = {topic: cdr.wrench_layout(frame) for topic, frame in WRENCH_FRAMES.items()}
 POSE = cdr.pose_layout("odom")
 
@@ -71,7 +72,7 @@ def well_formed(topic: str, data: bytes) -> bool:
     """
     try:
         stamp_of(data)
-        if topic == t.LEADER_WRENCH:
+        if topic == topics.LEADER_WRENCH:
             read_wrench(data)
         else:
             _deserialize(topic, data)
@@ -82,9 +83,9 @@ def well_formed(topic: str, data: bytes) -> bool:
 
 def _deserialize(topic: str, data: bytes):
     try:
-        return _decoder(t.TYPES[topic])(data)
+        return _decoder(topics.TYPES[topic])(data)
     except Exception as err:  # noqa: BLE001 - whatever the decoder trips on, the bytes are bad
-        raise UnreadableMessage(f"{topic}: not a {t.TYPES[topic]}: {err}") from err
+        raise UnreadableMessage(f"{topic}: not a {topics.TYPES[topic]}: {err}") from err
 
 
 @functools.cache
@@ -114,18 +115,19 @@ def sensor_messages(sensors: Sensors, ns: int) -> dict:
     """
     # In the order the peers need them: the leader's input first, /clock (no peer's) last.
     return {
-        t.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
-                                      sensors.hand_linear_velocity,
-                                      sensors.hand_angular_velocity),
-        t.JOINT_STATES: JOINT_STATES.encode(ns, sensors.joint_positions,
-                                            sensors.joint_velocities),
-        t.ODOM: BASE_ODOM.encode(ns, sensors.base_position, sensors.base_orientation,
-                                 sensors.base_linear_velocity, sensors.base_angular_velocity),
-        t.LEFT_SOLE_WRENCH: WRENCHES[t.LEFT_SOLE_WRENCH].encode(ns, sensors.left_sole_force,
-                                                                _ZERO3),
-        t.RIGHT_SOLE_WRENCH: WRENCHES[t.RIGHT_SOLE_WRENCH].encode(
+        topics.HAND_ODOM: HAND_ODOM.encode(ns, sensors.hand_position, sensors.hand_orientation,
+                                           sensors.hand_linear_velocity,
+                                           sensors.hand_angular_velocity),
+        topics.JOINT_STATES: JOINT_STATES.encode(ns, sensors.joint_positions,
+                                                 sensors.joint_velocities),
+        topics.ODOM: BASE_ODOM.encode(ns, sensors.base_position, sensors.base_orientation,
+                                      sensors.base_linear_velocity,
+                                      sensors.base_angular_velocity),
+        topics.LEFT_SOLE_WRENCH: WRENCHES[topics.LEFT_SOLE_WRENCH].encode(
+            ns, sensors.left_sole_force, _ZERO3),
+        topics.RIGHT_SOLE_WRENCH: WRENCHES[topics.RIGHT_SOLE_WRENCH].encode(
             ns, sensors.right_sole_force, _ZERO3),
-        t.CLOCK: CLOCK.encode(ns),
+        topics.CLOCK: CLOCK.encode(ns),
     }
 
 
@@ -135,8 +137,8 @@ def read_joint_states(data: bytes):
     if decoded is not None:
         ns, (position, velocity) = decoded
         return ns, PHYSICAL_JOINTS, position, velocity
-    message = _deserialize(t.JOINT_STATES, data)
-    return (t.stamp_ns(message.header.stamp), tuple(message.name),
+    message = _deserialize(topics.JOINT_STATES, data)
+    return (topics.stamp_ns(message.header.stamp), tuple(message.name),
             np.array(message.position, float), np.array(message.velocity, float))
 
 
@@ -145,9 +147,9 @@ def read_odometry(data: bytes, layout: cdr.FixedLayout = BASE_ODOM):
     decoded = layout.decode(data)
     if decoded is not None:
         return (decoded[0], *decoded[1])
-    message = _deserialize(t.ODOM, data)
+    message = _deserialize(topics.ODOM, data)
     pose, twist = message.pose.pose, message.twist.twist
-    return (t.stamp_ns(message.header.stamp), _vector(pose.position),
+    return (topics.stamp_ns(message.header.stamp), _vector(pose.position),
             _quaternion(pose.orientation), _vector(twist.linear), _vector(twist.angular))
 
 
@@ -157,8 +159,8 @@ def read_wrench(data: bytes):
         decoded = layout.decode(data)
         if decoded is not None:
             return decoded[0], decoded[1][0]
-    message = _deserialize(t.LEADER_WRENCH, data)
-    return t.stamp_ns(message.header.stamp), _vector(message.wrench.force)
+    message = _deserialize(topics.LEADER_WRENCH, data)
+    return topics.stamp_ns(message.header.stamp), _vector(message.wrench.force)
 
 
 def robot_sensors(inputs: dict) -> Sensors:
@@ -167,21 +169,21 @@ def robot_sensors(inputs: dict) -> Sensors:
 
     The messages are topic -> bytes; the hand's entries are left at rest.
     """
-    ns, names, positions, velocities = read_joint_states(inputs[t.JOINT_STATES])
+    ns, names, positions, velocities = read_joint_states(inputs[topics.JOINT_STATES])
     if (tuple(names) != PHYSICAL_JOINTS or positions.shape != (NJ,)
             or velocities.shape != positions.shape):
-        raise ValueError(f"{t.JOINT_STATES}: expected positions and velocities of "
+        raise ValueError(f"{topics.JOINT_STATES}: expected positions and velocities of "
                          f"{PHYSICAL_JOINTS}, got {len(positions)} and {len(velocities)} "
                          f"for {list(names)}")
-    _, position, orientation, linear, angular = read_odometry(inputs[t.ODOM])
+    _, position, orientation, linear, angular = read_odometry(inputs[topics.ODOM])
     return Sensors(
         t=ns * 1e-9, joint_positions=positions, joint_velocities=velocities,
         base_position=position, base_orientation=orientation,
         base_linear_velocity=linear, base_angular_velocity=angular,
         hand_position=_ZERO3, hand_orientation=_IDENTITY,
         hand_linear_velocity=_ZERO3, hand_angular_velocity=_ZERO3,
-        left_sole_force=read_wrench(inputs[t.LEFT_SOLE_WRENCH])[1],
-        right_sole_force=read_wrench(inputs[t.RIGHT_SOLE_WRENCH])[1])
+        left_sole_force=read_wrench(inputs[topics.LEFT_SOLE_WRENCH])[1],
+        right_sole_force=read_wrench(inputs[topics.RIGHT_SOLE_WRENCH])[1])
 
 
 def hand_motion(data: bytes):
@@ -201,12 +203,12 @@ def read_command(data: bytes):
     decoded = JOINT_COMMANDS.decode(data)
     if decoded is not None:
         return decoded[0], PHYSICAL_JOINTS, decoded[1][0]
-    message = _deserialize(t.JOINT_COMMANDS, data)
-    return (t.stamp_ns(message.header.stamp), tuple(message.name),
+    message = _deserialize(topics.JOINT_COMMANDS, data)
+    return (topics.stamp_ns(message.header.stamp), tuple(message.name),
             np.array(message.effort, float))
 
 
-def wrench_message(ns: int, force, topic: str = t.LEADER_WRENCH) -> bytes:
+def wrench_message(ns: int, force, topic: str = topics.LEADER_WRENCH) -> bytes:
     """Encode a force [N] in odom axes, no moment, stamped in ``topic``'s contact frame."""
     return WRENCHES[topic].encode(ns, force, _ZERO3)
 
@@ -216,8 +218,8 @@ def read_pose(data: bytes):
     decoded = POSE.decode(data)
     if decoded is not None:
         return (decoded[0], *decoded[1])
-    message = _deserialize(t.INTENDED_POSE, data)
-    return (t.stamp_ns(message.header.stamp), _vector(message.pose.position),
+    message = _deserialize(topics.INTENDED_POSE, data)
+    return (topics.stamp_ns(message.header.stamp), _vector(message.pose.position),
             _quaternion(message.pose.orientation))
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 
 
 @dataclass(frozen=True)
@@ -33,18 +33,19 @@ class Reply:
         return self.inputs[0]
 
 
-LEADER = Reply("leader", inputs=(t.HAND_ODOM,),
-               outputs=(t.LEADER_WRENCH, t.INTENDED_POSE))
+LEADER = Reply("leader", inputs=(topics.HAND_ODOM,),
+               outputs=(topics.LEADER_WRENCH, topics.INTENDED_POSE))
 CONTROLLER = Reply("biped_controller",
-                   inputs=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH, t.RIGHT_SOLE_WRENCH,
-                           t.LEADER_WRENCH),
-                   outputs=(t.JOINT_COMMANDS,),
-                   prepared_from=(t.JOINT_STATES, t.ODOM, t.LEFT_SOLE_WRENCH,
-                                  t.RIGHT_SOLE_WRENCH))
+                   inputs=(topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
+                           topics.RIGHT_SOLE_WRENCH, topics.LEADER_WRENCH),
+                   outputs=(topics.JOINT_COMMANDS,),
+                   prepared_from=(topics.JOINT_STATES, topics.ODOM, topics.LEFT_SOLE_WRENCH,
+                                  topics.RIGHT_SOLE_WRENCH))
 PEERS = (LEADER, CONTROLLER)
 #: A leader outside the project (a haptic device, a force-torque sensor): it owes the
 #: wrench only (docs/interfaces.md, "An external leader").
-EXTERNAL_LEADER = Reply("external leader", inputs=(t.HAND_ODOM,), outputs=(t.LEADER_WRENCH,))
+EXTERNAL_LEADER = Reply("external leader", inputs=(topics.HAND_ODOM,),
+                        outputs=(topics.LEADER_WRENCH,))
 EXTERNAL_PEERS = (EXTERNAL_LEADER, CONTROLLER)
 
 

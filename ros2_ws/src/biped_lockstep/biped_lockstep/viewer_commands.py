@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import struct
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from foxglove.websocket import ServerListener
 
 #: The encodings the view declares, in the order a viewer picks from.
@@ -78,7 +78,7 @@ class ViewerCommands(ServerListener):
 
     def __init__(self, steer, command_topic: str, tell=None):
         self.steer = steer
-        self.topics = {t.CMD_VEL, command_topic}
+        self.topics = {topics.CMD_VEL, command_topic}
         self.tell = tell or (lambda text: None)
         self._decoders = {}            # (client id, client channel id) -> decoder
         self.sent = self.refused = 0

@@ -6,7 +6,7 @@ plays what the peers and an outsider send, so that every case is exact and immed
 """
 from biped_description.joints import NJ
 from biped_lockstep import exchange, messages
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
 from biped_lockstep.trust import Trust
 import numpy as np
@@ -54,20 +54,20 @@ class Peers:
         self.heard, self.refused = 0, 0
 
     def spin_once(self, timeout_sec=None):
-        requests = self.node.sent.count(t.HAND_ODOM)
+        requests = self.node.sent.count(topics.HAND_ODOM)
         if requests == self.heard:
             return
         self.heard = requests
         take = self.node.callbacks
         if self.refusing:
             self.refused += self.refusing
-            take[t.PEER_STATUS](messages.status_message(
+            take[topics.PEER_STATUS](messages.status_message(
                 0, {"refused": f"/joint_states {self.refused}"}, False, "refusing",
                 name="biped_controller"))
         if requests > self.silent_requests + 1:
-            take[t.LEADER_WRENCH](messages.wrench_message(TICK, np.zeros(3)))
-            take[t.INTENDED_POSE](messages.pose_message(TICK, np.zeros(3), 0.0))
-            take[t.JOINT_COMMANDS](messages.command_message(TICK, np.zeros(NJ)))
+            take[topics.LEADER_WRENCH](messages.wrench_message(TICK, np.zeros(3)))
+            take[topics.INTENDED_POSE](messages.pose_message(TICK, np.zeros(3), 0.0))
+            take[topics.JOINT_COMMANDS](messages.command_message(TICK, np.zeros(NJ)))
 
 
 def exchange_with(silent_requests, refusing=0):
@@ -78,7 +78,7 @@ def exchange_with(silent_requests, refusing=0):
 
 
 def sensors():
-    return {topic: b"\0" * 8 for topic in t.SENSOR_TOPICS}
+    return {topic: b"\0" * 8 for topic in topics.SENSOR_TOPICS}
 
 
 def test_replies_that_do_not_come_blame_the_first_silent_peer_after_the_retries():
@@ -119,6 +119,6 @@ def test_a_reply_stamped_ahead_of_its_tick_is_not_taken_for_it():
     # so that the reply that answers the tick is the one used, and nothing piles up.
     link = exchange_with(silent_requests=0)
     for k in range(1000):
-        link._take(t.LEADER_WRENCH, messages.wrench_message(TICK + k * TICK, np.full(3, 9.0)))
+        link._take(topics.LEADER_WRENCH, messages.wrench_message(TICK + k * TICK, np.full(3, 9.0)))
     replies = link.exchange(TICK, sensors())
-    assert np.all(messages.read_wrench(replies[t.LEADER_WRENCH])[1] == 0.0)
+    assert np.all(messages.read_wrench(replies[topics.LEADER_WRENCH])[1] == 0.0)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 
 from biped_lockstep import messages, peer
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import LEADER
 from geometry_msgs.msg import Twist
@@ -76,17 +76,17 @@ class LeaderNode(peer.ReplyingNode):
                                    if refused else "")
 
     def answer(self, ns: int, inputs: dict, prepared=None) -> dict:
-        if ns == t.PROBE_NS:      # the probe's pose too: the handshake covers both paths
-            return {t.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
-                    t.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
-        _, hand, velocity = messages.hand_motion(inputs[t.HAND_ODOM])
+        if ns == topics.PROBE_NS:      # the probe's pose too: the handshake covers both paths
+            return {topics.LEADER_WRENCH: messages.wrench_message(ns, np.zeros(3)),
+                    topics.INTENDED_POSE: messages.pose_message(ns, np.zeros(3), 0.0)}
+        _, hand, velocity = messages.hand_motion(inputs[topics.HAND_ODOM])
         if isinstance(self.leader, CommandedLeader):
             self._take_command(ns * 1e-9)
             self._report_staleness(ns * 1e-9)
         force, intended = self.compute(self.leader.respond, ns * 1e-9, hand, velocity)
-        return {t.LEADER_WRENCH: messages.wrench_message(ns, force),
-                t.INTENDED_POSE: messages.pose_message(ns, intended.position,
-                                                       intended.heading)}
+        return {topics.LEADER_WRENCH: messages.wrench_message(ns, force),
+                topics.INTENDED_POSE: messages.pose_message(ns, intended.position,
+                                                            intended.heading)}
 
 
 def main(args=None) -> int:
