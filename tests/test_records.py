@@ -23,6 +23,7 @@ from biped_bringup.runner import DomainReservation, run_scenario, RunResult
 from biped_bringup.scenario import load_scenario
 from biped_bringup.summary import summarize, summary_json
 from biped_lockstep import messages as codec
+from biped_lockstep.exit_codes import CommandExit
 from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
@@ -495,7 +496,7 @@ def test_a_summary_that_cannot_be_written_ends_in_one_line_and_a_documented_code
         for number, handler in zip((signal.SIGINT, signal.SIGTERM, signal.SIGXFSZ), saved):
             signal.signal(number, handler)
     err = capsys.readouterr().err
-    assert code == main_job.OUTPUT_NOT_WRITTEN, err
+    assert code == CommandExit.OUTPUT_NOT_WRITTEN == 3, err
     assert "Traceback" not in err
     problem = [line for line in err.splitlines() if "cannot write" in line]
     assert len(problem) == 1 and "summary.json (File too large)" in problem[0], err

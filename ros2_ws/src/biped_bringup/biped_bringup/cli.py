@@ -11,6 +11,8 @@ import json
 import math
 import sys
 
+from biped_lockstep.exit_codes import CommandExit
+
 
 #: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
 WALK_STEPS, WALK_PERIOD = 20, 1e-3
@@ -57,7 +59,7 @@ def plot(args) -> int:
         say(recording.note)
     figures = make_figures(args.run, args.out, recording, say)
     say(f"wrote {', '.join(str(f) for f in figures)}")
-    return 0
+    return CommandExit.SUCCESS
 
 
 def recover_run(args) -> int:
@@ -66,7 +68,7 @@ def recover_run(args) -> int:
     def say(text):
         print(f"biped recover: {text}", file=sys.stderr)
     say(recover(args.run, say))
-    return 0
+    return CommandExit.SUCCESS
 
 
 def play_run(args) -> int:
@@ -89,7 +91,7 @@ def teleop_run(args) -> int:
                         speed=args.speed, max_speed=args.max_speed,
                         max_turn_rate=args.max_turn_rate)
     print(f"biped teleop: sent {sent} commands on {topic}", file=sys.stderr)
-    return 0
+    return CommandExit.SUCCESS
 
 
 def walk(args) -> int:
@@ -125,7 +127,7 @@ def walk(args) -> int:
     print(f"biped walk: {len(result.steps)} steps in {sim:.3f} s of sim time, "
           f"{result.wall_time:.2f} s wall ({sim / max(result.wall_time, 1e-9):.1f}x real time); "
           f"{'no failure' if result.failure is None else result.failure}", file=sys.stderr)
-    return 0 if result.failure is None else 1
+    return CommandExit.SUCCESS if result.failure is None else CommandExit.NOT_COMPLETED
 
 
 def gait_design(args) -> int:
@@ -138,7 +140,7 @@ def gait_design(args) -> int:
     # Its measured block is the design it was made from, which holds for what was made.
     save_gait(with_measured(gait, gait.measured), args.out)
     print(f"biped gait design: wrote {args.out} ({FIRST_WALK})", file=sys.stderr)
-    return 0
+    return CommandExit.SUCCESS
 
 
 def gait_optimize(args) -> int:
@@ -154,7 +156,7 @@ def gait_optimize(args) -> int:
         initial = load_gait(gait_file_or_name(args.initial), check_measured=False)
     except FileNotFoundError as err:
         print(f"biped gait optimize: --initial {err}", file=sys.stderr)
-        return 2
+        return CommandExit.REFUSED
     biped = load_biped(args.robot)
     try:
         requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight,
@@ -166,7 +168,7 @@ def gait_optimize(args) -> int:
                                     freedom=Freedom(args.free_blend, args.free_poses))
     except ValueError as err:
         print(f"biped gait optimize: {err}", file=sys.stderr)
-        return 2
+        return CommandExit.REFUSED
     print_progress(f"biped gait optimize: {solve['message']} after {solve['iterations']} "
                    f"iterations, {solve['wall_time']:.0f} s; measuring the gait")
     gait, verified = measured_gait(biped, gait, solve, initial, requirements,
@@ -180,7 +182,7 @@ def gait_optimize(args) -> int:
     if unmet:
         print_progress(f"biped gait optimize: {out} was written, but the gait is not a stable "
                        "cycle at the asked speed within its limits: " + "; ".join(unmet))
-    return 1 if unmet else 0
+    return CommandExit.NOT_COMPLETED if unmet else CommandExit.SUCCESS
 
 
 def gait_verify(args) -> int:
@@ -214,7 +216,7 @@ def gait_verify(args) -> int:
                else ""))
     if args.json:
         print(json.dumps(report.as_dict()))
-        return 0
+        return CommandExit.SUCCESS
     print(f"gait {report.gait}")
     print(f"  fixed-point residual |P(x*) - x*| (yaw excluded)  {report.residual:.2e}")
     print(f"  yaw-neutral step multiplier   {report.yaw_neutral_multiplier:+.6f}")
@@ -231,7 +233,7 @@ def gait_verify(args) -> int:
           f" N, normal force {margins.normal_force:.1f} N, impulse {margins.impulse:.2f}"
           f" N s, -dtheta/dt {margins.theta_rate:.3f} rad/s, mid-step clearance "
           f"{margins.clearance:.3f} m, condition number up to {margins.condition:.1f}")
-    return 0
+    return CommandExit.SUCCESS
 
 
 def sweep(args) -> int:
@@ -451,10 +453,10 @@ def main(argv=None) -> int:
             # A message may quote a file's key or value, or a path: escaped, it cannot
             # print a line of its own (such as a forged "biped run: completed").
             print(f"{command}: {_one_line(str(err))}", file=sys.stderr)
-            return 2
+            return CommandExit.REFUSED
     except KeyboardInterrupt:        # also during the imports: no traceback
         print(f"{command}: interrupted", file=sys.stderr)
-        return 130
+        return CommandExit.INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -14,11 +14,8 @@ import time
 from biped_bringup.runner import (check_options, refuse_held_domain, requested_domain,
                                   run_scenario)
 from biped_bringup.scenario import load_scenario
+from biped_lockstep.exit_codes import CommandExit
 
-#: Exit code of a run whose summary.json or figures could not be written (a full disk, a
-#: read-only folder); 0 is a completed run, 1 one that did not complete, 2 a refusal before
-#: any node started, 130 an interrupted ``biped`` outside a run.
-OUTPUT_NOT_WRITTEN = 3
 #: Where a run goes without --out: a directory named by the date and time, linked from
 #: ``runs/latest``.
 RUNS = Path("runs")
@@ -49,7 +46,8 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
     """
     Run the scenario (default: the steering experiment) into ``out`` and summarize it.
 
-    The exit code is 0 when the run completed.
+    The exit code (``CommandExit``) is SUCCESS when the run completed, NOT_COMPLETED when
+    it did not, OUTPUT_NOT_WRITTEN when its summary or figures could not be written.
 
     duration [s] of sim time (default: the scenario's); realtime, compose, viz_port:
     ``run_scenario``'s; domain_id: the ROS domain to run on (default: the environment's
@@ -104,8 +102,8 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
         _say(f"paced to the wall clock; {late['overruns']} of {late['ticks']} ticks ended "
              f"late{percentiles}, the worst by {1e3 * late['worst_lateness']:.2f} ms{drift}")
     if unwritten is not None:
-        return OUTPUT_NOT_WRITTEN
-    return 0 if summary["completed"] else 1
+        return CommandExit.OUTPUT_NOT_WRITTEN
+    return CommandExit.SUCCESS if summary["completed"] else CommandExit.NOT_COMPLETED
 
 
 def _write_outputs(out: Path, result, summary: dict) -> str | None:

@@ -15,6 +15,7 @@ import sys
 import time
 
 from biped_bringup.records import open_record, RecordFile
+from biped_lockstep.exit_codes import CommandExit
 from biped_lockstep.qos import REPLAY_LATCHED_QOS, REPLAY_QOS
 from biped_lockstep.topics import LATCHED
 
@@ -135,8 +136,8 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
     ``domain_id`` defaults to the environment's ROS_DOMAIN_ID, else to a free one reserved
     for the replay. A domain that a run of this machine holds is refused (ValueError): the
     replay would publish a run's topics into a live one. One that a listener of this machine
-    holds is joined, and a free one is reserved while the replay lasts. The exit code is 0
-    when every message was confirmed delivered.
+    holds is joined, and a free one is reserved while the replay lasts. The exit code is
+    ``CommandExit.SUCCESS`` when every message was confirmed delivered.
     """
     from biped_bringup.runner import (DomainHeldError, DomainReservation, refuse_held_domain,
                                       requested_domain)
@@ -172,7 +173,7 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
              f"delivery within {DELIVERY_TIMEOUT:.0f} s on "
              + ", ".join(f"{topic} (up to {count} messages)"
                          for topic, count in sorted(played.unconfirmed.items())))
-        return 1
+        return CommandExit.NOT_COMPLETED
     _say(f"published {played.published} messages, every one delivered to the subscribers "
          "that matched")
-    return 0
+    return CommandExit.SUCCESS

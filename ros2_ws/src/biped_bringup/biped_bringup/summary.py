@@ -13,16 +13,18 @@ import signal
 from biped_bringup.records import open_record
 from biped_bringup.workspace import clearance
 from biped_description.params import load_params
+from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.trust import read_refused
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
-#: The plant's exit code when its record could not be written (``biped_sim.node``).
-RECORD_WRITE_FAILED = 6
-EXIT_MEANING = {0: "completed", 2: "failed", 3: "aborted: a peer went silent",
-                4: "aborted: bad input from a peer", 5: "aborted: internal error in the plant",
-                RECORD_WRITE_FAILED: "aborted: the record could not be written",
-                130: "interrupted"}
+#: The outcome of a run, in a few words, by the plant's exit code.
+EXIT_MEANING = {ExitCode.FINISHED: "completed", ExitCode.FAILED: "failed",
+                ExitCode.PEER_SILENT: "aborted: a peer went silent",
+                ExitCode.BAD_INPUT: "aborted: bad input from a peer",
+                ExitCode.INTERNAL_ERROR: "aborted: internal error in the plant",
+                ExitCode.RECORD_WRITE_FAILED: "aborted: the record could not be written",
+                ExitCode.INTERRUPTED: "interrupted"}
 
 
 def outcome(code: int) -> str:
@@ -62,7 +64,7 @@ def _ended_unrecorded(code: int, sim_time: float, result=None) -> dict | None:
                 "message": f"the plant was killed by {signal.Signals(-code).name} and did "
                            f"not finalize its record; the last recorded tick is at "
                            f"{sim_time:.3f} s"}
-    if code == RECORD_WRITE_FAILED:
+    if code == ExitCode.RECORD_WRITE_FAILED:
         return {"state": "aborted", "reason": "record_write_failed", "time": sim_time,
                 "message": "the plant could not write its record (disk full or file size "
                            f"limit; its log says which); the record ends at {sim_time:.3f} s"}
@@ -215,7 +217,7 @@ def summarize(result, scenario, body_radius: float | None = None, progress=None)
     return {
         "scenario": scenario.name,
         "outcome": run_outcome(result),
-        "completed": result.plant_code == 0 and state == "finished",
+        "completed": result.plant_code == ExitCode.FINISHED and state == "finished",
         "failure": None if state == "finished" else unrecorded_end or {
             "state": state, "reason": (status or {}).get("failure"),
             "time": float((status or {}).get("sim_time", "nan")),

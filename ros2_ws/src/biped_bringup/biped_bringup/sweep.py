@@ -32,6 +32,7 @@ import time
 from biped_bringup.sweep_case import (case_payload, COLUMN_NAMES, COLUMNS, lost_case_row,
                                       outcome_class, run_case)
 from biped_bringup.sweep_spec import file_digest, load_spec, PARAMETERS, SweepSpec
+from biped_lockstep.exit_codes import CommandExit
 
 #: How long [s] to wait for an existing scheduler to answer, and for its first worker.
 CONNECT_TIMEOUT = 5.0
@@ -532,11 +533,11 @@ def sweep_command(args) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"biped sweep: --workers must be at least 1, got {args.workers}",
               file=sys.stderr)
-        return 2
+        return CommandExit.REFUSED
     if args.serial and (args.scheduler or args.workers):
         print("biped sweep: --serial runs in this process; --scheduler and --workers do "
               "not apply", file=sys.stderr)
-        return 2
+        return CommandExit.REFUSED
     spec = load_spec(args.spec, args.gait)   # refused here, before any case starts
     out = Path(args.out) if args.out else Path("sweeps") / spec.name
     _say(f"biped sweep: {spec.name}: {len(spec.cases)} cases of {spec.duration:g} s "
@@ -552,10 +553,10 @@ def sweep_command(args) -> int:
     except KeyboardInterrupt:
         print(f"\nbiped sweep: interrupted; the finished cases are in {out / 'cases.csv'}; "
               "run the same command again to go on", file=sys.stderr)
-        return 130
+        return CommandExit.INTERRUPTED
     except SweepError as err:
         print(f"biped sweep: {err}", file=sys.stderr)
-        return 2
+        return CommandExit.REFUSED
     rows = report.rows
     counts = {}
     for row in rows:
@@ -568,4 +569,4 @@ def sweep_command(args) -> int:
     for line in report.envelope:
         print(line)
     _say("biped sweep: wrote " + ", ".join(str(path) for path in report.files))
-    return 0
+    return CommandExit.SUCCESS

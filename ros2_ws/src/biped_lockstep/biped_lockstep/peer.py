@@ -19,14 +19,15 @@ import gc
 import signal
 import time
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
+from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.messages import stamp_of, status_message
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.parameters import PEER_PARAMETERS
-from biped_lockstep.qos import QOS
 from biped_lockstep.protocol import Reply
+from biped_lockstep.qos import QOS
 from biped_lockstep.trust import Trust
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
@@ -67,11 +68,11 @@ class ReplyingNode(Node):
             self.get_logger().warning("no run key (BIPED_RUN_KEY): hearing every process "
                                       "on this ROS domain")
         self.watchdog_timeout = declare(self, PEER_PARAMETERS).watchdog_timeout
-        self._outputs = {topic: self.create_publisher(t.message_class(topic), topic, QOS)
-                         for topic in (*reply.outputs, t.PEER_STATUS)}
+        self._outputs = {topic: self.create_publisher(topics.message_class(topic), topic, QOS)
+                         for topic in (*reply.outputs, topics.PEER_STATUS)}
         for topic in reply.inputs:
             self._subscribe(topic, partial(self._on, topic))
-        self._subscribe(t.STATUS, self._on_status)
+        self._subscribe(topics.STATUS, self._on_status)
         self._pending, self._prepared = {}, {}
         self._answered_ns, self._answer = None, {}
         self.finished = False
@@ -109,7 +110,7 @@ class ReplyingNode(Node):
         if self.bus is not None:
             self.bus.subscribe(topic, take)     # this process's own messages: no tag to check
         else:
-            self.create_subscription(t.message_class(topic), topic,
+            self.create_subscription(topics.message_class(topic), topic,
                                      partial(self._accept, topic, take), QOS, raw=True)
 
     def _accept(self, topic: str, take, data: bytes) -> None:
@@ -128,7 +129,7 @@ class ReplyingNode(Node):
         if total == self._reported or (not final and now - self._reported_at < REPORT_PERIOD):
             return
         self._reported, self._reported_at = total, now
-        self._publish({t.PEER_STATUS: status_message(
+        self._publish({topics.PEER_STATUS: status_message(
             max(self._answered_ns or 0, 0), {"refused": self.trust.refused_text()}, False,
             "refusing messages not signed with the run's key", name=self.reply.node)})
 
@@ -189,7 +190,7 @@ class ReplyingNode(Node):
 
     def _on_status(self, data: bytes) -> None:
         for status in deserialize_message(data, DiagnosticArray).status:
-            if {kv.key: kv.value for kv in status.values}.get("state") in t.FINAL_STATES:
+            if {kv.key: kv.value for kv in status.values}.get("state") in topics.FINAL_STATES:
                 self.finished = True
 
     def timing(self) -> str:
@@ -204,12 +205,12 @@ class ReplyingNode(Node):
                 f"per tick, messages {1e6 * (self.busy_time - self.compute_time) / n:.0f} us "
                 "per tick" + (f"; refused unsigned messages: {refused}" if refused else ""))
 
-    def spin(self) -> int:
+    def spin(self) -> ExitCode:
         """
         Answer ticks until the run ends, the plant falls silent or a signal arrives.
 
-        Return 0 when the plant reports the end of the run, 3 when it falls silent past the
-        watchdog, 130 when a signal arrives.
+        Return ExitCode.FINISHED when the plant reports the end of the run, PEER_SILENT
+        when it falls silent past the watchdog, INTERRUPTED when a signal arrives.
         """
         executor = EventsExecutor()
         executor.add_node(self)
@@ -221,13 +222,13 @@ class ReplyingNode(Node):
                         and time.monotonic() - self.last_heard > self.watchdog_timeout):
                     self.get_logger().error(f"the plant has been silent for "
                                             f"{self.watchdog_timeout} s: exiting")
-                    return 3
+                    return ExitCode.PEER_SILENT
             self.report_refusals(final=True)
             if self.ticks:
                 self.get_logger().info(self.timing())
-            return 0
+            return ExitCode.FINISHED
         except (KeyboardInterrupt, ExternalShutdownException):
-            return 130
+            return ExitCode.INTERRUPTED
         finally:
             executor.shutdown()
 
@@ -249,7 +250,7 @@ def run(node_class, args=None) -> int:
         node = node_class()
         return node.spin()
     except KeyboardInterrupt:
-        return 130
+        return ExitCode.INTERRUPTED
     finally:
         # The runner's stop signal may come while the node is already on its way out.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
