@@ -40,8 +40,13 @@ class SweepSpecError(ValueError):
 # -- the leader's parameters ------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Parameter:
-    """One leader parameter a spec can set or sweep: its unit, range and default."""
+class CaseParameter:
+    """
+    One parameter of a case, which a spec can set or sweep: its unit, range and default.
+
+    Not a node's parameter (``biped_lockstep.parameters.Parameter``): the sweep makes a
+    case's leader, pushes and noise from these.
+    """
 
     unit: str
     low: float
@@ -56,37 +61,37 @@ class Parameter:
 #: changes speed to ``speed_ratio`` times it, then turns; its impedance (paper eq. 2) is
 #: K_L, N_L, and a constant push may be added to its force.
 PARAMETERS = {
-    "speed_ratio": Parameter(
+    "speed_ratio": CaseParameter(
         "-", 0.0, 10.0, 1.0, "the leader's final speed over the gait's speed"),
-    "speed_change_start": Parameter(
+    "speed_change_start": CaseParameter(
         "s", 0.0, 3600.0, 1.0, "when the leader starts to change its speed"),
-    "speed_change_duration": Parameter(
+    "speed_change_duration": CaseParameter(
         "s", 0.0, 3600.0, 2.0, "how long the change of speed takes", low_open=True),
-    "turn_angle": Parameter(
+    "turn_angle": CaseParameter(
         "deg", -360.0, 360.0, 0.0, "the turn's angle, + to the left (0: no turn)"),
-    "turn_radius": Parameter(
+    "turn_radius": CaseParameter(
         "m", 0.05, 1000.0, 3.0, "the turn's radius"),
-    "turn_start": Parameter(
+    "turn_start": CaseParameter(
         "s", 0.0, 3600.0, 3.0, "when the leader reaches the start of the turn"),
-    **{name: Parameter(LEADER_PARAMETERS[name].unit, *LEADER_PARAMETERS[name].range,
-                       LEADER_PARAMETERS[name].default, f"the leader's {meaning}")
+    **{name: CaseParameter(LEADER_PARAMETERS[name].unit, *LEADER_PARAMETERS[name].range,
+                           LEADER_PARAMETERS[name].default, f"the leader's {meaning}")
        for name, meaning in (("stiffness", "stiffness K_L"), ("damping", "damping N_L"))},
-    "push_x": Parameter(
+    "push_x": CaseParameter(
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +x of odom"),
-    "push_y": Parameter(
+    "push_y": CaseParameter(
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +y of odom"),
     # What a real robot adds (biped_gait.robustness), drawn from random_seed.
-    "velocity_noise": Parameter(
+    "velocity_noise": CaseParameter(
         "rad/s", 0.0, 10.0, 0.0, "standard deviation of Gaussian noise on each joint "
         "velocity the controller measures, every tick"),
-    "impact_velocity_noise": Parameter(
+    "impact_velocity_noise": CaseParameter(
         "rad/s", 0.0, 10.0, 0.0, "standard deviation of Gaussian noise on the joint "
         "velocities the controller sets the correction term h_c from at each step's start, "
         "and on nothing else"),
-    "mass_error": Parameter(
+    "mass_error": CaseParameter(
         "-", 0.0, 0.5, 0.0, "the plant's link masses are off the controller's model by up "
         "to this fraction: each scaled by 1 + mass_error u, u uniform in [-1, 1] per link"),
-    "random_seed": Parameter(
+    "random_seed": CaseParameter(
         "-", 0.0, 2.0 ** 31 - 1.0, 0.0, "seed of the case's noise and link mass factors (an "
         "integer): the same seed, the same draws", integer=True),
 }
