@@ -26,6 +26,8 @@ import time
 
 from biped_bringup.scenario import Scenario
 from biped_controller.gait_file import start_gait_file
+from biped_lockstep.exit_codes import ExitCode
+from biped_lockstep.lifecycle import handshake_done
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.topics import LEADER_WRENCH
 from biped_lockstep.trust import KEY_VARIABLE, new_key, OPEN_TOPICS_VARIABLE
@@ -45,6 +47,8 @@ LARGEST_DOMAIN_ID = 232
 LOCK_DIRECTORY = Path("/tmp")
 #: How the lock file of a domain held by ``run_scenario`` begins (then its pid and --out).
 RUN_HOLDER = "biped run"
+#: The plant's lifecycle file in a run's ``logs/`` (``biped_lockstep.lifecycle``).
+LIFECYCLE_FILE = "biped_sim.lifecycle"
 
 
 class DomainHeldError(ValueError, RuntimeError):
@@ -195,6 +199,7 @@ PR_SET_PDEATHSIG = 1
 # Resolved once here: the pre-exec hook runs between fork and exec, where loading a
 # library is not safe.
 _prctl = ctypes.CDLL(None, use_errno=True).prctl
+_NOT_SUPERVISED = int(ExitCode.NOT_SUPERVISED)
 
 
 def _die_with(parent: int):
@@ -206,7 +211,7 @@ def _die_with(parent: int):
     """
     def hook():
         if _prctl(PR_SET_PDEATHSIG, signal.SIGTERM) != 0:
-            os._exit(126)                    # a node that would outlive its runner: none
+            os._exit(_NOT_SUPERVISED)        # a node that would outlive its runner: none
         if os.getppid() != parent:           # the parent died before the hook ran
             os.kill(os.getpid(), signal.SIGTERM)
     return hook
@@ -338,11 +343,13 @@ def _stop(processes: dict, started: bool = True) -> None:
 
 
 def plant_started(logs: Path) -> bool:
-    """Return whether the plant got past the handshake (then it notices a silent peer itself)."""
-    try:
-        return "handshake done" in (logs / "biped_sim.log").read_text(errors="replace")
-    except FileNotFoundError:
-        return False
+    """
+    Return whether the plant got past the handshake (then it notices a silent peer itself).
+
+    The plant says so in its lifecycle file (``biped_lockstep.lifecycle``), which the
+    runner names in its parameters.
+    """
+    return handshake_done(logs / LIFECYCLE_FILE)
 
 
 def _echo_new_lines(path: Path, shown: int) -> int:
@@ -377,6 +384,9 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
     logs.mkdir(exist_ok=True)
     params_dir.mkdir(exist_ok=True)
     parameters = node_parameters(scenario, bag, duration, realtime, viz_port)
+    # Left from an earlier attempt into this folder, it would say a new plant had started.
+    (logs / LIFECYCLE_FILE).unlink(missing_ok=True)
+    parameters["biped_sim"]["lifecycle_file"] = str(logs / LIFECYCLE_FILE)
     for node, extra in (extra_parameters or {}).items():
         parameters[node].update(extra)
     if compose:

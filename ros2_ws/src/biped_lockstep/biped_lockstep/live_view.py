@@ -19,11 +19,11 @@ listens on another loopback port). With ``steer`` (a live leader's run) the view
 """
 from __future__ import annotations
 
-from biped_lockstep import topics as t
+from biped_lockstep import topics
 
 #: Sent whenever they come; the rest every ``every_ns``.
-ALWAYS = frozenset({t.TF, t.TF_STATIC, t.ROBOT_DESCRIPTION, t.MARKERS, t.IMPACT_IMPULSE,
-                    t.FOOTSTEP, t.STATUS, t.CMD_VEL})
+ALWAYS = frozenset({topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION, topics.MARKERS,
+                    topics.IMPACT_IMPULSE, topics.FOOTSTEP, topics.STATUS, topics.CMD_VEL})
 REPEAT_NS = 1_000_000_000
 
 
@@ -48,7 +48,7 @@ class LiveView:
         publishing = {}
         if steer is not None:
             from biped_lockstep.viewer_commands import ENCODINGS, ViewerCommands
-            self.commands = ViewerCommands(steer, command_topic or t.CMD_VEL, self._tell)
+            self.commands = ViewerCommands(steer, command_topic or topics.CMD_VEL, self._tell)
             publishing = {"capabilities": [foxglove.Capability.ClientPublish],
                           "supported_encodings": list(ENCODINGS),
                           "server_listener": self.commands}
@@ -66,13 +66,14 @@ class LiveView:
                                         name=kind, encoding="ros2msg",
                                         data=store.generate_msgdef(kind, ros_version=2)[0]
                                         .encode()))
-            for topic, kind in t.TYPES.items()}
+            for topic, kind in topics.TYPES.items()}
         self.every_ns = every_ns
         self._latched = {}           # topic -> [bytes] sent again every second
         self._repeated_at = 0
 
     def log(self, topic: str, data: bytes, ns: int) -> None:
-        if topic in (t.TF_STATIC, t.ROBOT_DESCRIPTION) or (topic == t.MARKERS and ns == 0):
+        if (topic in (topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
+                or (topic == topics.MARKERS and ns == 0)):
             self._latched.setdefault(topic, []).append(data)
         if topic in ALWAYS or ns % self.every_ns == 0:
             self.channels[topic].log(data, log_time=ns)
@@ -89,3 +90,36 @@ class LiveView:
     def close(self) -> None:
         self.front.close()
         self.server.stop()
+
+
+def twist_publisher(node, topic: str):
+    """
+    Return ``steer(linear, angular)``, which publishes a Twist on ``topic`` from ``node``.
+
+    linear [m/s], angular [rad/s]: three components each. A plain Twist over DDS, as any
+    outside source sends it: the leader and the plant hear a viewer's commands as they
+    hear ``biped teleop``'s, with the same checks and limits.
+    """
+    from geometry_msgs.msg import Twist, Vector3
+    publisher = node.create_publisher(Twist, topic, 10)
+
+    def steer(linear, angular) -> None:
+        publisher.publish(Twist(linear=Vector3(x=linear[0], y=linear[1], z=linear[2]),
+                                angular=Vector3(x=angular[0], y=angular[1], z=angular[2])))
+    return steer
+
+
+def open_live_view(node, port: int, every_ns: int, command_topic: str = "") -> LiveView:
+    """
+    Serve ``node``'s run to Foxglove on 127.0.0.1:``port`` (0: any free port); say where.
+
+    every_ns: the per-tick topics' period [ns of sim time]. command_topic: a live leader's
+    ('' = none), on which the viewers may then steer (``twist_publisher``).
+    """
+    view = LiveView(port, every_ns,
+                    steer=twist_publisher(node, command_topic) if command_topic else None,
+                    command_topic=command_topic)
+    node.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{view.port}"
+                           + (f" (viewers may publish Twists on {topics.CMD_VEL})"
+                              if command_topic else ""))
+    return view

@@ -25,15 +25,18 @@ from biped_description.params import load_params
 from biped_description.tf_tree import TransformTree
 from biped_description.urdf import generate_urdf
 from biped_description.yaml_file import read_yaml
-from biped_lockstep import messages, scene
-from biped_lockstep import topics as t
+from biped_lockstep import messages, topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
+from biped_lockstep.exit_codes import ExitCode
+from biped_lockstep.lifecycle import LifecycleFile, RUNNING
+from biped_lockstep.live_view import open_live_view
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.recorder import Recorder, RecordWriteError
+from biped_lockstep.scene_broadcaster import SceneBroadcaster
 from biped_lockstep.trust import refused_text, Trust
 from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant, PlantState
@@ -50,11 +53,6 @@ ABSURD_TORQUE = 1e4
 #: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
 #: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
 ABSURD_COMMAND = (10.0, 10.0)
-#: The leader's and the hip's path markers: a point every 0.1 s of sim time, the line sent
-#: every second.
-PATH_POINT_NS, PATH_MARKER_NS = 100_000_000, 1_000_000_000
-#: Exit code of a run aborted because its record could not be written (disk full).
-RECORD_WRITE_FAILED = 6
 
 
 def load_start(path: str) -> PlantState:
@@ -101,7 +99,7 @@ def behind_text(behind: float) -> str:
 class RunEnded(Exception):
     """The run ends before its duration: exit code, status state, failure, message."""
 
-    def __init__(self, code: int, state: str, failure: str, text: str):
+    def __init__(self, code: ExitCode, state: str, failure: str, text: str):
         super().__init__(text)
         self.code, self.state, self.failure = code, state, failure
 
@@ -132,29 +130,21 @@ class PlantNode(Node):
         self.realtime, self.command_topic = p.realtime, p.command_topic
         self.command_hold = p.command_hold
         robot, start, output, scenario = p.robot, p.start_state, p.output, p.scenario_file
-        viz_port = p.viz_port
         self.period_ns = round(self.period * 1e9)
         self.tf_every = max(1, round(p.tf_period / self.period))
         self.biped = load_biped(robot or None)
-        self.urdf = generate_urdf(load_params(robot or None))
-        self.tree = TransformTree(self.urdf)
-        self.scene = scene.SceneCodec(self.tree)
-        self.obstacles = read_obstacles(scenario) if scenario else ()
+        urdf = generate_urdf(load_params(robot or None))
+        tree = TransformTree(urdf)
+        obstacles = read_obstacles(scenario) if scenario else ()
         self.state = load_start(start)
         self.plant = HybridPlant(self.biped, dt=self.period)
         self.measure = Measurement(self.biped)
         embed = {"gait": start, **({"scenario": scenario} if scenario else {})}
         # What can fail comes before the record is opened, so that no record is left open.
         self.trust = Trust.from_environment(self._refusing)
-        self.view = None
-        if viz_port >= 0 and output:
-            from biped_lockstep.live_view import LiveView
-            self.view = LiveView(viz_port, self.tf_every * self.period_ns,
-                                 steer=self._viewer_steer() if self.command_topic else None,
-                                 command_topic=self.command_topic)
-            self.get_logger().info(f"live view: Foxglove on ws://127.0.0.1:{self.view.port}"
-                                   + (f" (viewers may publish Twists on {t.CMD_VEL})"
-                                      if self.command_topic else ""))
+        self.view = (open_live_view(self, p.viz_port, self.tf_every * self.period_ns,
+                                    self.command_topic) if p.viz_port >= 0 and output else None)
+        self.lifecycle = LifecycleFile(p.lifecycle_file)
         if opening_record is not None:
             opening_record()
         self.recorder = Recorder(output, embed) if output else None
@@ -165,12 +155,11 @@ class PlantNode(Node):
                                       "this ROS domain")
         self.events = EventsExecutor()
         self.events.add_node(self)
-        self.link = TickExchange(self, self.events, self.recorder, self.reply_timeout,
-                                 self.max_retries, stop=self.check_stop, trust=self.trust,
-                                 bus=bus,
-                                 peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
-        self._leader_path = []                   # p_L [m] every PATH_POINT_NS
-        self._hip_path = []                      # the base's position [m], the same
+        self.tick_exchange = TickExchange(
+            self, self.events, self.recorder, self.reply_timeout, self.max_retries,
+            stop=self.check_stop, trust=self.trust, bus=bus,
+            peers=EXTERNAL_PEERS if p.leader == "external" else PEERS)
+        self.scene = SceneBroadcaster(self.tick_exchange.publish, tree, urdf, obstacles)
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         self.last_command_ns = None
@@ -181,7 +170,6 @@ class PlantNode(Node):
                                      raw=True)
         self.current_ns = 0
         self.compute_time = 0.0
-        self.footsteps = 0
 
     # -- status ----------------------------------------------------------------------------
     def _refusing(self, topic: str, why: str) -> None:
@@ -205,23 +193,7 @@ class PlantNode(Node):
             self.last_command_ns = self.current_ns
         self.commands_recorded += 1
         if self.recorder is not None:
-            self.recorder.write_serialized(t.CMD_VEL, data, self.current_ns)
-
-    def _viewer_steer(self):
-        """
-        Return what sends a viewer's Twist on the run's command topic, over DDS.
-
-        A plain Twist, as any outside source sends it: the leader and this node hear it as
-        they hear ``biped teleop``, with the same checks and limits.
-        """
-        from geometry_msgs.msg import Twist, Vector3
-        publisher = self.create_publisher(Twist, self.command_topic, 10)
-
-        def steer(linear, angular) -> None:
-            publisher.publish(Twist(linear=Vector3(x=linear[0], y=linear[1], z=linear[2]),
-                                    angular=Vector3(x=angular[0], y=angular[1],
-                                                    z=angular[2])))
-        return steer
+            self.recorder.write_serialized(topics.CMD_VEL, data, self.current_ns)
 
     def input_stale(self) -> bool | None:
         """Return whether a live leader's commands have stopped (None: no live leader)."""
@@ -243,7 +215,7 @@ class PlantNode(Node):
                 text = "leader input stale"
         if self.trust.refused:
             values["refused"] = self.trust.refused_text()
-        for peer, refused in sorted(self.link.peer_refused.items()):
+        for peer, refused in sorted(self.tick_exchange.peer_refused.items()):
             if refused:
                 values[f"refused_by_{peer}"] = refused_text(refused)
         edge = self.edge.last
@@ -256,13 +228,20 @@ class PlantNode(Node):
             values.update(overruns=self.pacer.overruns,
                           worst_lateness=f"{self.pacer.worst_lateness:.6f}",
                           behind=f"{self.pacer.behind:.6f}")
-            if state in t.FINAL_STATES:
+            if state in topics.FINAL_STATES:
                 values.update({key: f"{value:.6f}" for key, value in self.pacer.report().items()
                                if key.startswith("lateness_") or key == "drift"})
             if self.pacer.is_behind and state == "running" and not text:
                 text = behind_text(self.pacer.behind)
-        self.link.publish(t.STATUS, messages.status_message(max(ns, 0), values, bool(failure),
-                                                            text or state), max(ns, 0))
+        self.tick_exchange.publish(topics.STATUS, messages.status_message(
+            max(ns, 0), values, bool(failure), text or state), max(ns, 0))
+        if state in topics.FINAL_STATES:
+            self._enter(state)
+
+    def _enter(self, state: str) -> None:
+        """Tell the runner the plant's new state (``biped_lockstep.lifecycle``)."""
+        if not self.lifecycle.enter(state) and self.lifecycle.states[-1:] == [state]:
+            self.get_logger().warning(f"lifecycle: {self.lifecycle.failure}")
 
     def final_status(self, state: str, failure: str, text: str) -> None:
         """Tell the peers the run is over, where a status can still be sent."""
@@ -275,8 +254,8 @@ class PlantNode(Node):
     # -- one tick --------------------------------------------------------------------------
     def _inputs(self, k: int, ns: int, replies: dict):
         """(torques [N m], hand force [N]) from the replies; RunEnded if unusable."""
-        _, names, torques = messages.read_command(replies[t.JOINT_COMMANDS])
-        _, hand_force = messages.read_wrench(replies[t.LEADER_WRENCH])
+        _, names, torques = messages.read_command(replies[topics.JOINT_COMMANDS])
+        _, hand_force = messages.read_wrench(replies[topics.LEADER_WRENCH])
         bad_torques = (tuple(names) != PHYSICAL_JOINTS or torques.shape != (NJ,)
                        or not np.all(np.isfinite(torques))
                        or np.abs(torques).max() > ABSURD_TORQUE)
@@ -285,7 +264,7 @@ class PlantNode(Node):
         if bad_torques or bad_force:
             # The controller's torques follow from the leader's force: a bad force is the
             # leader's, whatever the torques made of it.
-            raise RunEnded(4, "aborted", "bad_input", (
+            raise RunEnded(ExitCode.BAD_INPUT, "aborted", "bad_input", (
                 f"bad reply at tick {k} (t = {ns * 1e-9:.3f} s) from "
                 + (f"leader: hand force {hand_force.tolist()} N" if bad_force else
                    f"biped_controller: torques {torques.tolist()} for joints {list(names)}")))
@@ -293,70 +272,27 @@ class PlantNode(Node):
 
     def _footstep(self, event, ns: int) -> None:
         # Stamped with the next tick: the impact happened inside this one.
-        self.link.publish(t.FOOTSTEP, messages.pose_message(
+        self.tick_exchange.publish(topics.FOOTSTEP, messages.pose_message(
             ns, event.result.p_stance, float(event.result.q[0])), ns)
         # The impulse at the exact instant, where it acts: the new stance sole.
         sole = "r_sole_contact" if event.stance_before == "left" else "l_sole_contact"
-        self.link.publish(t.IMPACT_IMPULSE, scene.impulse_message(
-            round(event.time * 1e9), event.result.impulse, sole), ns)
-        self.footsteps += 1
-        self.link.publish(t.MARKERS, scene.footstep_marker(ns, self.footsteps,
-                                                           event.result.p_stance), ns)
+        self.scene.footstep(ns, round(event.time * 1e9), event.result.p_stance,
+                            event.result.impulse, sole)
 
-    def _static_scene(self) -> None:
-        """Publish what never changes: the fixed joints, the URDF, the obstacles (at t = 0)."""
-        self.link.publish(t.TF_STATIC, scene.tf_message(0, self.tree.static), 0)
-        self.link.publish(t.ROBOT_DESCRIPTION, scene.string_message(self.urdf), 0)
-        if self.obstacles:
-            self.link.publish(t.MARKERS, scene.obstacle_markers(0, self.obstacles), 0)
-
-    def _scene(self, ns: int, sensors, hand_force, replies: dict) -> None:
-        """
-        Publish what a 3D view and the layout's plots draw at this tick.
-
-        The transforms of every link, the phase (theta, q1 and their rates), the soles' forces,
-        the hip's and the leader's paths and the leader's markers.
-        """
-        transforms = self.tree.transforms(sensors.base_position, sensors.base_orientation,
-                                          dict(zip(PHYSICAL_JOINTS, sensors.joint_positions)))
-        self.link.publish(t.TF, self.scene.tf(ns, transforms), ns)
-        q, dq = self.state.q, self.state.dq
-        self.link.publish(t.PHASE, self.scene.phase(ns, theta(q), q[0], theta_rate(dq), dq[0]),
-                          ns)
-        self.link.publish(t.MARKERS, self.scene.sole_forces(ns, sensors.left_sole_force,
-                                                            sensors.right_sole_force), ns)
-        if ns % PATH_POINT_NS == 0:
-            self._hip_path.append(sensors.base_position)
-        if ns % PATH_MARKER_NS == 0:
-            self.link.publish(t.MARKERS, scene.hip_path_marker(ns, self._hip_path), ns)
-        pose = replies.get(t.INTENDED_POSE)
-        if pose is None:
-            return                           # an external leader sends no intended pose
-        intended = messages.read_pose(pose)[1]
-        self.link.publish(t.MARKERS, self.scene.leader(ns, intended, sensors.hand_position,
-                                                       hand_force), ns)
-        if ns % PATH_POINT_NS == 0:
-            self._leader_path.append(intended)
-        if ns % PATH_MARKER_NS == 0:
-            self.link.publish(t.MARKERS, scene.path_marker(ns, self._leader_path), ns)
-
-    def run(self) -> int:
-        """
-        Run the handshake, then the ticks; return the exit code.
-
-        Exit codes: 0 finished, 2 failed, 3 a peer silent, 4 bad input.
-        """
+    def run(self) -> ExitCode:
+        """Run the handshake, then the ticks; return how the run ended."""
         ground = self.plant.ground_reaction(self.state, np.zeros(NJ), np.zeros(3))
         sensors = self.measure(self.state, ground)
-        silent = self.link.handshake(messages.sensor_messages(sensors, t.PROBE_NS),
-                                     self.handshake_timeout)
+        silent = self.tick_exchange.handshake(
+            messages.sensor_messages(sensors, topics.PROBE_NS), self.handshake_timeout)
         if silent:
             text = f"no handshake from {', '.join(silent)}"
             self.get_logger().error(f"handshake failed: {text}")
             self.status(0, "aborted", "peer_silent", text)
-            return 3
+            return ExitCode.PEER_SILENT
         self.get_logger().info("handshake done: controller and leader answer")
-        self._static_scene()
+        self._enter(RUNNING)
+        self.scene.static()
         settle_memory()
         ticks = round(self.duration / self.period)
         last_status_steps, was_stale, was_behind = -1, None, False
@@ -365,7 +301,7 @@ class PlantNode(Node):
         self.pacer.start()
         try:
             for k in range(ticks):
-                ns = self.current_ns = t.tick_ns(k, self.period_ns)
+                ns = self.current_ns = topics.tick_ns(k, self.period_ns)
                 self.check_stop()
                 self.pacer.wait(k)
                 self._take_command()
@@ -377,14 +313,19 @@ class PlantNode(Node):
                     self.status(ns, "running")
                     last_status_steps, was_stale = self.state.steps, stale
                 try:
-                    replies = self.link.exchange(ns, messages.sensor_messages(sensors, ns))
+                    replies = self.tick_exchange.exchange(ns,
+                                                          messages.sensor_messages(sensors, ns))
                 except Flooded as flood:
-                    raise RunEnded(3, "aborted", "flooded", str(flood)) from None
+                    raise RunEnded(ExitCode.PEER_SILENT, "aborted", "flooded",
+                                   str(flood)) from None
                 except PeerSilent as silence:
-                    raise RunEnded(3, "aborted", "peer_silent", str(silence)) from None
+                    raise RunEnded(ExitCode.PEER_SILENT, "aborted", "peer_silent",
+                                   str(silence)) from None
                 torques, hand_force = self._inputs(k, ns, replies)
                 if k % self.tf_every == 0:
-                    self._scene(ns, sensors, hand_force, replies)
+                    q, dq = self.state.q, self.state.dq
+                    self.scene.tick(ns, sensors, (theta(q), q[0], theta_rate(dq), dq[0]),
+                                    hand_force, replies.get(topics.INTENDED_POSE))
                 started = time.perf_counter()
                 self.edge.tick(torques, self.state.dq)
                 result = self.plant.advance(self.state, torques, hand_force)
@@ -406,19 +347,19 @@ class PlantNode(Node):
                     self._progress(sensors, step_speed, hand_force)
                 if result.failure is not None:
                     self.current_ns = ns + self.period_ns
-                    raise RunEnded(2, "failed", result.failure.reason.value,
+                    raise RunEnded(ExitCode.FAILED, "failed", result.failure.reason.value,
                                    str(result.failure))
         except RunEnded as end:
             self.get_logger().error(f"{end.state}: {end}")
             self.status(self.current_ns, end.state, end.failure, str(end))
             return end.code
         finally:
-            self.link.record_queued()
-        self.current_ns = t.tick_ns(ticks, self.period_ns)
+            self.tick_exchange.record_queued()
+        self.current_ns = topics.tick_ns(ticks, self.period_ns)
         self.status(self.current_ns, "finished")
         self.get_logger().info(f"finished: {self.state.steps} steps in {self.duration} s")
         self._timing(ticks, time.perf_counter() - wall_start)
-        return 0
+        return ExitCode.FINISHED
 
     def _tell_lag(self, ns: int) -> None:
         """Say at once that the run fell behind the wall clock, or caught up again."""
@@ -444,7 +385,7 @@ class PlantNode(Node):
 
     def _timing(self, ticks: int, wall: float) -> None:
         us = 1e6 / ticks
-        waiting = self.link.wait_time
+        waiting = self.tick_exchange.wait_time
         self.get_logger().info(
             f"timing: {ticks} ticks, {wall * us:.0f} us wall per tick, compute "
             f"{self.compute_time * us:.0f} us per tick, messages "
@@ -459,9 +400,9 @@ class PlantNode(Node):
                                         "lateness_p999"))
                 + f", worst {1e3 * report['worst_lateness']:.3f} ms; drift at the end "
                 f"{1e3 * report['drift']:.3f} ms")
-        if self.link.refused_by_node():
+        if self.tick_exchange.refused_by_node():
             self.get_logger().warning(f"refused messages not signed with this run's key: "
-                                      f"{self.link.refused_by_node_text()}")
+                                      f"{self.tick_exchange.refused_by_node_text()}")
 
 
 class StopRequest:
@@ -493,7 +434,7 @@ class StopRequest:
             raise KeyboardInterrupt(f"signal {self.signal}")
 
 
-def main(args=None, peers=()) -> int:
+def main(args=None, peers=()) -> ExitCode:
     """
     Run the plant node.
 
@@ -503,7 +444,7 @@ def main(args=None, peers=()) -> int:
     rclpy.init(args=args)
     stop = StopRequest()
     node = None
-    code = 1
+    code = ExitCode.STARTUP_FAILED
     composed = []
     try:
         signal.signal(signal.SIGINT, stop)
@@ -520,18 +461,18 @@ def main(args=None, peers=()) -> int:
     except RecordWriteError as err:
         # The recorder drops every message from now on: the final status still reaches
         # the peers, so that they exit; what was flushed before stays recoverable.
-        code = RECORD_WRITE_FAILED
+        code = ExitCode.RECORD_WRITE_FAILED
         if node is None:
             raise
         node.get_logger().error(f"aborted: {err}")
         node.final_status("aborted", "record_write_failed", str(err))
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = 130
+        code = ExitCode.INTERRUPTED
         if node is not None:
             node.get_logger().warning("interrupted")
             node.final_status("aborted", "interrupted", "interrupted by a signal")
     except Exception as err:  # noqa: BLE001 - any error must still end the run cleanly
-        code = 5
+        code = ExitCode.INTERNAL_ERROR
         if node is None:
             raise
         node.get_logger().error(f"internal error: {err!r}")
@@ -541,10 +482,11 @@ def main(args=None, peers=()) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
-            if node.recorder is not None and not node.recorder.close() and code == 0:
+            if (node.recorder is not None and not node.recorder.close()
+                    and code == ExitCode.FINISHED):
                 node.get_logger().error(f"the record was not finalized: "
                                         f"{node.recorder.failure}")
-                code = RECORD_WRITE_FAILED
+                code = ExitCode.RECORD_WRITE_FAILED
             if node.view is not None:
                 node.view.close()
                 if node.view.commands is not None:

@@ -46,4 +46,8 @@ PLANT_PARAMETERS = ParameterTable(
     Parameter("tf_period", float, 0.01, "s",
               "record and publish /tf and the markers every this much sim time; at least "
               "every tick", range=(1e-5, 0.01)),
+    Parameter("lifecycle_file", str, "", "",
+              "a file the plant writes each state it enters to, a line each: running once "
+              "the handshake is done, then finished, failed or aborted; biped run reads it "
+              "(biped_lockstep.lifecycle; '' = none)"),
 )

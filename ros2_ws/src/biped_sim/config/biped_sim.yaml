@@ -41,3 +41,7 @@
     # record and publish /tf and the markers every this much sim time; at least every tick [s];
     # [1e-05, 0.01]
     tf_period: 0.01
+    # a file the plant writes each state it enters to, a line each: running once the handshake is
+    # done, then finished, failed or aborted; biped run reads it (biped_lockstep.lifecycle; '' =
+    # none)
+    lifecycle_file: ""
