@@ -25,6 +25,7 @@ from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
+from biped_lockstep.lifecycle import handshake_done
 from biped_lockstep.topics import TYPES
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
@@ -126,6 +127,8 @@ def test_the_record_is_complete_and_decodes_with_an_independent_reader(dds_run):
     states = [{kv.key: kv.value for kv in m.ros_msg.status[0].values}["state"]
               for m in recorded["/biped/status"]]
     assert states[-1] == "finished" and set(states) <= {"running", "finished"}
+    # What the runner learns the handshake from: the states of the statuses, a line each.
+    assert (dds_run.logs / "biped_sim.lifecycle").read_text() == "running\nfinished\n"
 
 
 def test_the_dds_run_is_the_in_process_closed_loop(dds_run, in_process):
@@ -371,6 +374,7 @@ def test_ctrl_c_before_the_first_tick_ends_the_run_interrupted_at_once(
     for log in (tmp_path / "logs").glob("*.log"):
         assert "Traceback" not in log.read_text(), log
     assert took < runner.PEER_GRACE, took       # the peers were not given the grace
+    assert not handshake_done(tmp_path / "logs" / runner.LIFECYCLE_FILE)
 
 
 def test_a_peer_exits_when_the_plant_falls_silent(tmp_path):

@@ -23,7 +23,11 @@ RUNNING = "running"
 
 
 class LifecycleFile:
-    """The plant's side: ``enter(state)`` adds a line; no file at all for path ''."""
+    """
+    The plant's side: ``enter(state)`` adds a line; no file at all for path ''.
+
+    ``states`` are those written.
+    """
 
     def __init__(self, path: str):
         self.path = Path(path) if path else None
@@ -40,22 +44,27 @@ class LifecycleFile:
         """
         if self.path is None or self.failure is not None or self.states[-1:] == [state]:
             return self.failure is None
-        self.states.append(state)
         fresh = self.path.with_name(f"{self.path.name}.new")
         try:
-            fresh.write_text("".join(f"{entered}\n" for entered in self.states))
+            fresh.write_text("".join(f"{entered}\n" for entered in (*self.states, state)))
             os.replace(fresh, self.path)
         except OSError as err:
             self.failure = f"cannot write {self.path} ({err.strerror or err})"
             return False
+        self.states.append(state)
         return True
 
 
 def read_states(path: Path) -> list:
-    """Return the states the plant entered so far, in order ([] before the first)."""
+    """
+    Return the states the plant entered so far, in order.
+
+    [] before the first, and for a file that cannot be read (the plant could not write it:
+    the runner then takes the plant for one still in its handshake).
+    """
     try:
         return Path(path).read_text().split()
-    except FileNotFoundError:
+    except OSError:
         return []
 
 

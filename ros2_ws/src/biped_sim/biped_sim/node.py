@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import gc
 import math
-from pathlib import Path
 import signal
 import sys
 import time
 
-from biped_description.fields import FieldError
 from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
@@ -24,7 +22,6 @@ from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
 from biped_description.tf_tree import TransformTree
 from biped_description.urdf import generate_urdf
-from biped_description.yaml_file import read_yaml
 from biped_lockstep import messages, topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
@@ -39,9 +36,11 @@ from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.scene_broadcaster import SceneBroadcaster
 from biped_lockstep.trust import refused_text, Trust
 from biped_sim.core.edge import EdgeWatch
-from biped_sim.core.integrator import HybridPlant, PlantState
+from biped_sim.core.integrator import HybridPlant
 from biped_sim.core.sensors import Measurement
 from biped_sim.parameters import PLANT_PARAMETERS
+from biped_sim.start_state import load_start
+from biped_sim.stop_request import StopRequest
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -53,30 +52,6 @@ ABSURD_TORQUE = 1e4
 #: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
 #: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
 ABSURD_COMMAND = (10.0, 10.0)
-
-
-def load_start(path: str) -> PlantState:
-    """
-    Read the ``start`` block (stance, q, dq) of a gait file or a start-state YAML.
-
-    It is read as the gait reader reads it (``biped_description.yaml_file``). Of a gait
-    library (``biped-gait-library/1``), the start block is its start gait's.
-    """
-    try:
-        data = read_yaml(path)
-        if isinstance(data, dict) and data.get("format") == "biped-gait-library/1":
-            name = data.get("start")
-            if not isinstance(name, str) or not name or "/" in name:
-                raise ValueError(f"{path}: start: expected the name of one of its gaits")
-            path = str(Path(path).parent / (name if name.endswith(".yaml") else f"{name}.yaml"))
-            data = read_yaml(path)
-    except FieldError as err:
-        raise ValueError(f"{path}: {err}") from None
-    start = data.get("start") if isinstance(data, dict) else None
-    if not isinstance(start, dict):
-        raise ValueError(f"{path}: no 'start' block with stance, q and dq")
-    return PlantState(0.0, start["stance"], np.array(start["q"], float),
-                      np.array(start["dq"], float))
 
 
 def settle_memory() -> None:
@@ -240,7 +215,8 @@ class PlantNode(Node):
 
     def _enter(self, state: str) -> None:
         """Tell the runner the plant's new state (``biped_lockstep.lifecycle``)."""
-        if not self.lifecycle.enter(state) and self.lifecycle.states[-1:] == [state]:
+        told = self.lifecycle.failure is not None
+        if not self.lifecycle.enter(state) and not told:
             self.get_logger().warning(f"lifecycle: {self.lifecycle.failure}")
 
     def final_status(self, state: str, failure: str, text: str) -> None:
@@ -403,35 +379,6 @@ class PlantNode(Node):
         if self.tick_exchange.refused_by_node():
             self.get_logger().warning(f"refused messages not signed with this run's key: "
                                       f"{self.tick_exchange.refused_by_node_text()}")
-
-
-class StopRequest:
-    """
-    Ctrl-C and SIGTERM set it; the plant stops at the next safe point.
-
-    A safe point is between ticks, or between two waits for a reply; the plant never stops
-    in the middle of writing the record.
-    """
-
-    def __init__(self):
-        self.signal = None
-        #: Until the record opens there is nothing to finalize: a signal ends the start-up
-        #: at once instead of at the first safe point, seconds of model loading later.
-        self.at_once = True
-
-    def __call__(self, signum, _frame) -> None:
-        self.signal = signum
-        if self.at_once:
-            raise KeyboardInterrupt(f"signal {signum}")
-
-    def defer(self) -> None:
-        """From now on a signal waits for the next safe point; raise if one came already."""
-        self.at_once = False
-        self.check()
-
-    def check(self) -> None:
-        if self.signal is not None:
-            raise KeyboardInterrupt(f"signal {self.signal}")
 
 
 def main(args=None, peers=()) -> ExitCode:
