@@ -303,6 +303,6 @@ def test_malformed_wrenches_on_an_external_leaders_topic_are_refused_and_counted
 
 
 def test_the_plant_counts_as_live_what_the_leader_accepts():
-    from biped_sim.node import ABSURD_COMMAND
+    from biped_sim.live_commands import ABSURD_COMMAND
     from leader_node.core.commanded import ABSURD
     assert ABSURD_COMMAND == ABSURD

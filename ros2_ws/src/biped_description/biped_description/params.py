@@ -84,7 +84,7 @@ class RobotParams:
 #: low end is excluded. They are wide (the shipped robot's values are 1 to 3 orders of
 #: magnitude inside) and refuse only values no walker of this kind could have, such as a
 #: 1e300 kg shin, which would pass a mere positivity check and wreck the dynamics. The
-#: torque bound is the plant's (``biped_sim.node.ABSURD_TORQUE``): beyond it a command is
+#: torque bound is the plant's (``biped_sim.replies.ABSURD_TORQUE``): beyond it a command is
 #: refused as bad input.
 #: The kinds of joint, each with one position range (``joint_range`` in the robot file).
 JOINT_KINDS = ("ankle_roll", "hip_roll", "hip_pitch", "knee", "shoulder_yaw", "shoulder_pitch",

@@ -15,7 +15,6 @@ its silence.
 from __future__ import annotations
 
 from functools import partial
-import gc
 import signal
 import time
 
@@ -23,6 +22,7 @@ from biped_lockstep import topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exit_codes import ExitCode
+from biped_lockstep.memory import settle_memory
 from biped_lockstep.messages import stamp_of, status_message
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.parameters import PEER_PARAMETERS
@@ -185,8 +185,7 @@ class ReplyingNode(Node):
             # The handshake's probe answered, start-up is over: later collections leave its
             # objects out (a long pause in a tick otherwise). Composed, the plant does it.
             self._settled = True
-            gc.collect()
-            gc.freeze()
+            settle_memory()
 
     def _on_status(self, data: bytes) -> None:
         for status in deserialize_message(data, DiagnosticArray).status:

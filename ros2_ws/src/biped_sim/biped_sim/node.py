@@ -9,13 +9,11 @@ ticks to the wall clock and counts the ticks that end late.
 """
 from __future__ import annotations
 
-import gc
-import math
 import signal
 import sys
 import time
 
-from biped_description.joints import NJ, PHYSICAL_JOINTS
+from biped_description.joints import NJ
 from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
 from biped_description.obstacles import read_obstacles
@@ -29,6 +27,7 @@ from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
 from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.lifecycle import LifecycleFile, RUNNING
 from biped_lockstep.live_view import open_live_view
+from biped_lockstep.memory import settle_memory
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
@@ -38,7 +37,10 @@ from biped_lockstep.trust import refused_text, Trust
 from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant
 from biped_sim.core.sensors import Measurement
+from biped_sim.live_commands import LiveCommands
+from biped_sim.log_lines import behind_text, lag_text, progress_text, timing_texts
 from biped_sim.parameters import PLANT_PARAMETERS
+from biped_sim.replies import read_inputs
 from biped_sim.start_state import load_start
 from biped_sim.stop_request import StopRequest
 import numpy as np
@@ -46,29 +48,6 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-
-#: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.
-ABSURD_TORQUE = 1e4
-#: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
-#: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).
-ABSURD_COMMAND = (10.0, 10.0)
-
-
-def settle_memory() -> None:
-    """
-    Collect once, then leave everything made so far out of later garbage collections.
-
-    A full collection over all of start-up's objects (the models, the scipy and rclpy modules)
-    takes tens of milliseconds, a late tick for a paced run; after the freeze a collection
-    visits only what the ticks made.
-    """
-    gc.collect()
-    gc.freeze()
-
-
-def behind_text(behind: float) -> str:
-    """How a paced run says it lags the wall clock by ``behind`` [s]."""
-    return f"behind real time by {behind:.1f} s"
 
 
 class RunEnded(Exception):
@@ -103,7 +82,6 @@ class PlantNode(Node):
         self.reply_timeout, self.max_retries = p.reply_timeout, p.max_retries
         self.handshake_timeout, self.max_hand_force = p.handshake_timeout, p.max_hand_force
         self.realtime, self.command_topic = p.realtime, p.command_topic
-        self.command_hold = p.command_hold
         robot, start, output, scenario = p.robot, p.start_state, p.output, p.scenario_file
         self.period_ns = round(self.period * 1e9)
         self.tf_every = max(1, round(p.tf_period / self.period))
@@ -137,11 +115,11 @@ class PlantNode(Node):
         self.scene = SceneBroadcaster(self.tick_exchange.publish, tree, urdf, obstacles)
         self.pacer = Pacer(self.period, self.realtime)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
-        self.last_command_ns = None
-        self._command, self.commands_heard, self.commands_recorded = None, 0, 0
-        if self.command_topic:
+        #: A live leader's commands (None: the leader follows its path).
+        self.commands = LiveCommands(p.command_hold) if self.command_topic else None
+        if self.commands is not None:
             from geometry_msgs.msg import Twist
-            self.create_subscription(Twist, self.command_topic, self._on_command, 10,
+            self.create_subscription(Twist, self.command_topic, self.commands.hear, 10,
                                      raw=True)
         self.current_ns = 0
         self.compute_time = 0.0
@@ -150,32 +128,15 @@ class PlantNode(Node):
     def _refusing(self, topic: str, why: str) -> None:
         self.get_logger().warning(f"refusing messages on {topic} {why}")
 
-    def _on_command(self, data: bytes) -> None:
-        # The latest command of a tick is the one that counts (the leader takes it so too):
-        # a flood costs the tick one assignment per message, and the record one command.
-        self.commands_heard += 1
-        self._command = data
-
     def _take_command(self) -> None:
-        """Record the latest command heard since the last tick; note it if it is live."""
-        data, self._command = self._command, None
-        if data is None:
-            return
-        # The leader's own test (finite, not absurd) decides what counts as a live command.
-        speed, turn_rate = messages.read_twist_command(data)
-        if (math.isfinite(speed) and math.isfinite(turn_rate) and abs(speed) <= ABSURD_COMMAND[0]
-                and abs(turn_rate) <= ABSURD_COMMAND[1]):
-            self.last_command_ns = self.current_ns
-        self.commands_recorded += 1
-        if self.recorder is not None:
+        """Record the latest command heard since the last tick."""
+        data = self.commands.take(self.current_ns) if self.commands is not None else None
+        if data is not None and self.recorder is not None:
             self.recorder.write_serialized(topics.CMD_VEL, data, self.current_ns)
 
     def input_stale(self) -> bool | None:
         """Return whether a live leader's commands have stopped (None: no live leader)."""
-        if not self.command_topic:
-            return None
-        return (self.last_command_ns is None
-                or self.current_ns - self.last_command_ns > self.command_hold * 1e9)
+        return None if self.commands is None else self.commands.stale(self.current_ns)
 
     def status(self, ns: int, state: str, failure: str = "", text: str = "") -> None:
         values = {"state": state, "phase": f"{self.state.stance}_stance",
@@ -184,8 +145,8 @@ class PlantNode(Node):
         stale = self.input_stale()
         if stale is not None:
             values.update(leader_input="stale" if stale else "live",
-                          commands_heard=self.commands_heard,
-                          commands_recorded=self.commands_recorded)
+                          commands_heard=self.commands.heard,
+                          commands_recorded=self.commands.recorded)
             if stale and state == "running" and not text:
                 text = "leader input stale"
         if self.trust.refused:
@@ -230,20 +191,10 @@ class PlantNode(Node):
     # -- one tick --------------------------------------------------------------------------
     def _inputs(self, k: int, ns: int, replies: dict):
         """(torques [N m], hand force [N]) from the replies; RunEnded if unusable."""
-        _, names, torques = messages.read_command(replies[topics.JOINT_COMMANDS])
-        _, hand_force = messages.read_wrench(replies[topics.LEADER_WRENCH])
-        bad_torques = (tuple(names) != PHYSICAL_JOINTS or torques.shape != (NJ,)
-                       or not np.all(np.isfinite(torques))
-                       or np.abs(torques).max() > ABSURD_TORQUE)
-        bad_force = (not np.all(np.isfinite(hand_force))
-                     or np.linalg.norm(hand_force) > self.max_hand_force)
-        if bad_torques or bad_force:
-            # The controller's torques follow from the leader's force: a bad force is the
-            # leader's, whatever the torques made of it.
-            raise RunEnded(ExitCode.BAD_INPUT, "aborted", "bad_input", (
-                f"bad reply at tick {k} (t = {ns * 1e-9:.3f} s) from "
-                + (f"leader: hand force {hand_force.tolist()} N" if bad_force else
-                   f"biped_controller: torques {torques.tolist()} for joints {list(names)}")))
+        torques, hand_force, problem = read_inputs(replies, self.max_hand_force)
+        if problem is not None:
+            raise RunEnded(ExitCode.BAD_INPUT, "aborted", "bad_input",
+                           f"bad reply at tick {k} (t = {ns * 1e-9:.3f} s) from {problem}")
         return torques, hand_force
 
     def _footstep(self, event, ns: int) -> None:
@@ -339,43 +290,19 @@ class PlantNode(Node):
 
     def _tell_lag(self, ns: int) -> None:
         """Say at once that the run fell behind the wall clock, or caught up again."""
-        if self.pacer.is_behind:
-            self.get_logger().warning(f"{behind_text(self.pacer.behind)} (sim t = "
-                                      f"{ns * 1e-9:.3f} s): this machine does not keep pace; "
-                                      "what the leader commands now acts that much later")
-        else:
-            self.get_logger().info(f"back in real time (sim t = {ns * 1e-9:.3f} s)")
+        log = self.get_logger()
+        (log.warning if self.pacer.is_behind else log.info)(lag_text(self.pacer, ns))
         self.status(ns, "running")
 
     def _progress(self, sensors, step_speed: float, hand_force) -> None:
-        hip = sensors.base_position
-        late = (f"  overruns = {self.pacer.overruns} (worst "
-                f"{1e3 * self.pacer.worst_lateness:.2f} ms)" if self.realtime else "")
-        if self.realtime and self.pacer.is_behind:
-            late += f"  {behind_text(self.pacer.behind)}"
-        self.get_logger().info(
-            f"t = {self.state.t:6.2f} s  steps = {self.state.steps:3d}  "
-            f"last step {step_speed:5.3f} m/s  "
-            f"F_hand = ({hand_force[0]:+5.2f}, {hand_force[1]:+5.2f}) N  "
-            f"hip = ({hip[0]:6.2f}, {hip[1]:+5.2f}) m{late}")
+        self.get_logger().info(progress_text(self.state, step_speed, hand_force,
+                                             sensors.base_position,
+                                             self.pacer if self.realtime else None))
 
     def _timing(self, ticks: int, wall: float) -> None:
-        us = 1e6 / ticks
-        waiting = self.tick_exchange.wait_time
-        self.get_logger().info(
-            f"timing: {ticks} ticks, {wall * us:.0f} us wall per tick, compute "
-            f"{self.compute_time * us:.0f} us per tick, messages "
-            f"{(wall - self.compute_time - waiting) * us:.0f} us per tick, waiting "
-            f"{waiting * us:.0f} us per tick")
-        if self.realtime:
-            report = self.pacer.report()
-            self.get_logger().info(
-                f"realtime: {self.pacer.overruns} overruns in {report['ticks']} ticks; lateness "
-                + ", ".join(f"{key[9:].replace('999', '99.9')} {1e3 * report[key]:.3f} ms"
-                            for key in ("lateness_p50", "lateness_p90", "lateness_p99",
-                                        "lateness_p999"))
-                + f", worst {1e3 * report['worst_lateness']:.3f} ms; drift at the end "
-                f"{1e3 * report['drift']:.3f} ms")
+        for line in timing_texts(ticks, wall, self.compute_time, self.tick_exchange.wait_time,
+                                 self.pacer if self.realtime else None):
+            self.get_logger().info(line)
         if self.tick_exchange.refused_by_node():
             self.get_logger().warning(f"refused messages not signed with this run's key: "
                                       f"{self.tick_exchange.refused_by_node_text()}")
