@@ -15,15 +15,10 @@ import sys
 import time
 
 from biped_bringup.records import open_record, RecordFile
+from biped_lockstep.exit_codes import CommandExit
+from biped_lockstep.qos import REPLAY_LATCHED_QOS, REPLAY_QOS
 from biped_lockstep.topics import LATCHED
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-#: For the topics the plant latches (/tf_static, /robot_description), as rosbag2 replays them
-#: with the QoS they were offered with: a transient-local reader (tf2's /tf_static listener,
-#: RViz's robot model) matches no volatile writer, and one that joins late still gets them.
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: How long the end of a replay waits for the subscribers' acknowledgements [s].
 DELIVERY_TIMEOUT = 30.0
 
@@ -91,7 +86,7 @@ def play(run, rate: float = 1.0, topics=None, wait_subscribers: float = 0.0,
     count, per_topic = 0, dict.fromkeys(wanted, 0)
     try:
         publishers = {topic: node.create_publisher(
-            kind, topic, LATCHED_QOS if topic in LATCHED else QOS)
+            kind, topic, REPLAY_LATCHED_QOS if topic in LATCHED else REPLAY_QOS)
             for topic, kind in classes.items()}
         deadline = time.monotonic() + wait_subscribers
         while wait_subscribers and time.monotonic() < deadline and not all(
@@ -141,8 +136,8 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
     ``domain_id`` defaults to the environment's ROS_DOMAIN_ID, else to a free one reserved
     for the replay. A domain that a run of this machine holds is refused (ValueError): the
     replay would publish a run's topics into a live one. One that a listener of this machine
-    holds is joined, and a free one is reserved while the replay lasts. The exit code is 0
-    when every message was confirmed delivered.
+    holds is joined, and a free one is reserved while the replay lasts. The exit code is
+    ``CommandExit.SUCCESS`` when every message was confirmed delivered.
     """
     from biped_bringup.runner import (DomainHeldError, DomainReservation, refuse_held_domain,
                                       requested_domain)
@@ -178,7 +173,7 @@ def play_on_domain(run, rate: float = 1.0, topics=None, wait_subscribers: float 
              f"delivery within {DELIVERY_TIMEOUT:.0f} s on "
              + ", ".join(f"{topic} (up to {count} messages)"
                          for topic, count in sorted(played.unconfirmed.items())))
-        return 1
+        return CommandExit.NOT_COMPLETED
     _say(f"published {played.published} messages, every one delivered to the subscribers "
          "that matched")
-    return 0
+    return CommandExit.SUCCESS
