@@ -14,6 +14,7 @@ import xml.etree.ElementTree as ElementTree
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
+from biped_bringup.summary import summarize
 from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_description.urdf import generate_urdf
@@ -240,3 +241,27 @@ def test_the_sole_forces_are_drawn_in_their_contact_frames(record):
     for k, point in enumerate(hip.points):
         expected = odom[k * 100_000_000]
         assert (point.x, point.y, point.z) == (expected.x, expected.y, expected.z)
+
+
+def test_each_steps_average_speeds_are_the_ones_the_summary_computes_from_the_record(record):
+    # Fig. 2 (c) in the layout: the plant's /biped/step_speed against the record's own
+    # footsteps, hip track and intended positions, read independently of the plant.
+    by_topic, result, scenario = record
+    speeds = by_topic["/biped/step_speed"]
+    feet = [m.log_time_ns for m in by_topic["/footstep"]]
+    assert len(speeds) == len(feet) - 1 >= 3
+    hips = {m.log_time_ns: m.ros_msg.pose.pose.position for m in by_topic["/odom"]}
+    intended = {m.log_time_ns: m.ros_msg.pose.position for m in by_topic["/leader/intended_pose"]}
+    for message, t0, t1 in zip(speeds, feet[:-1], feet[1:]):
+        assert message.log_time_ns == stamp(message.ros_msg) == t1
+        duration = (t1 - t0) * 1e-9
+        for track, measured in ((hips, message.ros_msg.vector.x),
+                                (intended, message.ros_msg.vector.y)):
+            distance = np.hypot(track[t1].x - track[t0].x, track[t1].y - track[t0].y)
+            assert measured == pytest.approx(distance / duration, rel=1e-12)
+        assert message.ros_msg.vector.z == pytest.approx(duration, rel=1e-12)
+        assert 0.2 < message.ros_msg.vector.x < 1.0
+    summary = summarize(result, scenario)
+    assert summary["final_speed"] == pytest.approx(speeds[-1].ros_msg.vector.x, rel=1e-12)
+    assert summary["final_leader_speed"] == pytest.approx(speeds[-1].ros_msg.vector.y,
+                                                          rel=1e-12)

@@ -14,6 +14,7 @@ from biped_bringup.records import open_record
 from biped_bringup.workspace import clearance
 from biped_description.params import load_params
 from biped_lockstep.exit_codes import ExitCode
+from biped_lockstep.step_speeds import average_speed
 from biped_lockstep.trust import read_refused
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
@@ -94,14 +95,18 @@ TOPICS = ("/leader/wrench", "/footstep", "/odom", "/hand/odom", "/leader/intende
 
 
 def _per_step_speeds(feet: np.ndarray, track: np.ndarray) -> list:
-    """Average horizontal speed [m/s] of a track (t, x, y) between consecutive footsteps."""
+    """
+    Average horizontal speed [m/s] of a track (t, x, y) over each step between footsteps.
+
+    The plant's ``/biped/step_speed`` (``biped_lockstep.step_speeds``): the track's first and
+    last samples within the step, every tick's in a run's record.
+    """
     speeds = []
     for (t0, *_), (t1, *_) in zip(feet[:-1], feet[1:]):
         inside = (track[:, 0] >= t0) & (track[:, 0] <= t1)
         if inside.sum() >= 2:
-            segment = track[inside]
-            speeds.append(float(np.linalg.norm(segment[-1, 1:3] - segment[0, 1:3])
-                                / (segment[-1, 0] - segment[0, 0])))
+            first, last = track[inside][[0, -1]]
+            speeds.append(average_speed(first[1:3], last[1:3], first[0], last[0]))
     return speeds
 
 

@@ -95,6 +95,20 @@ def impulse_message(ns: int, impulse, frame: str) -> bytes:
         "geometry_msgs/msg/Vector3Stamped")
 
 
+def step_speed_message(ns: int, biped: float, leader: float, duration: float) -> bytes:
+    """
+    Encode ``/biped/step_speed``, a ``geometry_msgs/Vector3Stamped`` at the step's end ``ns``.
+
+    x: the biped's average speed over the step [m/s], y: the leader's (NaN with an external
+    leader, which sends no intended pose), z: the step's duration [s].
+    """
+    types = _types()[1]
+    return _serialize(types["geometry_msgs/msg/Vector3Stamped"](
+        header=_header(ns, "odom"),
+        vector=_vector("geometry_msgs/msg/Vector3", (biped, leader, duration))),
+        "geometry_msgs/msg/Vector3Stamped")
+
+
 def _marker(ns: int, namespace: str, ident: int, kind: str, position, scale, color,
             orientation=(0.0, 0.0, 0.0, 1.0), points=(), frame="odom"):
     types = _types()[1]

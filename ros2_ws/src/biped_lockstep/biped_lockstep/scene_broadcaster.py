@@ -12,6 +12,7 @@ from __future__ import annotations
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.sensors import Sensors
 from biped_lockstep import messages, scene, topics
+from biped_lockstep.step_speeds import average_speed
 
 #: The leader's and the hip's path markers: a point every 0.1 s of sim time [ns], the line
 #: sent every second [ns].
@@ -34,6 +35,11 @@ class SceneBroadcaster:
         self.hip_path = []                       # the base's position [m], the same
         #: Footsteps drawn so far (each disc's marker id).
         self.footsteps = 0
+        #: The stamp [ns] of the footstep whose tick has not come yet, and the last one's
+        #: (stamp, hip, leader) where the step began.
+        self.step_end_ns, self._step_start = None, None
+        #: The biped's average speed over the last step [m/s] (NaN before two footsteps).
+        self.last_step_speed = float("nan")
 
     def static(self) -> None:
         """Publish what never changes: the fixed joints, the URDF, the obstacles (at t = 0)."""
@@ -72,6 +78,26 @@ class SceneBroadcaster:
         if ns % PATH_MARKER_NS == 0:
             self.publish(topics.MARKERS, scene.path_marker(ns, self.leader_path), ns)
 
+    def step_boundary(self, ns: int, base_position, intended_pose: bytes | None) -> None:
+        """
+        At a footstep's tick: publish the average speeds of the step it ends.
+
+        base_position: the hip's [m] at that tick (``/odom``), intended_pose: the leader's
+        reply of the tick (None for an external leader).
+        """
+        self.step_end_ns = None
+        leader = (messages.read_pose(intended_pose)[1] if intended_pose is not None else None)
+        if self._step_start is not None:
+            t0_ns, hip0, leader0 = self._step_start
+            t0, t1 = t0_ns * 1e-9, ns * 1e-9
+            self.last_step_speed = average_speed(hip0, base_position, t0, t1)
+            leader_speed = (average_speed(leader0, leader, t0, t1) if leader is not None
+                            else float("nan"))
+            self.publish(topics.STEP_SPEED, scene.step_speed_message(
+                ns, self.last_step_speed, leader_speed, t1 - t0), ns)
+        self._step_start = (ns, tuple(base_position[:2]),
+                            None if leader is None else tuple(leader[:2]))
+
     def footstep(self, ns: int, impact_ns: int, position, impulse, sole: str) -> None:
         """
         Publish an impact: its impulse [N s] and a disc at the new footprint ``position`` [m].
@@ -81,5 +107,6 @@ class SceneBroadcaster:
         tick ``ns`` the message goes with.
         """
         self.publish(topics.IMPACT_IMPULSE, scene.impulse_message(impact_ns, impulse, sole), ns)
+        self.step_end_ns = ns
         self.footsteps += 1
         self.publish(topics.MARKERS, scene.footstep_marker(ns, self.footsteps, position), ns)

@@ -223,7 +223,6 @@ class PlantNode(Node):
         settle_memory()
         ticks = round(self.duration / self.period)
         last_status_steps, was_stale, was_behind = -1, None, False
-        step_start, step_speed = (self.state.t, sensors.base_position[:2]), float("nan")
         wall_start = time.perf_counter()
         self.pacer.start()
         try:
@@ -249,6 +248,9 @@ class PlantNode(Node):
                     raise RunEnded(ExitCode.PEER_SILENT, "aborted", "peer_silent",
                                    str(silence)) from None
                 torques, hand_force = self._inputs(k, ns, replies)
+                if ns == self.scene.step_end_ns:
+                    self.scene.step_boundary(ns, sensors.base_position,
+                                             replies.get(topics.INTENDED_POSE))
                 if k % self.tf_every == 0:
                     q, dq = self.state.q, self.state.dq
                     self.scene.tick(ns, sensors, (theta(q), q[0], theta_rate(dq), dq[0]),
@@ -262,16 +264,13 @@ class PlantNode(Node):
                     if self.edge.step_done().near:
                         self.get_logger().warning(
                             f"{self.edge.last.warning()} (t = {event.time:.2f} s)")
-                    step_speed = (np.linalg.norm(sensors.base_position[:2] - step_start[1])
-                                  / max(event.time - step_start[0], 1e-9))
-                    step_start = (event.time, sensors.base_position[:2])
                 self.state, ground = result.state, result.ground_reaction
                 self.pacer.done(k)
                 if self.pacer.is_behind != was_behind:
                     was_behind = self.pacer.is_behind
                     self._tell_lag(ns)
                 if (k + 1) % round(1.0 / self.period) == 0:
-                    self._progress(sensors, step_speed, hand_force)
+                    self._progress(sensors, self.scene.last_step_speed, hand_force)
                 if result.failure is not None:
                     self.current_ns = ns + self.period_ns
                     raise RunEnded(ExitCode.FAILED, "failed", result.failure.reason.value,
