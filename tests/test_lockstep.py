@@ -159,6 +159,24 @@ def test_every_node_is_built_in_a_test_process_with_parameter_overrides(rclpy_co
         PlantNode()
 
 
+def test_a_paced_plant_says_each_time_it_falls_behind_and_catches_up(rclpy_context):
+    # Its log says so with a warning, then with an info line, as often as the machine makes
+    # it (rclpy refuses one call site logging at two severities: an internal error once).
+    from biped_controller.gait_file import default_gait_file
+    from biped_sim.node import PlantNode
+    from rclpy.parameter import Parameter
+
+    plant = PlantNode(parameter_overrides=[
+        Parameter("start_state", value=str(default_gait_file())),
+        Parameter("realtime", value=True)])
+    try:
+        for behind in (1.3, 0.0, 2.0, 0.0):
+            plant.pacer.behind = behind
+            plant._tell_lag(0)
+    finally:
+        plant.destroy_node()
+
+
 @pytest.mark.parametrize("force, torque, blamed", [
     (float("nan"), float("nan"), "leader"), (5000.0, 2e4, "leader"),
     (1.0, float("nan"), "biped_controller"), (1.0, 2e4, "biped_controller")])

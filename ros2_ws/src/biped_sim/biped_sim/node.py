@@ -289,8 +289,11 @@ class PlantNode(Node):
 
     def _tell_lag(self, ns: int) -> None:
         """Say at once that the run fell behind the wall clock, or caught up again."""
-        log = self.get_logger()
-        (log.warning if self.pacer.is_behind else log.info)(lag_text(self.pacer, ns))
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if self.pacer.is_behind:
+            self.get_logger().warning(lag_text(self.pacer, ns))
+        else:
+            self.get_logger().info(lag_text(self.pacer, ns))
         self.status(ns, "running")
 
     def _progress(self, sensors, step_speed: float, hand_force) -> None:
