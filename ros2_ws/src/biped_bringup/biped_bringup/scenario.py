@@ -1,5 +1,5 @@
 """
-Scenario files (DESIGN.md section 9), read by one loader into frozen dataclasses with units.
+Scenario files (docs/design.md section 9), read by one loader into frozen dataclasses with units.
 
 A scenario file gives the gait, the robot, the leader, obstacles, duration and rate.
 

@@ -169,7 +169,7 @@ def _refused(status: dict | None) -> dict:
 
 def summarize(result, scenario, body_radius: float | None = None, progress=None) -> dict:
     """
-    Summarize a run (DESIGN.md section 9).
+    Summarize a run (docs/design.md section 9).
 
     The summary holds its outcome, steps, distance, speeds, forces, obstacle clearance,
     tracking error and timing.

@@ -1,4 +1,4 @@
-# The biped of "Steering a 3D Limit-Cycle Walker for Collaboration with a Leader" (DESIGN.md
+# The biped of "Steering a 3D Limit-Cycle Walker for Collaboration with a Leader" (docs/design.md
 # section 5). The paper gives no numbers: leg and torso masses are RABBIT's, inertias are those
 # of uniform bodies, the hip width is human-like and the arm is light.
 #

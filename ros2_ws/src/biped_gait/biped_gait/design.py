@@ -1,5 +1,5 @@
 """
-A gait designed by hand from a few physical choices (DESIGN.md section 7).
+A gait designed by hand from a few physical choices (docs/design.md section 7).
 
 The pre-impact pose is built from the step's final stance-leg angle, the knee flexions, the
 torso's forward lean and the step width (the hips stay half way between the feet, so the
