@@ -1,5 +1,5 @@
 """
-Time the commands the README documents, so that the times it quotes can be kept true.
+Time the commands the README documents, so that the times docs/performance.md quotes stay true.
 
 Run: .venv/bin/python bench/time_commands.py [--only NAME ...] [--list]
 Runs each command as a user would (``python -m biped_bringup.cli ...``, output into a

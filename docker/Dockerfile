@@ -1,6 +1,6 @@
 # The same nodes on the system's ROS 2 Jazzy, built with colcon. Not built here (no Docker
 # engine on the development machines); tests/test_docker.py checks this file against
-# requirements.lock and the packages' runtime dependencies; see README.
+# requirements.lock and the packages' runtime dependencies; see docs/deployment.md.
 FROM ros:jazzy
 # From the distribution, as rosdep resolves the package.xml keys: what ROS's own binaries are
 # built against (its message packages against this numpy), Pinocchio, tf2_msgs, and the

@@ -1,8 +1,8 @@
 # rosdep keys the workspace's package.xml files use that ros/rosdistro does not define
 # (checked against rosdistro's rosdep/base.yaml, rosdep/python.yaml and jazzy/distribution.yaml):
 # Python libraries that rosdistro has no key for, named the way it names such keys (-pip).
-# Every other key resolves from rosdistro itself. To use these (README, "Installing it the ROS
-# way"):
+# Every other key resolves from rosdistro itself. To use these (docs/deployment.md, "Installing
+# it the ROS way"):
 #   echo "yaml file://$PWD/ros2_ws/rosdep.yaml" | \
 #     sudo tee /etc/ros/rosdep/sources.list.d/50-biped.list
 #   rosdep update && rosdep install --from-paths ros2_ws/src --ignore-src -y

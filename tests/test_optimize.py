@@ -115,7 +115,7 @@ def test_the_post_impact_ankle_roll_of_the_constraint_is_the_full_closed_loops(b
 @pytest.mark.slow
 def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nominal(tmp_path):
     """
-    README: ``biped gait optimize --speed 0.577 --max-iterations 40 --out nominal.yaml``.
+    docs/results.md: ``biped gait optimize --speed 0.577 --max-iterations 40 --out nominal.yaml``.
 
     From first_walk, the default initial gait.
 

@@ -364,7 +364,7 @@ class Reduced(StepMap):
     """
     The step map on the FHZD: the outcome of :meth:`ForcedZeroDynamics.step`.
 
-    The same map as ``FullModel``'s to about 1e-9, some 20 times faster. It holds one
+    The same map as ``FullModel``'s to about 1e-9, much faster (docs/performance.md). It holds one
     ForcedZeroDynamics (building one costs about as much as ten vector-field evaluations),
     so one instance is not for concurrent use.
     """

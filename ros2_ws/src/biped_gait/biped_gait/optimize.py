@@ -20,7 +20,7 @@ step width, torso lean, stance knee). SLSQP solves
 with effort = integral of |u|^2 dt over a step per metre walked [N^2 m s], S = dP^(q1)/dF_ex
 the yaw change over a step per newton of forward hand force [rad/N], S_ref = 1e-4 rad/N.
 Every map evaluation uses the forced hybrid zero dynamics (``fhzd``), exact on the
-closed loop after each impact and about 20 times faster than the full model. Constraints
+closed loop after each impact and faster than the full model (docs/performance.md). Constraints
 are sampled at fixed fractions of the step, so they are smooth in the unknowns.
 """
 from __future__ import annotations

@@ -149,7 +149,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> Gai
     Everything measured on a gait at its fixed point (``biped gait verify``).
 
     reduced: find the fixed point and the Jacobian with the FHZD step map (``fhzd``, the
-    same map to about 1e-10, some 20 times faster), so the multipliers are the FHZD
+    same map to about 1e-10, much faster: docs/performance.md), so the multipliers are the FHZD
     Jacobian's (equal to the full model's to 4e-7, ``tests/test_fhzd.py``); the point is
     then refined on the full model, and the residual, steps, margins and heading
     sensitivity are measured on it there. The returned fixed point lies on the orbit

@@ -11,7 +11,7 @@ address; a later rmw_fastrtps that reuses the profile's transport would remove t
 Fast DDS makes its shared-memory files readable by every user (boost.interprocess's
 default 0644, set with ``fchmod`` whatever the umask); :func:`restrict_shared_memory`
 narrows those of a node to its user once they exist. Multi-host use is an explicit opt-in:
-start the nodes yourself (README, "Network").
+start the nodes yourself (docs/deployment.md, "Across hosts").
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def localhost_environment(domain_id: int, environ=os.environ) -> dict:
     Return ``environ`` for a process of a run on ``domain_id``.
 
     Localhost discovery, loopback transports, and Fast DDS publishing from the publishing thread
-    (``SYNCHRONOUS``, one thread hop less per message, measured faster: README, "Speed") unless set
+    (``SYNCHRONOUS``, one thread hop less per message, faster: docs/performance.md) unless set
     already.
     """
     env = dict(environ)

@@ -14,12 +14,12 @@ the CRC of every chunk, of the data section and of the summary (rosbags writes z
 so a flipped byte went unnoticed).
 
 **Compression.** Every chunk is compressed with zstd (``CHUNK_COMPRESSION``), which
-rosbag2's MCAP storage, Foxglove and every MCAP reader read: a record is about 3.6 times
+rosbag2's MCAP storage, Foxglove and every MCAP reader read: a record is several times
 smaller than uncompressed (the message indexes beside the chunks, which rosbags and
 Foxglove's indexed reader need, stay uncompressed). It is done in the plant's thread as
-each chunk closes, since it costs little there: 50 to 90 us once every 10 ticks, that is
-under 10 us a tick on average, against 75 to 90 us a tick that recording costs without it
-(``bench/bench_record.py``, three sittings). A writer thread would not take that off the
+each chunk closes, since it costs little there: once every 10 ticks, a small part of what
+recording a tick costs without it (docs/performance.md, "The record", measured with
+``bench/bench_record.py``). A writer thread would not take that off the
 tick: the Python part of writing holds the interpreter lock, which the tick would then
 wait for, and a chunk waiting in a queue is one more that a killed plant loses. Records
 written uncompressed before are read as ever (each chunk says how it is compressed).
@@ -27,8 +27,8 @@ written uncompressed before are read as ever (each chunk says how it is compress
 **Bounded loss.** Every ``FLUSH_INTERVAL_NS`` of sim time (10 ms: 10 ticks at 1 kHz) the
 chunk in progress is closed and handed to the operating system, and no chunk grows beyond
 ``CHUNK_SIZE`` (64 KiB). A process killed without warning (SIGKILL, a crash) therefore
-loses at most the messages since the last flush: at most 10 ticks at 1 kHz, about 30 KB
-(a tick of the steering scenario is about 2.9 KB), never more than 64 KiB plus one
+loses at most the messages since the last flush: at most 10 ticks at 1 kHz (their size:
+docs/performance.md, "The record"), never more than 64 KiB plus one
 message. The file is then left without its summary and index; ``biped recover`` (or
 ``biped run`` itself, when the plant died) rewrites it from what is intact. The scenario
 and the gait are also written in a metadata record at the start of the file

@@ -211,7 +211,7 @@ class SceneCodec:
     """
     The per-tick scene messages of one robot, encoded from templates.
 
-    ``biped_lockstep.cdr.SampledLayout``: the same bytes as rosbags writes, 60 to 100 times faster.
+    ``biped_lockstep.cdr.SampledLayout``: the bytes rosbags writes, faster (docs/performance.md).
     """
 
     def __init__(self, tree):
