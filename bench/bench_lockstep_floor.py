@@ -22,10 +22,10 @@ import numpy as np
 
 
 def peer(role: str) -> None:
-    from biped_lockstep import messages
+    from biped_record import messages
     from biped_lockstep import peer as peer_module
     from biped_lockstep import protocol
-    from biped_lockstep import topics
+    from biped_record import topics
 
     reply = protocol.LEADER if role == "leader" else protocol.CONTROLLER
 
@@ -45,10 +45,10 @@ def peer(role: str) -> None:
 
 def owner(ticks: int, record: str) -> None:
     from biped_description.sensors import Sensors
-    from biped_lockstep import messages
-    from biped_lockstep import topics
+    from biped_record import messages
+    from biped_record import topics
     from biped_lockstep.exchange import TickExchange
-    from biped_lockstep.recorder import Recorder
+    from biped_record.writer import RecordWriter
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
@@ -57,7 +57,7 @@ def owner(ticks: int, record: str) -> None:
     node = Node("biped_sim")
     events = EventsExecutor()
     events.add_node(node)
-    recorder = Recorder(record) if record else None
+    recorder = RecordWriter(record) if record else None
     link = TickExchange(node, events, recorder)
     z3, quat = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
     sensors = Sensors(0.0, np.zeros(11), np.zeros(11), z3, quat, z3, z3, z3, quat, z3, z3,

@@ -10,13 +10,13 @@ import argparse
 import statistics
 import time
 
-from biped_bringup.demo import initial_state, SwingPD
 from biped_description import dynamics
 from biped_description.joints import chart_inputs
 from biped_description.model import load_biped
 from biped_sim.core.flow import state_derivative
 from biped_sim.core.impact import impact_map
 from biped_sim.core.integrator import HybridPlant, PlantState, simulate_step
+from biped_sim.open_loop import initial_state, SwingPD
 import numpy as np
 
 

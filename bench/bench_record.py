@@ -3,7 +3,7 @@ What recording costs the plant per tick, with the chunks compressed (zstd) and w
 
 Run: .venv/bin/python bench/bench_record.py RUN [--rounds N]
 Replays the messages of a recorded run (RUN: its directory or .mcap file, e.g. of a short
-`biped run --compose --duration 5`) tick by tick through the plant's ``Recorder``, as the
+`biped run --compose --duration 5`) tick by tick through the plant's ``RecordWriter``, as the
 plant writes them (every message of a tick at that tick's time), once with the shipped
 compression and once with none, alternately for ``--rounds`` rounds. Prints per
 configuration the mean cost of a tick's writes, its median, 99th percentile and worst, the
@@ -21,7 +21,7 @@ import time
 
 def ticks_of(run) -> list:
     """Return the record's messages as [(time [ns], [(topic, bytes), ...]), ...] by tick."""
-    from biped_bringup.records import open_record
+    from biped_record.reader import open_record
 
     ticks = {}
     for _, channel, message in open_record(run).messages(log_time_order=False):
@@ -31,12 +31,12 @@ def ticks_of(run) -> list:
 
 def one_round(ticks: list, compression, out: Path) -> dict:
     """Write ``ticks`` into a new record at ``out``; return the per-tick costs [s] and size."""
-    from biped_lockstep import recorder as recorder_module
+    from biped_record import writer as recorder_module
 
     saved = recorder_module.CHUNK_COMPRESSION
     recorder_module.CHUNK_COMPRESSION = compression
     try:
-        recorder = recorder_module.Recorder(out)
+        recorder = recorder_module.RecordWriter(out)
         costs, flushes = [], []
         clock = time.perf_counter
         for ns, messages in ticks:

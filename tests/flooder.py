@@ -13,8 +13,8 @@ import struct
 import sys
 import time
 
-from biped_lockstep import topics
 from biped_lockstep.qos import QOS
+from biped_record import topics
 import rclpy
 from rclpy.serialization import serialize_message
 

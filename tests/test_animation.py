@@ -6,7 +6,7 @@ Its frames, its size, and that the robot it draws is where the recorded odometry
 from __future__ import annotations
 
 from biped_bringup import animation, cli
-from biped_bringup.plots import read_recording
+from biped_bringup.figures.plots import read_figure_series
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
 from biped_description.model import load_biped
@@ -28,7 +28,7 @@ def short_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def recording(short_run):
-    return read_recording(short_run.bag)
+    return read_figure_series(short_run.bag)
 
 
 def test_walk_gif_has_the_stated_frames_and_size(recording, tmp_path):

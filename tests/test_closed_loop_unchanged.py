@@ -6,7 +6,8 @@ switched by flags), kept here only as the oracle. Each configuration walks a few
 ways; the step records, the failure, the final state, the series and the per-step print must
 agree to the bit (same dtype, shape and bytes), on the compiled and the numpy paths, from the
 plant's state or through the sensors, with a force function, a path leader, noise, a model
-error, a gait library and a failure.
+error, a gait library and a failure. A step's measures (speed, length, width) are taken
+from the one module that defines them (``biped_record.step_measures``) on both sides.
 """
 from __future__ import annotations
 
@@ -23,10 +24,10 @@ from biped_controller.gait_file import load_gait
 from biped_description.joints import NJ
 from biped_description.kinematics import update_frames
 from biped_gait.closed_loop import walk, WalkResult
-from biped_gait.footsteps import step_length_and_width
 from biped_gait.gaits import FIRST_WALK, gait_path
 from biped_gait.robustness import mass_error_biped, NoisySensing, VelocityNoise
 from biped_gait.step_records import StepRecord
+from biped_record.step_measures import average_speed, step_length_and_width
 from biped_sim.core.checks import CheckLimits
 from biped_sim.core.integrator import HybridPlant, PlantState
 from biped_sim.core.sensors import Measurement
@@ -132,7 +133,7 @@ def flagged_walk(biped, gait, steps, *, dt=1e-3, force=None, leader=None,
                 step=len(records), stance=event.stance_before, start=step_start,
                 duration=duration, step_length=math.nan, step_width=math.nan,
                 heading=float(event.q_minus[0]),
-                speed=float(np.linalg.norm((hip - hip_start)[:2]) / duration),
+                speed=average_speed(hip_start, hip, step_start, event.time),
                 foot=event.result.p_stance.copy(), q_minus=event.q_minus,
                 dq_minus=event.dq_minus, max_condition=max_condition,
                 failure=result.failure.reason.value if result.failure else None,

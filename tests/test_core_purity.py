@@ -1,7 +1,8 @@
 """
 Every core/ module imports only the standard library, numpy, scipy, pinocchio and the description.
 
-None can reach rclpy or ROS message packages even indirectly.
+None can reach rclpy or ROS message packages even indirectly, and neither can any module of
+biped_record (the record, read by tools without ROS).
 """
 import ast
 from pathlib import Path
@@ -62,6 +63,17 @@ def test_core_modules_import_without_ros():
     description = SRC / "biped_description" / "biped_description"
     modules += [module_name("biped_description", f) for f in sorted(description.glob("*.py"))]
     assert "biped_sim.core.integrator" in modules and "biped_controller.core.law" in modules
+    done = subprocess.run([sys.executable, "-c", BLOCKER, *modules], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert int(done.stdout) == len(modules)
+
+
+def test_the_record_package_imports_without_ros():
+    """biped_record is read by tools with no ROS install: no module of it reaches rclpy."""
+    package = SRC / "biped_record" / "biped_record"
+    modules = [module_name("biped_record", f) for f in sorted(package.glob("*.py"))]
+    assert "biped_record.writer" in modules and "biped_record.summary" in modules
     done = subprocess.run([sys.executable, "-c", BLOCKER, *modules], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr

@@ -2,13 +2,13 @@
 Step length and width have one meaning: along and across the line of travel, from footprints.
 
 ``biped walk`` and ``biped gait verify`` both measure them with
-``biped_gait.footsteps.step_length_and_width``, so they report the same numbers for a gait.
+``biped_record.step_measures.step_length_and_width``, so they report the same numbers for a gait.
 """
 import json
 import math
 
 from biped_bringup.cli import main
-from biped_gait.footsteps import step_length_and_width
+from biped_record.step_measures import step_length_and_width
 import numpy as np
 import pytest
 

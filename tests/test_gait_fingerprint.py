@@ -10,7 +10,7 @@ import shutil
 
 from biped_bringup.cli import main
 from biped_bringup.scenario import scenario_from_dict, ScenarioError
-from biped_bringup.sweep_spec import spec_from_dict, SweepSpecError
+from biped_bringup.sweep.spec import spec_from_dict, SweepSpecError
 from biped_controller.core.gait import fingerprint, GaitError, with_measured
 from biped_controller.gait_file import load_gait, save_gait
 from biped_gait.gaits import FIRST_WALK, gait_path, NO_HEADING_TERM, NOMINAL

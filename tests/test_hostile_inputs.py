@@ -17,7 +17,7 @@ import tracemalloc
 
 from biped_bringup.runner import DomainReservation
 from biped_bringup.scenario import load_scenario, ScenarioError
-from biped_bringup.sweep_spec import load_spec, MAX_CASES, SweepSpecError
+from biped_bringup.sweep.spec import load_spec, MAX_CASES, SweepSpecError
 from biped_controller.core.gait import GaitError
 from biped_controller.gait_file import load_gait
 from biped_description.params import default_params_path, load_params, ParameterError

@@ -20,8 +20,8 @@ import time
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
+from biped_record.summary import summarize
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pytest
@@ -245,7 +245,7 @@ def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
     record = recorded(result.bag, ["/hand/odom", "/leader/wrench", "/footstep"])
     assert len(record["/leader/wrench"]) == 3000 and len(record["/footstep"]) >= 4
     # The forces applied are the device's: its impedance on the recorded hand motion.
-    from biped_lockstep.messages import hand_motion, read_wrench
+    from biped_record.messages import hand_motion, read_wrench
     from mcap.reader import make_reader
     raw = {}
     with open(sorted(result.bag.glob("*.mcap"))[0], "rb") as stream:
@@ -261,7 +261,7 @@ def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
         expected = 10.0 * (intended - position) + 2.0 * (np.array([0.577, 0, 0]) - velocity)
         np.testing.assert_allclose(force, expected, atol=1e-9)
     # The figures come from such a record too, without the leader's intended path.
-    from biped_bringup.plots import make_figures
+    from biped_bringup.figures.plots import make_figures
     assert len(make_figures(result.bag, tmp_path / "figures")) >= 5
 
 

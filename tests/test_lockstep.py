@@ -8,8 +8,8 @@ import re
 import time
 
 from biped_lockstep import protocol
-from biped_lockstep import topics
 from biped_lockstep.pacing import Pacer
+from biped_record import topics
 import pytest
 from test_core_purity import imported_roots, SRC
 
@@ -188,7 +188,7 @@ def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, b
     """
     from biped_controller.gait_file import default_gait_file
     from biped_description.joints import NJ
-    from biped_lockstep import messages
+    from biped_record import messages
     from biped_sim.node import PlantNode, RunEnded
     import numpy as np
     from rclpy.parameter import Parameter
@@ -208,7 +208,7 @@ def test_a_bad_reply_names_the_node_that_sent_it(rclpy_context, force, torque, b
 def test_a_paced_run_keeps_to_the_wall_clock_and_reports_its_overruns(tmp_path):
     from biped_bringup.runner import run_scenario
     from biped_bringup.scenario import load_scenario
-    from biped_bringup.summary import summarize
+    from biped_record.summary import summarize
 
     scenario = load_scenario()
     result = run_scenario(scenario, tmp_path, duration=1.0, realtime=True)

@@ -174,7 +174,7 @@ def test_every_import_of_a_package_is_declared(name):
 
 def test_the_message_packages_named_in_topics_are_declared_by_the_lockstep_layer():
     # topics.message_class imports them by name, where ast does not see an import.
-    from biped_lockstep.topics import TYPES
+    from biped_record.topics import TYPES
 
     packages = {kind.split("/")[0] for kind in TYPES.values()}
     assert packages - declared_keys(SRC / "biped_lockstep", RUN_TAGS) == set()

@@ -3,10 +3,10 @@ A whole swing of the plant, tick by tick under the demonstration PD.
 
 The foot strike is located between control ticks to the accuracy of a reference integration.
 """
-from biped_bringup.demo import initial_state, SwingPD
 from biped_description.kinematics import swing_foot
 from biped_sim.core.checks import FailureReason
 from biped_sim.core.integrator import HybridPlant
+from biped_sim.open_loop import initial_state, SwingPD
 import numpy as np
 
 

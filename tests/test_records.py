@@ -18,13 +18,14 @@ import threading
 import time
 
 from biped_bringup import cli, runner
-from biped_bringup.records import KEPT_SUFFIX, open_record
 from biped_bringup.runner import DomainReservation, run_scenario, RunResult
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize, summary_json
-from biped_lockstep import messages as codec
-from biped_lockstep.exit_codes import CommandExit
-from biped_lockstep.recorder import FLUSH_INTERVAL_NS, Recorder
+from biped_record import messages as codec
+from biped_record.exit_codes import CommandExit
+from biped_record.reader import open_record
+from biped_record.recovery import KEPT_SUFFIX
+from biped_record.summary import summarize, summary_json
+from biped_record.writer import FLUSH_INTERVAL_NS, RecordWriter
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 import numpy as np
@@ -112,8 +113,8 @@ def read_by_rosbags(bag: Path) -> dict:
 
 
 def test_every_chunk_is_zstd_compressed_and_an_independent_reader_decodes_it_all(small_run):
-    from biped_lockstep.recorder import ROS_DISTRO
     from biped_description.yaml_file import parse
+    from biped_record.writer import ROS_DISTRO
 
     path = next(small_run.bag.glob("*.mcap"))
     chunks = chunk_records(path)
@@ -139,7 +140,7 @@ def test_every_chunk_is_zstd_compressed_and_an_independent_reader_decodes_it_all
 
 
 def test_the_distro_is_set_on_its_own_line_only():
-    from biped_lockstep.recorder import with_distro
+    from biped_record.writer import with_distro
 
     text = ('custom_data:\n  scenario: "a: 1\\nros_distro: rosbags\\n"\n'
             'ros_distro: rosbags\nversion: 9\n')
@@ -149,7 +150,7 @@ def test_the_distro_is_set_on_its_own_line_only():
 
 
 def test_a_record_written_uncompressed_before_is_read_as_ever(tmp_path, capsys):
-    from biped_bringup.plots import read_recording
+    from biped_bringup.figures.plots import read_figure_series
 
     path = next((UNCOMPRESSED_RUN / "run").glob("*.mcap"))
     assert {chunk.compression for chunk in chunk_records(path)} == {""}
@@ -157,7 +158,7 @@ def test_a_record_written_uncompressed_before_is_read_as_ever(tmp_path, capsys):
     assert record.intact and set(record.embedded) == {"gait", "scenario"}
     decoded = read_by_rosbags(UNCOMPRESSED_RUN / "run")
     assert len(decoded["/clock"]) == 20 and len(decoded["/joint_states"]) == 20
-    assert len(read_recording(UNCOMPRESSED_RUN).t) == 20
+    assert len(read_figure_series(UNCOMPRESSED_RUN).t) == 20
     # Cut short, it is recovered into a record of today: compressed, every tick kept.
     cut = tmp_path / "cut" / "run"
     cut.mkdir(parents=True)
@@ -299,12 +300,12 @@ class NoRos(importlib.abc.MetaPathFinder):
 
 sys.meta_path.insert(0, NoRos())
 import numpy as np
-from biped_bringup.plots import read_recording
+from biped_bringup.figures.plots import read_figure_series
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize, summary_json
+from biped_record.summary import summarize, summary_json
 
 result = SimpleNamespace(**json.loads(sys.argv[1]))
-original, copy = read_recording(result.bag), read_recording(sys.argv[2])
+original, copy = read_figure_series(result.bag), read_figure_series(sys.argv[2])
 print(json.dumps({"summary": summary_json(summarize(result, load_scenario())),
                   "ticks": len(original.t),
                   "same_forces": bool(np.array_equal(original.force, copy.force))}))
@@ -318,7 +319,7 @@ def test_the_summary_and_the_figures_read_a_record_without_ros(small_run, scenar
     # A copy whose leader wrenches another publisher wrote: stamped in another frame, so
     # that no fixed layout reads them.
     record = open_record(small_run.bag)
-    recorder = Recorder(tmp_path / "copy", texts=record.embedded)
+    recorder = RecordWriter(tmp_path / "copy", texts=record.embedded)
     for _, channel, message in record.messages():
         data = message.data
         if channel.topic == "/leader/wrench":
@@ -343,7 +344,7 @@ def test_the_summary_and_the_figures_read_a_record_without_ros(small_run, scenar
 
 def test_the_summary_is_strict_json_where_values_would_be_nan(tmp_path, scenario):
     bag = tmp_path / "run"
-    recorder = Recorder(bag)
+    recorder = RecordWriter(bag)
     # A wrench with NaN, no status: the failure time and the forces would be NaN.
     for k in range(3):
         recorder.write_serialized("/leader/wrench", codec.wrench_message(
@@ -363,11 +364,11 @@ def test_a_write_error_is_raised_once_and_what_was_flushed_stays_recoverable(tmp
     script = f"""
 import resource, signal, sys
 import numpy as np
-from biped_lockstep import messages as codec
-from biped_lockstep.recorder import Recorder, RecordWriteError
+from biped_record import messages as codec
+from biped_record.writer import RecordWriter, RecordWriteError
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))
-recorder = Recorder(sys.argv[1])
+recorder = RecordWriter(sys.argv[1])
 try:
     for k in range(100000):
         recorder.write_serialized("/leader/wrench", codec.wrench_message(

@@ -19,14 +19,14 @@ import time
 from biped_bringup.in_process import scenario_leader
 from biped_bringup.runner import DomainReservation, run_scenario
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize
 from biped_controller.gait_file import load_gait
 from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_description.resources import share_path
 from biped_gait.closed_loop import walk
 from biped_lockstep.lifecycle import handshake_done
-from biped_lockstep.topics import TYPES
+from biped_record.summary import summarize
+from biped_record.topics import TYPES
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pytest
@@ -252,7 +252,7 @@ def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
     They used to be dropped when the player's writers were destroyed before the subscriber had them
     all.
     """
-    from biped_lockstep.topics import message_class
+    from biped_record.topics import message_class
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 

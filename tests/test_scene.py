@@ -14,11 +14,11 @@ import xml.etree.ElementTree as ElementTree
 
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize
 from biped_description.params import load_params
 from biped_description.resources import share_path
 from biped_description.urdf import generate_urdf
 from biped_lockstep import scene
+from biped_record.summary import summarize
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pinocchio as pin
@@ -202,10 +202,10 @@ def test_every_path_the_foxglove_layout_plots_is_a_number_in_a_record(record):
 def test_the_phase_topic_holds_the_charts_theta_and_heading(record):
     """/biped/phase (Fig. 2 d, e) is theta and q1 of the state the sensors give, per /tf."""
     by_topic, _, _ = record
-    from biped_bringup.plots import read_recording
+    from biped_bringup.figures.plots import read_figure_series
     from biped_description.kinematics import theta, theta_rate
     _, result, _ = record
-    recording = read_recording(result.bag)
+    recording = read_figure_series(result.bag)
     at = {round(t * 1e9): i for i, t in enumerate(recording.t)}
     phases = by_topic["/biped/phase"]
     assert len(phases) == len(by_topic["/tf"])

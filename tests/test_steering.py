@@ -15,8 +15,8 @@ import sys
 
 from biped_bringup.in_process import walk_scenario
 from biped_bringup.scenario import load_scenario, scenario_from_dict
-from biped_bringup.workspace import clearance
 from biped_controller.gait_file import load_gait
+from biped_description.clearance import clearance
 from biped_description.kinematics import theta, theta_rate
 from biped_description.params import load_params
 from biped_description.resources import share_path

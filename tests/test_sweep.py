@@ -284,7 +284,7 @@ def test_a_case_that_raises_is_recorded_as_crashed(tiny, tmp_path, monkeypatch):
 
 
 def test_the_figures_and_the_parquet_table(tiny, tmp_path):
-    from biped_bringup.sweep_figures import make_sweep_figures
+    from biped_bringup.sweep.figures import make_sweep_figures
     import pyarrow.parquet as pq
 
     spec, rows = tiny

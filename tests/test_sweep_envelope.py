@@ -7,8 +7,8 @@ describes every kind of grid.
 import math
 
 from biped_bringup import sweep, sweep_spec
-from biped_bringup.sweep_case import COLUMNS
-from biped_bringup.sweep_figures import make_sweep_figures, MARGIN_COLOURS, margin_norm
+from biped_bringup.sweep.case import COLUMNS
+from biped_bringup.sweep.figures import make_sweep_figures, MARGIN_COLOURS, margin_norm
 import matplotlib
 import numpy as np
 import pytest

@@ -20,9 +20,9 @@ import time
 from biped_bringup.runner import (DomainReservation, LOCK_DIRECTORY, node_parameters, NODES,
                                   run_scenario)
 from biped_bringup.scenario import load_scenario
-from biped_bringup.summary import summarize
 from biped_lockstep.network import localhost_environment
 from biped_lockstep.trust import KEY_VARIABLE
+from biped_record.summary import summarize
 from mcap.reader import make_reader
 import pytest
 from rclpy.serialization import deserialize_message

@@ -7,6 +7,7 @@
   <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
   <license>BSD-3-Clause</license>
   <exec_depend>biped_description</exec_depend>
+  <exec_depend>biped_record</exec_depend>
   <exec_depend>biped_lockstep</exec_depend>
   <exec_depend>biped_controller</exec_depend>
   <exec_depend>biped_gait</exec_depend>
@@ -16,9 +17,6 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-zstandard-pip</exec_depend>
-  <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-distributed-pip</exec_depend>
   <exec_depend>python3-pyarrow-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>

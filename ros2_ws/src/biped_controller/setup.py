@@ -21,6 +21,7 @@ setup(
         "pin",
         "pyyaml",
         "biped_description",
+        "biped_record",
         "biped_lockstep",
     ],
     zip_safe=True,

@@ -7,6 +7,7 @@
   <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
   <license>BSD-3-Clause</license>
   <exec_depend>biped_description</exec_depend>
+  <exec_depend>biped_record</exec_depend>
   <exec_depend>biped_sim</exec_depend>
   <exec_depend>biped_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -20,6 +20,7 @@ setup(
         "scipy",
         "pin",
         "biped_description",
+        "biped_record",
         "biped_sim",
         "biped_controller",
     ],

@@ -3,10 +3,11 @@
 <package format="3">
   <name>biped_lockstep</name>
   <version>0.1.0</version>
-  <description>The lock-step layer shared by the biped's nodes: topic names and types, QoS, stamps and the probe, fixed-layout CDR codecs for the per-tick messages, the reply protocol as data, a base for the replying nodes, the time owner's exchange and the MCAP recorder. ROS glue only, no physics.</description>
+  <description>The lock-step layer shared by the biped's nodes: QoS, the reply protocol as data, a base for the replying nodes, the time owner's exchange, run keys, pacing, the scene broadcast and the live view. ROS glue only, no physics; the topics, codecs and the record are biped_record's.</description>
   <maintainer email="maintainers@biped-steering.invalid">Biped steering maintainers</maintainer>
   <license>BSD-3-Clause</license>
   <exec_depend>biped_description</exec_depend>
+  <exec_depend>biped_record</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
@@ -19,8 +20,6 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>python3-websockets</exec_depend>
   <test_depend>builtin_interfaces</test_depend>

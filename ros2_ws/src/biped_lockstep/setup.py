@@ -16,16 +16,15 @@ setup(
         "setuptools",
         "numpy",
         "rosbags",
-        "mcap",
-        "mcap-ros2-support",
         "foxglove-sdk",
         "websockets",
         "biped_description",
+        "biped_record",
     ],
     zip_safe=True,
     maintainer="Biped steering maintainers",
     maintainer_email="maintainers@biped-steering.invalid",
-    description="The lock-step layer of the biped's nodes: topics, QoS, wire codecs, the "
-                "reply protocol, a node base and the recorder.",
+    description="The lock-step layer of the biped's nodes: QoS, the "
+                "reply protocol, a node base, the scene and the live view.",
     license="BSD-3-Clause",
 )

@@ -19,6 +19,7 @@ setup(
         "numpy",
         "scipy",
         "biped_description",
+        "biped_record",
         "biped_lockstep",
     ],
     zip_safe=True,

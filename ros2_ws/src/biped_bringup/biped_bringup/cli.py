@@ -11,12 +11,12 @@ import json
 import math
 import sys
 
-from biped_lockstep.exit_codes import CommandExit
+from biped_record.exit_codes import CommandExit
 
 
 #: ``biped walk`` without a scenario: steps of the shipped gait, at this control period [s].
 WALK_STEPS, WALK_PERIOD = 20, 1e-3
-#: ``biped plot -h``. The numbers are biped_bringup.animation's (a test holds them equal);
+#: ``biped plot -h``. The numbers are biped_bringup.figures.animation's (a test holds them equal);
 #: importing it here would load matplotlib for every command.
 PLOT_DESCRIPTION = (
     "Write the five figures of paper Fig. 2 (workspace.png, force.png, speed.png, "
@@ -46,24 +46,24 @@ def run(args) -> int:
 
 
 def plot(args) -> int:
-    from biped_bringup.records import bag_file
+    from biped_record.reader import bag_file
 
     def say(text):
         print(f"biped plot: {text}", file=sys.stderr)
     # A missing run is refused at once, and the first line comes before matplotlib loads.
     say(f"reading {bag_file(args.run)}")
-    from biped_bringup.plots import make_figures, read_recording
+    from biped_bringup.figures.plots import make_figures, read_figure_series
 
-    recording = read_recording(args.run, say)
-    if recording.note:
-        say(recording.note)
-    figures = make_figures(args.run, args.out, recording, say)
+    series = read_figure_series(args.run, say)
+    if series.note:
+        say(series.note)
+    figures = make_figures(args.run, args.out, series, say)
     say(f"wrote {', '.join(str(f) for f in figures)}")
     return CommandExit.SUCCESS
 
 
 def recover_run(args) -> int:
-    from biped_bringup.records import recover
+    from biped_record.recovery import recover
 
     def say(text):
         print(f"biped recover: {text}", file=sys.stderr)
@@ -72,7 +72,7 @@ def recover_run(args) -> int:
 
 
 def play_run(args) -> int:
-    from biped_bringup.records import open_record
+    from biped_record.reader import open_record
 
     def say(text):
         print(f"biped play: {text}", file=sys.stderr)
@@ -237,7 +237,7 @@ def gait_verify(args) -> int:
 
 
 def sweep(args) -> int:
-    from biped_bringup.sweep import sweep_command
+    from biped_bringup.sweep.run import sweep_command
 
     return sweep_command(args)
 
@@ -440,7 +440,7 @@ def _one_line(text: str) -> str:
 def main(argv=None) -> int:
     command = "biped"
     try:
-        from biped_bringup.records import RecordError
+        from biped_record.reader import RecordError
         from biped_controller.core.gait import GaitError
         from biped_description.params import ParameterError
 

@@ -50,7 +50,7 @@ def walk_scenario(scenario: Scenario, biped: Biped | None = None, record: bool =
 
     biped: the scenario's robot, if already loaded (default: loaded from its file).
     leader: instead of the scenario's own leader, one built from it with something added
-    (``biped_bringup.sweep_case.PushedLeader``: a constant push on top of its force); it must
+    (``biped_bringup.sweep.case.PushedLeader``: a constant push on top of its force); it must
     answer ``force(t, hand_position, hand_velocity)`` as ``Leader`` does.
     fast: plant and law on the compiled chart kernels (as the nodes run); False: on their numpy
     references.

@@ -14,7 +14,7 @@ import time
 from biped_bringup.runner import (check_options, refuse_held_domain, requested_domain,
                                   run_scenario)
 from biped_bringup.scenario import load_scenario
-from biped_lockstep.exit_codes import CommandExit
+from biped_record.exit_codes import CommandExit
 
 #: Where a run goes without --out: a directory named by the date and time, linked from
 #: ``runs/latest``.
@@ -55,7 +55,7 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
     and a domain that another process of this machine holds are refused (ValueError) before
     any node starts or any file is written.
     """
-    from biped_bringup.summary import summarize, unreadable_record_summary
+    from biped_record.summary import summarize, unreadable_record_summary
 
     domain_id, given_as = requested_domain(domain_id)
     scenario = load_scenario(scenario_file)
@@ -82,7 +82,7 @@ def run_main_job(scenario_file: str | None, out: str | None, duration: float | N
                           compose=compose, viz_port=viz_port, domain_id=domain_id)
     if result.recovered:
         _say(result.recovered)
-    from biped_bringup.records import RecordError
+    from biped_record.reader import RecordError
     try:
         summary = summarize(result, scenario, progress=_say)
     except (RecordError, OSError) as err:
@@ -113,8 +113,8 @@ def _write_outputs(out: Path, result, summary: dict) -> str | None:
     A full disk or a read-only folder ends in one line naming the file and the reason (the
     outcome line that follows still gives the summary's gist), not in a traceback.
     """
-    from biped_bringup.records import RecordError
-    from biped_bringup.summary import summary_json
+    from biped_record.reader import RecordError
+    from biped_record.summary import summary_json
 
     path = out / "summary.json"
     try:
@@ -130,13 +130,13 @@ def _write_outputs(out: Path, result, summary: dict) -> str | None:
         _say(f"{summary['record']['problem']}; no figures")
         return None
     _say(f"the figures: reading {result.bag}")
-    from biped_bringup.plots import make_figures, read_recording     # matplotlib: slow
+    from biped_bringup.figures.plots import make_figures, read_figure_series     # matplotlib: slow
 
     try:
-        recording = read_recording(result.bag, _say)
-        if recording.note:
-            _say(recording.note)
-        figures = make_figures(result.bag, out, recording, _say)
+        series = read_figure_series(result.bag, _say)
+        if series.note:
+            _say(series.note)
+        figures = make_figures(result.bag, out, series, _say)
     except OSError as err:
         where = f" {err.filename}" if err.filename else ""
         _say(f"cannot write the figures{where} ({err.strerror or err})")

@@ -14,10 +14,10 @@ import os
 import sys
 import time
 
-from biped_bringup.records import open_record, RecordFile
-from biped_lockstep.exit_codes import CommandExit
 from biped_lockstep.qos import REPLAY_LATCHED_QOS, REPLAY_QOS
-from biped_lockstep.topics import LATCHED
+from biped_record.exit_codes import CommandExit
+from biped_record.reader import open_record, RecordFile
+from biped_record.topics import LATCHED
 
 #: How long the end of a replay waits for the subscribers' acknowledgements [s].
 DELIVERY_TIMEOUT = 30.0

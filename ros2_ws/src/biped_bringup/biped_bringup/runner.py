@@ -26,11 +26,11 @@ import time
 
 from biped_bringup.scenario import Scenario
 from biped_controller.gait_file import start_gait_file
-from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.lifecycle import handshake_done
 from biped_lockstep.network import localhost_environment
-from biped_lockstep.topics import LEADER_WRENCH
 from biped_lockstep.trust import KEY_VARIABLE, new_key, OPEN_TOPICS_VARIABLE
+from biped_record.exit_codes import ExitCode
+from biped_record.topics import LEADER_WRENCH
 from biped_sim.parameters import PLANT_PARAMETERS
 from leader_node.parameters import LIMIT_FIELDS
 import yaml
@@ -369,7 +369,7 @@ def run_scenario(scenario: Scenario, out: Path, duration: float | None = None,
 
     on_start(processes) is called once all three are started (tests use it to kill one);
     a record the plant could not finalize (it was killed, its disk was full) is recovered
-    (``biped_bringup.records.recover``) and ``RunResult.recovered`` says so;
+    (``biped_record.recovery.recover``) and ``RunResult.recovered`` says so;
     realtime: the plant paces its ticks to the wall clock; compose: the three nodes run in
     one process (``biped_bringup.compose``), logging to ``biped_sim.log``; viz_port >= 0:
     the plant streams what it records to Foxglove on that port of 127.0.0.1 (0: any).
@@ -460,7 +460,8 @@ def recover_if_unfinalized(bag: Path) -> str | None:
 
     Return one line saying what was done, or None if the record was finalized.
     """
-    from biped_bringup.records import RecordError, recover
+    from biped_record.reader import RecordError
+    from biped_record.recovery import recover
 
     if not bag.is_dir() or (bag / "metadata.yaml").exists() or not any(bag.glob("*.mcap")):
         return None

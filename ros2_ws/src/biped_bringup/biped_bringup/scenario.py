@@ -321,7 +321,7 @@ def _check_start_is_clear(obstacles: tuple, gait, robot: str) -> None:
     """
     import numpy as np
 
-    from biped_bringup.workspace import obstacle_distance
+    from biped_description.clearance import obstacle_distance
     from biped_description.kinematics import link_poses
     from biped_description.model import load_biped
 

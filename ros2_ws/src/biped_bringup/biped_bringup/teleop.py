@@ -154,7 +154,7 @@ def teleop(topic: str = "/cmd_vel", rate: float = 20.0, speed: float = 0.577,
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
 
-    from biped_lockstep import topics
+    from biped_record import topics
 
     from rclpy.signals import SignalHandlerOptions
 

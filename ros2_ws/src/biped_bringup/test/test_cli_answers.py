@@ -77,7 +77,7 @@ def test_biped_plot_refuses_a_missing_run_before_loading_matplotlib(tmp_path):
 
 
 def test_a_progress_says_a_line_at_most_once_an_interval():
-    from biped_bringup.progress import Progress
+    from biped_record.progress import Progress
 
     said = []
     progress = Progress(said.append, interval=3600.0)

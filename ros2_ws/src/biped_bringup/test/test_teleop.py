@@ -62,7 +62,7 @@ def test_the_run_settings_are_the_live_leaders_parameters_with_or_without_compos
 
 
 def _status(values: dict, text: str):
-    from biped_lockstep.messages import status_message
+    from biped_record.messages import status_message
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
 

@@ -18,9 +18,9 @@ from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ
 from biped_description.model import load_biped
 from biped_lockstep import messages, peer
-from biped_lockstep import topics
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import CONTROLLER
+from biped_record import topics
 import numpy as np
 
 COMPUTE_ERRORS = (ValueError, ArithmeticError, np.linalg.LinAlgError)

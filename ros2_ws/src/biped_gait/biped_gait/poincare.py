@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from biped_controller.core.gait import Gait
 from biped_description.model import Biped, NQ
 from biped_gait.fhzd import Reduced
-from biped_gait.footsteps import step_length_and_width
 from biped_gait.margins import Margins, step_margins
 from biped_gait.step_map import FullModel, StepMap
+from biped_record.step_measures import step_length_and_width
 import numpy as np
 
 #: Half-width [N] of the central difference giving the heading sensitivity (21). On the

@@ -6,7 +6,7 @@ import math
 
 from biped_description.kinematics import update_frames
 from biped_description.model import Biped
-from biped_gait.footsteps import step_length_and_width
+from biped_record.step_measures import average_speed, step_length_and_width
 from biped_sim.core.integrator import ImpactEvent, PlantState
 import numpy as np
 
@@ -100,7 +100,7 @@ class StepLog:
             step=len(self.records), stance=event.stance_before, start=self._start,
             duration=duration, step_length=math.nan, step_width=math.nan,
             heading=float(event.q_minus[0]),
-            speed=float(np.linalg.norm((hip - self._hip_start)[:2]) / duration),
+            speed=average_speed(self._hip_start, hip, self._start, event.time),
             foot=event.result.p_stance.copy(), q_minus=event.q_minus,
             dq_minus=event.dq_minus, max_condition=self.max_condition,
             failure=failure, gait=gait))

@@ -16,12 +16,13 @@ from __future__ import annotations
 from functools import partial
 import time
 
-from biped_lockstep import topics
 from biped_lockstep.bus import LocalBus
-from biped_lockstep.messages import stamp_of
 from biped_lockstep.protocol import PEERS, silent_peers
 from biped_lockstep.qos import LATCHED_QOS, QOS
-from biped_lockstep.trust import read_refused, refused_text, Trust
+from biped_lockstep.trust import Trust
+from biped_record import topics
+from biped_record.messages import stamp_of
+from biped_record.refusals import read_refused, refused_text
 
 #: Re-requests a tick may spend while unsigned messages arrive (a flood), on top of
 #: ``max_retries``: 30 s at the default reply timeout.

@@ -19,7 +19,7 @@ listens on another loopback port). With ``steer`` (a live leader's run) the view
 """
 from __future__ import annotations
 
-from biped_lockstep import topics
+from biped_record import topics
 
 #: Sent whenever they come; the rest every ``every_ns``.
 ALWAYS = frozenset({topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION, topics.MARKERS,

@@ -18,17 +18,17 @@ from functools import partial
 import signal
 import time
 
-from biped_lockstep import topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
-from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.memory import settle_memory
-from biped_lockstep.messages import stamp_of, status_message
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.parameters import PEER_PARAMETERS
 from biped_lockstep.protocol import Reply
 from biped_lockstep.qos import QOS
 from biped_lockstep.trust import Trust
+from biped_record import topics
+from biped_record.exit_codes import ExitCode
+from biped_record.messages import stamp_of, status_message
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.executors import ExternalShutdownException

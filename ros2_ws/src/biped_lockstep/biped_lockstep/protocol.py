@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from biped_lockstep import topics
+from biped_record import topics
 
 
 @dataclass(frozen=True)

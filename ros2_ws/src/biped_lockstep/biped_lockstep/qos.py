@@ -3,7 +3,7 @@ The QoS profiles of the project's publishers and subscriptions, each defined onc
 
 Imports rclpy: a module that reads records must not import this one (``topics`` holds the
 names and types, ROS-free). The record's own description of the latched topics' QoS, which
-``ros2 bag play`` reads back, is ``biped_lockstep.recorder.RECORD_LATCHED_QOS``.
+``ros2 bag play`` reads back, is ``biped_record.writer.RECORD_LATCHED_QOS``.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 

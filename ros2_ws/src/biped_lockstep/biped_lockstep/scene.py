@@ -24,7 +24,7 @@ import math
 
 from biped_description.obstacles import Circle
 from biped_description.tf_tree import Transform
-from biped_lockstep import cdr
+from biped_record import cdr
 import numpy as np
 
 #: Length of the hand-force arrow [m] per newton.
@@ -211,7 +211,7 @@ class SceneCodec:
     """
     The per-tick scene messages of one robot, encoded from templates.
 
-    ``biped_lockstep.cdr.SampledLayout``: the bytes rosbags writes, faster (docs/performance.md).
+    ``biped_record.cdr.SampledLayout``: the bytes rosbags writes, faster (docs/performance.md).
     """
 
     def __init__(self, tree):

@@ -12,7 +12,7 @@ from __future__ import annotations
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.sensors import Sensors
 from biped_lockstep import messages, scene, topics
-from biped_lockstep.step_speeds import average_speed
+from biped_record.step_measures import average_speed
 
 #: The leader's and the hip's path markers: a point every 0.1 s of sim time [ns], the line
 #: sent every second [ns].

@@ -33,6 +33,8 @@ import hmac
 import os
 import secrets
 
+from biped_record.refusals import refused_text
+
 #: The environment variable that holds a run's key (hex).
 KEY_VARIABLE = "BIPED_RUN_KEY"
 #: The environment variable that lists the topics heard unsigned.
@@ -70,13 +72,13 @@ class Trust:
 
         on_first_refusal(topic, why): called when a topic's first message is refused;
         open_topics: heard unsigned, if ``well_formed(topic, data)`` (default:
-        ``biped_lockstep.messages.well_formed``).
+        ``biped_record.messages.well_formed``).
         """
         self.key = key
         self.open_topics = frozenset(open_topics)
         self.on_first_refusal = on_first_refusal or (lambda topic, why: None)
         if well_formed is None and self.open_topics:
-            from biped_lockstep.messages import well_formed
+            from biped_record.messages import well_formed
         self.well_formed = well_formed
         #: topic -> messages refused (a missing or wrong tag).
         self.refused: dict = {}
@@ -148,14 +150,3 @@ class Trust:
     def refused_text(self) -> str:
         """'' or e.g. '/joint_commands 5000, /leader/wrench 3'."""
         return refused_text(self.refused)
-
-
-def refused_text(refused: dict) -> str:
-    """Write topic -> count as '/joint_commands 5000, /leader/wrench 3' ('' for none)."""
-    return ", ".join(f"{topic} {count}" for topic, count in sorted(refused.items()))
-
-
-def read_refused(text: str) -> dict:
-    """Read what :func:`refused_text` wrote: topic -> count."""
-    return {topic: int(count) for topic, _, count in
-            (item.rpartition(" ") for item in text.split(", ") if item)}

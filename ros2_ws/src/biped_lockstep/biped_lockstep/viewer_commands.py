@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import struct
 
-from biped_lockstep import topics
+from biped_record import topics
 from foxglove.websocket import ServerListener
 
 #: The encodings the view declares, in the order a viewer picks from.

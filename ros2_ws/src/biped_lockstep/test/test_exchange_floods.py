@@ -6,9 +6,9 @@ plays what the peers and an outsider send, so that every case is exact and immed
 """
 from biped_description.joints import NJ
 from biped_lockstep import exchange, messages
-from biped_lockstep import topics
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
 from biped_lockstep.trust import Trust
+from biped_record import topics
 import numpy as np
 import pytest
 

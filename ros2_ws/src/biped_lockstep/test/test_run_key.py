@@ -56,7 +56,7 @@ def test_a_malformed_key_is_refused_naming_the_variable(text):
 
 
 def test_what_is_no_message_of_an_open_topic_is_refused_and_counted_as_malformed():
-    from biped_lockstep import messages
+    from biped_record import messages
     from biped_lockstep.trust import MALFORMED, Trust
     import numpy as np
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from biped_lockstep.messages import read_twist_command
+from biped_record.messages import read_twist_command
 
 #: A live leader's commands beyond these (|linear.x| [m/s], |angular.z| [rad/s]) are the
 #: leader's to refuse (leader_node.core.commanded.ABSURD; a test keeps the two equal).

@@ -24,16 +24,17 @@ from biped_lockstep import messages, topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
-from biped_lockstep.exit_codes import ExitCode
 from biped_lockstep.lifecycle import LifecycleFile, RUNNING
 from biped_lockstep.live_view import open_live_view
 from biped_lockstep.memory import settle_memory
 from biped_lockstep.network import restrict_shared_memory
 from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
-from biped_lockstep.recorder import Recorder, RecordWriteError
 from biped_lockstep.scene_broadcaster import SceneBroadcaster
-from biped_lockstep.trust import refused_text, Trust
+from biped_lockstep.trust import Trust
+from biped_record.exit_codes import ExitCode
+from biped_record.refusals import refused_text
+from biped_record.writer import RecordWriteError, RecordWriter
 from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant
 from biped_sim.core.sensors import Measurement
@@ -100,7 +101,7 @@ class PlantNode(Node):
         self.lifecycle = LifecycleFile(p.lifecycle_file)
         if opening_record is not None:
             opening_record()
-        self.recorder = Recorder(output, embed) if output else None
+        self.recorder = RecordWriter(output, embed) if output else None
         if self.view is not None:
             self.recorder.mirror = self.view.log
         if not self.trust.enabled:

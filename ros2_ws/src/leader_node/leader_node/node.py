@@ -13,9 +13,9 @@ from __future__ import annotations
 import sys
 
 from biped_lockstep import messages, peer
-from biped_lockstep import topics
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import LEADER
+from biped_record import topics
 from geometry_msgs.msg import Twist
 from leader_node.core.commanded import CommandedLeader, CommandLimits
 from leader_node.core.impedance import LeaderImpedance

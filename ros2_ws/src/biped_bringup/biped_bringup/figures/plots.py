@@ -1,5 +1,5 @@
 """
-The figures of a run (paper Fig. 2), made from its recording alone.
+The figures of a run (paper Fig. 2), made from its record alone.
 
 (a) ``workspace.png``: obstacles, the leader's intended path, the hip's path, footsteps;
 (b) ``force.png``: F_x and F_y of the hand force against time;
@@ -9,16 +9,14 @@ The figures of a run (paper Fig. 2), made from its recording alone.
 In (d) and (e) the unforced cycle of the run's gait is black, the run's last two steps red
 and the steps before grey. The scenario and the gait are read from the recording's custom
 data; the chart state from the sensors, as the controller rebuilds it.
-With them, ``walk.gif``: the robot walking in 3D (:mod:`biped_bringup.animation`).
+With them, ``walk.gif``: the robot walking in 3D (:mod:`biped_bringup.figures.animation`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-from biped_bringup.animation import write_animation
-from biped_bringup.progress import Progress
-from biped_bringup.records import open_record
+from biped_bringup.figures.animation import write_animation
 from biped_controller.core.gait import gait_from_dict
 from biped_controller.core.reconstruction import state_from_sensors
 from biped_description import obstacles
@@ -26,8 +24,11 @@ from biped_description.kinematics import theta, theta_rate
 from biped_description.model import load_biped
 from biped_description.obstacles import obstacles_from_list
 from biped_description.yaml_file import parse
-from biped_lockstep import messages
-from biped_lockstep import topics
+from biped_record import messages
+from biped_record import topics
+from biped_record.progress import Progress
+from biped_record.reader import open_record
+from biped_record.step_measures import per_step_speeds
 import matplotlib
 
 matplotlib.use("Agg")
@@ -39,9 +40,9 @@ FINAL_STEPS = 2
 
 
 @dataclass
-class Recording:
+class FigureSeries:
     """
-    A run's recording: per-tick arrays, footsteps, and what the record embeds.
+    What the figures plot of a run: per-tick arrays, footsteps, and what the record embeds.
 
     Per tick: t [s]; q, dq in the stance chart; stance +1 left / -1 right; base xy [m]; hand
     force [N]; intended xy [m]. Footsteps: (t, x, y). Embedded: the scenario's name and
@@ -69,7 +70,7 @@ class Recording:
     note: str = ""
 
 
-def read_recording(run, progress=None) -> Recording:
+def read_figure_series(run, progress=None) -> FigureSeries:
     """
     Read a run's record into per-tick arrays.
 
@@ -113,12 +114,12 @@ def read_recording(run, progress=None) -> Recording:
     if not rows:
         raise ValueError(f"{path}: no complete tick recorded")
     t, q, dq, stance, base, force, intended, hand = (np.array(col) for col in zip(*rows))
-    return Recording(t, q, dq, stance, base[:, :2], force, intended[:, :2],
-                     np.array(feet) if feet else np.zeros((0, 3)),
-                     *_recorded_scenario(embedded.get("scenario", "")),
-                     parse(embedded.get("gait", "")) or {},
-                     base_position=base, hand_position=hand, intended_position=intended,
-                     note=record.note())
+    return FigureSeries(t, q, dq, stance, base[:, :2], force, intended[:, :2],
+                        np.array(feet) if feet else np.zeros((0, 3)),
+                        *_recorded_scenario(embedded.get("scenario", "")),
+                        parse(embedded.get("gait", "")) or {},
+                        base_position=base, hand_position=hand, intended_position=intended,
+                        note=record.note())
 
 
 def _recorded_scenario(text: str) -> tuple[str, tuple]:
@@ -134,13 +135,13 @@ def _recorded_scenario(text: str) -> tuple[str, tuple]:
     return str(data.get("scenario", "")), obstacles_from_list(data.get("obstacles", []))
 
 
-def _steps(recording: Recording) -> list:
+def _steps(series: FigureSeries) -> list:
     """
     Return the index ranges [start, end) of each completed step (by stance changes).
 
     The step the run ended in is left out.
     """
-    changes = np.flatnonzero(np.diff(recording.stance) != 0) + 1
+    changes = np.flatnonzero(np.diff(series.stance) != 0) + 1
     edges = np.r_[0, changes]
     return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b - a > 1]
 
@@ -163,22 +164,22 @@ def _phase_plot(ax, x, y, stance, **style):
     ax.plot(np.insert(x, jumps, np.nan), np.insert(y, jumps, np.nan), **style)
 
 
-def make_figures(run, out: Path | None = None, recording: Recording | None = None,
+def make_figures(run, out: Path | None = None, series: FigureSeries | None = None,
                  progress=None) -> list:
     """
-    Write the five figures and ``walk.gif`` next to the recording (or into ``out``).
+    Write the five figures and ``walk.gif`` next to the record (or into ``out``).
 
     Return their paths. ``recording``: already read from ``run``; ``progress(text)``: told
     what is being drawn, about once a second (None: silent).
     """
-    recording = recording or read_recording(run, progress)
+    series = series or read_figure_series(run, progress)
     told = Progress(progress)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent
     out = Path(out) if out else (run_dir.parent if run_dir.name == "run" else run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    steps = _steps(recording)
+    steps = _steps(series)
     final = steps[-FINAL_STEPS][0] if len(steps) >= FINAL_STEPS else 0
-    last = steps[-1][1] if steps else len(recording.t)
+    last = steps[-1][1] if steps else len(series.t)
     paths = []
 
     def save(fig, name):
@@ -190,7 +191,7 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
 
     # (a) workspace
     fig, ax = plt.subplots(figsize=(8, 5))
-    for obstacle in recording.obstacles:
+    for obstacle in series.obstacles:
         if isinstance(obstacle, obstacles.Circle):
             ax.add_patch(Circle(obstacle.center, obstacle.radius, color="0.6"))
         else:
@@ -199,11 +200,11 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
                                                     [np.sin(yaw), np.cos(yaw)]]) @ [sx / 2,
                                                                                     sy / 2]
             ax.add_patch(Rectangle(corner, sx, sy, angle=np.degrees(yaw), color="0.6"))
-    ax.plot(recording.intended[:, 0], recording.intended[:, 1], "r-", lw=1.2,
+    ax.plot(series.intended[:, 0], series.intended[:, 1], "r-", lw=1.2,
             label="leader's intended path")
-    ax.plot(recording.base[:, 0], recording.base[:, 1], "b-", lw=1.0, label="biped hip")
-    if len(recording.footsteps):
-        ax.plot(recording.footsteps[:, 1], recording.footsteps[:, 2], "k.", ms=4,
+    ax.plot(series.base[:, 0], series.base[:, 1], "b-", lw=1.0, label="biped hip")
+    if len(series.footsteps):
+        ax.plot(series.footsteps[:, 1], series.footsteps[:, 2], "k.", ms=4,
                 label="footsteps")
     ax.set_xlabel("x [m] (odom)")
     ax.set_ylabel("y [m] (odom)")
@@ -214,8 +215,8 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
 
     # (b) force
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(recording.t, recording.force[:, 0], "b-", lw=0.9, label="F_x")
-    ax.plot(recording.t, recording.force[:, 1], "r--", lw=0.9, label="F_y")
+    ax.plot(series.t, series.force[:, 0], "b-", lw=0.9, label="F_x")
+    ax.plot(series.t, series.force[:, 1], "r--", lw=0.9, label="F_y")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("hand force [N] (odom)")
     ax.legend(loc="best")
@@ -224,15 +225,10 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
 
     # (c) average speed per step
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    mids, leader, biped = [], [], []
-    for a, b in steps:
-        duration = recording.t[b - 1] - recording.t[a]
-        if duration <= 0:
-            continue
-        mids.append(0.5 * (recording.t[a] + recording.t[b - 1]))
-        leader.append(np.linalg.norm(recording.intended[b - 1] - recording.intended[a])
-                      / duration)
-        biped.append(np.linalg.norm(recording.base[b - 1] - recording.base[a]) / duration)
+    speeds = {name: per_step_speeds(series.footsteps, np.column_stack([series.t, track]))
+              for name, track in (("leader", series.intended), ("biped", series.base))}
+    mids = [0.5 * (t0 + t1) for t0, t1, _ in speeds["biped"]]
+    leader, biped = ([v for *_, v in speeds[name]] for name in ("leader", "biped"))
     ax.plot(mids, leader, "r-o", ms=3, label="leader (intended)")
     ax.plot(mids, biped, "b-o", ms=3, label="biped")
     ax.set_xlabel("t [s] (middle of the step)")
@@ -242,20 +238,20 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
     save(fig, "speed.png")
 
     # (d), (e) phase portraits
-    thetas = np.array([theta(x) for x in recording.q])
-    rates = np.array([theta_rate(x) for x in recording.dq])
-    if recording.gait:
+    thetas = np.array([theta(x) for x in series.q])
+    rates = np.array([theta_rate(x) for x in series.dq])
+    if series.gait:
         told.now("walking the gait's unforced cycle for (d) and (e)")
-    cycle = _unforced_cycle(recording.gait) if recording.gait else None
+    cycle = _unforced_cycle(series.gait) if series.gait else None
     for name, title, x, y, labels, index in (
             ("theta.png", "(d) stance leg angle", thetas, rates,
              ("theta [rad]", "dtheta/dt [rad/s]"), (0, 1)),
-            ("heading.png", "(e) heading", recording.q[:, 0], recording.dq[:, 0],
+            ("heading.png", "(e) heading", series.q[:, 0], series.dq[:, 0],
              ("q1 [rad]", "dq1/dt [rad/s]"), (2, 3))):
         fig, ax = plt.subplots(figsize=(5.5, 4.5))
-        _phase_plot(ax, x[:final + 1], y[:final + 1], recording.stance[:final + 1],
+        _phase_plot(ax, x[:final + 1], y[:final + 1], series.stance[:final + 1],
                     color="0.65", lw=0.7, label="transition")
-        _phase_plot(ax, x[final:last], y[final:last], recording.stance[final:last], color="r",
+        _phase_plot(ax, x[final:last], y[final:last], series.stance[final:last], color="r",
                     lw=1.0, label=f"final (last {FINAL_STEPS} complete steps)")
         if cycle is not None:
             _phase_plot(ax, cycle[index[0]], cycle[index[1]], cycle[4], color="k", lw=1.0,
@@ -265,6 +261,6 @@ def make_figures(run, out: Path | None = None, recording: Recording | None = Non
         ax.legend(loc="best")
         ax.set_title(title)
         save(fig, name)
-    paths.append(write_animation(recording, out / "walk.gif", progress))
+    paths.append(write_animation(series, out / "walk.gif", progress))
     told.now(f"wrote {paths[-1]}")
     return paths

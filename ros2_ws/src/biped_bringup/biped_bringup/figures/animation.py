@@ -27,10 +27,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from biped_bringup.progress import Progress
 from biped_description.kinematics import link_poses
 from biped_description.model import load_biped
 from biped_description.obstacles import Circle, Obstacle
+from biped_record.progress import Progress
 import matplotlib
 
 matplotlib.use("Agg")

@@ -5,8 +5,8 @@ The same bytes where rclpy writes data, zero where it leaves alignment padding, 
 read back.
 """
 from biped_description.joints import NJ, PHYSICAL_JOINTS
-from biped_lockstep import messages
-from biped_lockstep.topics import PROBE_NS
+from biped_record import messages
+from biped_record.topics import PROBE_NS
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry

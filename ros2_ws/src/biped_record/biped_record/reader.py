@@ -1,21 +1,18 @@
 """
-Open a run's record through one checked reader, and recover a record cut short.
+Open a run's record through one checked reader.
 
 ``open_record`` reads the whole file once as a stream (the ``mcap`` package's
 ``StreamReader``) and checks what the file claims about itself: the magic at both ends, the
 CRC of every chunk, of the data section and of the summary, that a summary is there. An
 intact record is then read through the summary's index; a damaged one is either refused
 (:class:`RecordError`, one line naming the file and what is wrong) or, where the chunks
-before the damage are intact, read up to the damage, with a one-line note saying so.
-``recover`` rewrites such a record as a finalized one (summary, index, CRCs,
-``metadata.yaml``), keeping the original next to it.
+before the damage are intact, read up to the damage, with a one-line note saying so
+(``biped_record.recovery`` rewrites such a record as a finalized one).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import os
 from pathlib import Path
-import shutil
 import struct
 import zlib
 
@@ -31,8 +28,6 @@ from zstandard import ZstdError
 
 MAGIC = b"\x89MCAP0\r\n"
 CLOCK = "/clock"
-#: Suffix of the original file that ``recover`` keeps next to the rewritten one.
-KEPT_SUFFIX = ".before-recover"
 
 
 class RecordError(Exception):
@@ -155,7 +150,7 @@ def _embedded(metadata: dict) -> dict:
     The rosbag2 custom data of a finalized record, else the metadata record the recorder writes
     first.
     """
-    from biped_lockstep.recorder import EMBEDDED_METADATA
+    from biped_record.writer import EMBEDDED_METADATA
 
     info = metadata.get("rosbag2", {}).get("serialized_metadata")
     if info:
@@ -191,7 +186,7 @@ def open_record(run, salvage: bool = True, progress=None) -> RecordFile:
     unless ``salvage``. ``progress(text)``: told how far the check is, about once a second
     (None: silent): it reads the whole file.
     """
-    from biped_bringup.progress import Progress
+    from biped_record.progress import Progress
 
     told = Progress(progress)
     path = bag_file(run)
@@ -251,61 +246,3 @@ def open_record(run, salvage: bool = True, progress=None) -> RecordFile:
                                             for r in record.loose_records):
         raise RecordError(f"{path}: {record.problem}; nothing before it can be read")
     return record
-
-
-def recover(run, progress=None) -> str:
-    """
-    Rewrite a record that was not finalized (or is damaged) from what is intact.
-
-    The result is a finalized record with summary, index, CRCs and ``metadata.yaml``; the original
-    is kept as ``<file>.before-recover``. Returns one line saying what was done.
-    ``progress(text)``: told how far the rewriting is, about once a second (None: silent).
-    """
-    from biped_lockstep.recorder import RecordWriteError
-
-    try:
-        return _recover(run, progress)
-    except RecordWriteError as err:
-        # The recovered copy goes next to the original: on a full disk it cannot be written.
-        raise RecordError(f"cannot write the recovered record: {err}") from None
-
-
-def _recover(run, progress=None) -> str:
-    from biped_bringup.progress import Progress
-    from biped_lockstep.recorder import Recorder
-    from biped_lockstep.topics import TYPES
-
-    told = Progress(progress)
-    source = open_record(run, progress=progress)
-    bag = source.path.parent
-    if source.intact and (bag / "metadata.yaml").exists():
-        return f"{source.path}: intact and finalized; nothing to recover"
-    work = bag.parent / f".{bag.name}.recovering"
-    shutil.rmtree(work, ignore_errors=True)
-    work.mkdir()
-    try:
-        # The recorder names its file after its directory: the original file's name.
-        recorder = Recorder(work / source.path.stem, texts=source.embedded)
-        written, ticks = 0, 0
-        for _, channel, message in source.messages(log_time_order=False):
-            told.every(lambda: f"rewriting: t = {message.log_time * 1e-9:.1f} s")
-            if channel.topic not in TYPES:
-                raise RecordError(f"{source.path}: topic {channel.topic} is not one of a "
-                                  f"run's; not a record of the plant")
-            recorder.write_serialized(channel.topic, message.data, message.log_time)
-            written += 1
-            ticks += channel.topic == CLOCK
-        if not recorder.close():
-            raise RecordError(f"{source.path}: cannot write the recovered record: "
-                              f"{recorder.failure}")
-        kept = source.path.with_name(source.path.name + KEPT_SUFFIX)
-        kept.unlink(missing_ok=True)
-        os.link(source.path, kept)
-        os.replace(work / source.path.stem / source.path.name, source.path)
-        os.replace(work / source.path.stem / "metadata.yaml", bag / "metadata.yaml")
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    until = f" up to t = {source.end_ns * 1e-9:.3f} s" if source.end_ns is not None else ""
-    why = source.problem or "metadata.yaml missing"
-    return (f"{source.path}: {why}; recovered {written} messages ({ticks} ticks{until}) "
-            f"into a finalized record, the original kept as {kept.name}")

@@ -3,7 +3,7 @@ The per-tick messages as serialized bytes, to and from the cores' types.
 
 Every node publishes and subscribes raw CDR: the plant writes its sensors once, and the
 same bytes go on the wire and into the record. Messages in the project's own layout are
-read at fixed offsets (:mod:`biped_lockstep.cdr`); any other valid message of the type is
+read at fixed offsets (:mod:`biped_record.cdr`); any other valid message of the type is
 read through the type's definition (``mcap_ros2``'s decoder, the one reading records), so
 that reading a record needs no ROS installation.
 
@@ -20,8 +20,8 @@ import struct
 
 from biped_description.joints import NJ, PHYSICAL_JOINTS
 from biped_description.sensors import rotation, Sensors
-from biped_lockstep import cdr
-from biped_lockstep import topics
+from biped_record import cdr
+from biped_record import topics
 import numpy as np
 
 CLOCK = cdr.clock_layout()

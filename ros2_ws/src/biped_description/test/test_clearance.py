@@ -1,4 +1,4 @@
-from biped_bringup.workspace import clearance, obstacle_distance
+from biped_description.clearance import clearance, obstacle_distance
 from biped_description.obstacles import Box, Circle
 import numpy as np
 import pytest

@@ -42,7 +42,7 @@ import errno
 from pathlib import Path
 import re
 
-from biped_lockstep.topics import LATCHED, TYPES
+from biped_record.topics import LATCHED, TYPES
 import mcap
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapFileWriter
@@ -111,7 +111,7 @@ class _CheckedMcapStorage:
         self.writer = McapFileWriter(self._file, chunk_size=CHUNK_SIZE,
                                      compression=CHUNK_COMPRESSION, enable_crcs=True,
                                      enable_data_crcs=True)
-        self.writer.start(profile="ros2", library=f"biped_lockstep, mcap {mcap.__version__}")
+        self.writer.start(profile="ros2", library=f"biped_record, mcap {mcap.__version__}")
         self._schemas, self._channels = {}, {}
 
     def add_msgtype(self, connection) -> None:
@@ -144,7 +144,7 @@ class _CheckedWriter(Writer):
     STORAGE_PLUGINS = {StoragePlugin.MCAP: _CheckedMcapStorage}
 
 
-class Recorder:
+class RecordWriter:
     """
     A rosbag2 (MCAP storage) directory at ``path``, which must not exist yet.
 

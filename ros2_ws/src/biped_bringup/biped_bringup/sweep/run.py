@@ -29,10 +29,10 @@ from pathlib import Path
 import sys
 import time
 
-from biped_bringup.sweep_case import (case_payload, COLUMN_NAMES, COLUMNS, lost_case_row,
+from biped_bringup.sweep.case import (case_payload, COLUMN_NAMES, COLUMNS, lost_case_row,
                                       outcome_class, run_case)
-from biped_bringup.sweep_spec import file_digest, load_spec, PARAMETERS, SweepSpec
-from biped_lockstep.exit_codes import CommandExit
+from biped_bringup.sweep.spec import file_digest, load_spec, PARAMETERS, SweepSpec
+from biped_record.exit_codes import CommandExit
 
 #: How long [s] to wait for an existing scheduler to answer, and for its first worker.
 CONNECT_TIMEOUT = 5.0
@@ -419,7 +419,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     (out / "envelope.txt").write_text("\n".join(envelope) + "\n")
     files.append(out / "envelope.txt")
     if figures:
-        from biped_bringup.sweep_figures import make_sweep_figures
+        from biped_bringup.sweep.figures import make_sweep_figures
 
         files += make_sweep_figures(spec, rows, out)
     return SweepReport(len(spec.cases), skipped, len(todo), rows, files, wall, envelope)

@@ -15,7 +15,7 @@ import socket
 import time
 
 from biped_bringup.scenario import scenario_from_dict
-from biped_bringup.sweep_spec import Case, PARAMETERS, SweepSpec
+from biped_bringup.sweep.spec import Case, PARAMETERS, SweepSpec
 import numpy as np
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from biped_bringup.sweep_case import outcome_class
-from biped_bringup.sweep_spec import PARAMETERS
+from biped_bringup.sweep.case import outcome_class
+from biped_bringup.sweep.spec import PARAMETERS
 import numpy as np
 
 #: Outcome classes in legend order, with their colours.

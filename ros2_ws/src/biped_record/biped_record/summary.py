@@ -10,12 +10,12 @@ import json
 import math
 import signal
 
-from biped_bringup.records import open_record
-from biped_bringup.workspace import clearance
+from biped_description.clearance import clearance
 from biped_description.params import load_params
-from biped_lockstep.exit_codes import ExitCode
-from biped_lockstep.step_speeds import average_speed
-from biped_lockstep.trust import read_refused
+from biped_record.exit_codes import ExitCode
+from biped_record.reader import open_record
+from biped_record.refusals import read_refused
+from biped_record.step_measures import per_step_speeds
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
@@ -94,22 +94,6 @@ TOPICS = ("/leader/wrench", "/footstep", "/odom", "/hand/odom", "/leader/intende
           "/biped/status")
 
 
-def _per_step_speeds(feet: np.ndarray, track: np.ndarray) -> list:
-    """
-    Average horizontal speed [m/s] of a track (t, x, y) over each step between footsteps.
-
-    The plant's ``/biped/step_speed`` (``biped_lockstep.step_speeds``): the track's first and
-    last samples within the step, every tick's in a run's record.
-    """
-    speeds = []
-    for (t0, *_), (t1, *_) in zip(feet[:-1], feet[1:]):
-        inside = (track[:, 0] >= t0) & (track[:, 0] <= t1)
-        if inside.sum() >= 2:
-            first, last = track[inside][[0, -1]]
-            speeds.append(average_speed(first[1:3], last[1:3], first[0], last[0]))
-    return speeds
-
-
 def _statistics(values: np.ndarray) -> dict | None:
     if not len(values):
         return None
@@ -179,7 +163,7 @@ def summarize(result, scenario, body_radius: float | None = None, progress=None)
     intended position, per tick. progress(text): told how far the reading is, about once a
     second (None: silent).
     """
-    from biped_bringup.progress import Progress
+    from biped_record.progress import Progress
 
     if body_radius is None:
         body_radius = load_params(scenario.robot).body_radius
@@ -214,8 +198,9 @@ def summarize(result, scenario, body_radius: float | None = None, progress=None)
         sim_time, float(hips[-1, 0]) if len(hips) else 0.0), result)
     if unrecorded_end is not None:
         state, sim_time = unrecorded_end["state"], unrecorded_end["time"]
-    step_speeds = _per_step_speeds(feet, hips) if len(feet) >= 2 else []
-    leader_speeds = _per_step_speeds(feet, intended) if len(feet) >= 2 else []
+    step_speeds = [v for *_, v in per_step_speeds(feet, hips)] if len(feet) >= 2 else []
+    leader_speeds = ([v for *_, v in per_step_speeds(feet, intended)] if len(feet) >= 2
+                     else [])
     _, at_hand, at_leader = np.intersect1d(hands[:, 0], intended[:, 0], return_indices=True)
     tracking = np.linalg.norm(hands[at_hand, 1:3] - intended[at_leader, 1:3], axis=1)
     base_clearance = clearance(hips[:, 1:3], scenario.obstacles) if len(hips) else None
