@@ -5,7 +5,8 @@ Its frames, its size, and that the robot it draws is where the recorded odometry
 """
 from __future__ import annotations
 
-from biped_bringup import animation, cli
+from biped_bringup.commands import plot as plot_command
+from biped_bringup.figures import animation
 from biped_bringup.figures.plots import read_figure_series
 from biped_bringup.runner import run_scenario
 from biped_bringup.scenario import load_scenario
@@ -97,5 +98,5 @@ def test_the_force_scale_is_round_and_keeps_the_arrows_short():
 
 def test_the_help_states_the_animation_as_made():
     width, height = animation.FRAME_SIZE
-    assert f"{width} x {height} px" in cli.PLOT_DESCRIPTION
-    assert f"{animation.FRAME_RATE:g} frames per second" in cli.PLOT_DESCRIPTION
+    assert f"{width} x {height} px" in plot_command.PLOT_DESCRIPTION
+    assert f"{animation.FRAME_RATE:g} frames per second" in plot_command.PLOT_DESCRIPTION

@@ -5,9 +5,10 @@ Zero noise is the noiseless walk to the bit; noise is reproduced by its seed; th
 impact reaches only the correction term; a mass error changes the plant's robot and not
 the controller's model.
 """
-from biped_bringup import sweep_case, sweep_spec
 from biped_bringup.in_process import walk_scenario
 from biped_bringup.scenario import scenario_from_dict
+from biped_bringup.sweep import case as sweep_case
+from biped_bringup.sweep import spec as sweep_spec
 from biped_description.resources import share_path
 from biped_gait import closed_loop
 from biped_gait.closed_loop import walk

@@ -11,8 +11,10 @@ import signal
 import socket
 import time
 
-from biped_bringup import sweep, sweep_case, sweep_spec
 from biped_bringup.cli import main
+from biped_bringup.sweep import case as sweep_case
+from biped_bringup.sweep import run as sweep
+from biped_bringup.sweep import spec as sweep_spec
 import pytest
 import yaml
 

@@ -6,7 +6,8 @@ describes every kind of grid.
 """
 import math
 
-from biped_bringup import sweep, sweep_spec
+from biped_bringup.sweep import run as sweep
+from biped_bringup.sweep import spec as sweep_spec
 from biped_bringup.sweep.case import COLUMNS
 from biped_bringup.sweep.figures import make_sweep_figures, MARGIN_COLOURS, margin_norm
 import matplotlib

@@ -93,7 +93,7 @@ def test_a_progress_says_a_line_at_most_once_an_interval():
 
 
 def test_biped_plot_says_what_it_reads_and_draws(tmp_path, capsys, monkeypatch):
-    from biped_bringup import progress
+    from biped_record import progress
 
     monkeypatch.setattr(progress, "INTERVAL", 0.0)     # every chance to say is taken
     assert cli.main(["plot", str(RECORD), "--out", str(tmp_path)]) == 0

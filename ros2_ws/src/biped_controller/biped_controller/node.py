@@ -17,9 +17,10 @@ from biped_controller.gait_file import default_gait_file, load_library
 from biped_controller.parameters import CONTROLLER_PARAMETERS, GAIN_NAMES
 from biped_description.joints import NJ
 from biped_description.model import load_biped
-from biped_lockstep import messages, peer
+from biped_lockstep import peer
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import CONTROLLER
+from biped_record import messages
 from biped_record import topics
 import numpy as np
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from biped_description.joints import PHYSICAL_JOINTS
 from biped_description.sensors import Sensors
-from biped_lockstep import messages, scene, topics
+from biped_lockstep import scene
+from biped_record import messages, topics
 from biped_record.step_measures import average_speed
 
 #: The leader's and the hip's path markers: a point every 0.1 s of sim time [ns], the line

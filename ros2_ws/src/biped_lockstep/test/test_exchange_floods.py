@@ -5,9 +5,10 @@ The exchange runs against a stand-in node and executor (no DDS): each spin of th
 plays what the peers and an outsider send, so that every case is exact and immediate.
 """
 from biped_description.joints import NJ
-from biped_lockstep import exchange, messages
+from biped_lockstep import exchange
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
 from biped_lockstep.trust import Trust
+from biped_record import messages
 from biped_record import topics
 import numpy as np
 import pytest

@@ -20,7 +20,6 @@ from biped_description.obstacles import read_obstacles
 from biped_description.params import load_params
 from biped_description.tf_tree import TransformTree
 from biped_description.urdf import generate_urdf
-from biped_lockstep import messages, topics
 from biped_lockstep.bus import LocalBus
 from biped_lockstep.declaration import declare
 from biped_lockstep.exchange import Flooded, PeerSilent, TickExchange
@@ -32,6 +31,7 @@ from biped_lockstep.pacing import Pacer
 from biped_lockstep.protocol import EXTERNAL_PEERS, PEERS
 from biped_lockstep.scene_broadcaster import SceneBroadcaster
 from biped_lockstep.trust import Trust
+from biped_record import messages, topics
 from biped_record.exit_codes import ExitCode
 from biped_record.refusals import refused_text
 from biped_record.writer import RecordWriteError, RecordWriter

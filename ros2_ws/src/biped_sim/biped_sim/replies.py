@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from biped_description.joints import NJ, PHYSICAL_JOINTS
-from biped_lockstep import messages, topics
+from biped_record import messages, topics
 import numpy as np
 
 #: Torques [N m] no motor of this robot could mean: refused as bad input, not as a limit.

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import sys
 
-from biped_lockstep import messages, peer
+from biped_lockstep import peer
 from biped_lockstep.declaration import declare
 from biped_lockstep.protocol import LEADER
+from biped_record import messages
 from biped_record import topics
 from geometry_msgs.msg import Twist
 from leader_node.core.commanded import CommandedLeader, CommandLimits

@@ -1,0 +1,1 @@
+"""The verbs of ``biped``: each module declares its arguments beside its handler."""
