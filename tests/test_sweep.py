@@ -11,8 +11,10 @@ import signal
 import socket
 import time
 
-from biped_bringup import sweep, sweep_case, sweep_spec
 from biped_bringup.cli import main
+from biped_bringup.sweep import case as sweep_case
+from biped_bringup.sweep import run as sweep
+from biped_bringup.sweep import spec as sweep_spec
 import pytest
 import yaml
 
@@ -284,7 +286,7 @@ def test_a_case_that_raises_is_recorded_as_crashed(tiny, tmp_path, monkeypatch):
 
 
 def test_the_figures_and_the_parquet_table(tiny, tmp_path):
-    from biped_bringup.sweep_figures import make_sweep_figures
+    from biped_bringup.sweep.figures import make_sweep_figures
     import pyarrow.parquet as pq
 
     spec, rows = tiny
