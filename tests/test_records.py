@@ -394,7 +394,9 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
     """
     The controller is stopped first, so the plant waits at a known tick when it is killed.
 
-    That tick is its last /clock, seen by a listener here.
+    That tick is its last /clock, seen by a listener here. The plant's writer process outlives
+    it and finalizes what it was handed (``biped_record.writer_process``), well within the
+    bound of a writer killed too (test_record_writer_process.py).
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -440,7 +442,8 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
         node.destroy_node()
         rclpy.shutdown(context=context)
     assert result.plant_code == -signal.SIGKILL
-    assert result.recovered and "recovered" in result.recovered, result.recovered
+    # The plant's writer process finalized the record when the plant's pipe closed.
+    assert result.recovered is None and (result.bag / "metadata.yaml").exists()
     ticks = clock_ticks(next(result.bag.glob("*.mcap")))
     assert ticks == list(range(len(ticks)))
     lost = reached[0] - ticks[-1]

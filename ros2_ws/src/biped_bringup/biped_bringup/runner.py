@@ -462,7 +462,11 @@ def recover_if_unfinalized(bag: Path) -> str | None:
     """
     from biped_record.reader import RecordError
     from biped_record.recovery import recover
+    from biped_record.writer_process import wait_until_written
 
+    # A plant that died leaves its writer process finishing the record: that comes first.
+    if bag.is_dir() and not wait_until_written(bag):
+        return "the record's writer did not finish; the record is left as it is"
     if not bag.is_dir() or (bag / "metadata.yaml").exists() or not any(bag.glob("*.mcap")):
         return None
     try:

@@ -16,17 +16,15 @@ so a flipped byte went unnoticed).
 **Compression.** Every chunk is compressed with zstd (``CHUNK_COMPRESSION``), which
 rosbag2's MCAP storage, Foxglove and every MCAP reader read: a record is several times
 smaller than uncompressed (the message indexes beside the chunks, which rosbags and
-Foxglove's indexed reader need, stay uncompressed). It is done in the plant's thread as
-each chunk closes, since it costs little there: once every 10 ticks, a small part of what
-recording a tick costs without it (docs/performance.md, "The record", measured with
-``bench/bench_record.py``). A writer thread would not take that off the
-tick: the Python part of writing holds the interpreter lock, which the tick would then
-wait for, and a chunk waiting in a queue is one more that a killed plant loses. Records
-written uncompressed before are read as ever (each chunk says how it is compressed).
+Foxglove's indexed reader need, stay uncompressed). It is done as each chunk closes. The
+plant runs this writer in a process of its own (``biped_record.writer_process``), so that
+neither the compression nor the writing is in its ticks; ``biped recover`` runs it in its
+own thread. Records written uncompressed before are read as ever (each chunk says how it is
+compressed).
 
 **Bounded loss.** Every ``FLUSH_INTERVAL_NS`` of sim time (10 ms: 10 ticks at 1 kHz) the
 chunk in progress is closed and handed to the operating system, and no chunk grows beyond
-``CHUNK_SIZE`` (64 KiB). A process killed without warning (SIGKILL, a crash) therefore
+``CHUNK_SIZE`` (64 KiB). A writer killed without warning (SIGKILL, a crash) therefore
 loses at most the messages since the last flush: at most 10 ticks at 1 kHz (their size:
 docs/performance.md, "The record"), never more than 64 KiB plus one
 message. The file is then left without its summary and index; ``biped recover`` (or

@@ -4,7 +4,8 @@ The plant node: owns time, advances the hybrid plant in lock-step with its peers
 Each control tick k it publishes its sensors stamped t_k (and /clock), waits for the
 controller's torques and the leader's wrench stamped t_k (``biped_lockstep.exchange``),
 holds them over [t_k, t_k+1) and advances. Every message it publishes or accepts is
-recorded to MCAP (rosbag2 layout) when ``output`` is set. With ``realtime`` it paces the
+recorded to MCAP (rosbag2 layout) when ``output`` is set, by a writer process beside it
+(``biped_record.writer_process``). With ``realtime`` it paces the
 ticks to the wall clock and counts the ticks that end late.
 """
 from __future__ import annotations
@@ -34,7 +35,8 @@ from biped_lockstep.trust import Trust
 from biped_record import messages, topics
 from biped_record.exit_codes import ExitCode
 from biped_record.refusals import refused_text
-from biped_record.writer import RecordWriteError, RecordWriter
+from biped_record.writer import RecordWriteError
+from biped_record.writer_process import RecordWriterProcess
 from biped_sim.core.edge import EdgeWatch
 from biped_sim.core.integrator import HybridPlant
 from biped_sim.core.sensors import Measurement
@@ -101,7 +103,7 @@ class PlantNode(Node):
         self.lifecycle = LifecycleFile(p.lifecycle_file)
         if opening_record is not None:
             opening_record()
-        self.recorder = RecordWriter(output, embed) if output else None
+        self.recorder = RecordWriterProcess(output, embed) if output else None
         if self.view is not None:
             self.recorder.mirror = self.view.log
         if not self.trust.enabled:
