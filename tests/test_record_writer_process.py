@@ -21,7 +21,7 @@ TEXTS = {"scenario": "name: test\n", "gait": "name: g\n"}
 
 
 def ticks(count: int):
-    """A plausible message sequence: per tick a wrench and a pose, a status now and then."""
+    """Yield a plausible message sequence: a wrench and a pose a tick, a status now and then."""
     for k in range(count):
         ns = k * 1_000_000
         yield topics.LEADER_WRENCH, codec.wrench_message(ns, np.array([k, -k, 0.5])), ns

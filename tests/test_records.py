@@ -510,13 +510,16 @@ def test_a_summary_that_cannot_be_written_ends_in_one_line_and_a_documented_code
 
 @pytest.mark.slow
 def test_a_full_disk_aborts_the_run_as_record_write_failed(tmp_path, monkeypatch, capsys):
-    """`biped run` with the plant under a 1 MB file size limit (RLIMIT_FSIZE)."""
+    """`biped run` with the plant and its writer under a 1 MB file size limit (RLIMIT_FSIZE)."""
     limit = 1_000_000
 
     def limited(*args, **kwargs):
         def on_start(processes):
             plant = processes["biped_sim"].pid
             resource.prlimit(plant, resource.RLIMIT_FSIZE, (limit, limit))
+            # The record's writer process inherits the limit, or, started already, gets it.
+            for child in Path(f"/proc/{plant}/task/{plant}/children").read_text().split():
+                resource.prlimit(int(child), resource.RLIMIT_FSIZE, (limit, limit))
         return run_scenario(*args, **kwargs, on_start=on_start)
     monkeypatch.setattr(runner, "run_scenario", limited)
     saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)

@@ -76,3 +76,16 @@ class Pacer:
                 "lateness_p50": self.percentile(50), "lateness_p90": self.percentile(90),
                 "lateness_p99": self.percentile(99), "lateness_p999": self.percentile(99.9),
                 "worst_lateness": self.worst_lateness, "drift": self.behind}
+
+
+def behind_text(behind: float) -> str:
+    """How a paced run says it lags the wall clock by ``behind`` [s]."""
+    return f"behind real time by {behind:.1f} s"
+
+
+def lag_text(pacer, ns: int) -> str:
+    """Return the line that says the run fell behind the wall clock at ``ns``, or caught up."""
+    if pacer.is_behind:
+        return (f"{behind_text(pacer.behind)} (sim t = {ns * 1e-9:.3f} s): this machine does "
+                "not keep pace; what the leader commands now acts that much later")
+    return f"back in real time (sim t = {ns * 1e-9:.3f} s)"

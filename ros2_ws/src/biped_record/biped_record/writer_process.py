@@ -120,7 +120,7 @@ class RecordWriterProcess:
         return self.failure is None
 
     def _answer(self, timeout: float) -> str:
-        """The writer's next line (its state), or why there is none."""
+        """Return the writer's next line (its state), or why there is none."""
         import selectors
 
         with selectors.DefaultSelector() as selector:
@@ -159,7 +159,7 @@ def wait_until_written(bag: Path, timeout: float = CLOSE_TIMEOUT) -> bool:
 
 
 def _serve(path: str) -> int:
-    """The writer process: open the record, write every frame received, finalize at EOF."""
+    """Be the writer process: open the record, write every frame received, finalize at EOF."""
     # Its life is the plant's: it ends when the pipe closes, whatever signal the group gets.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
