@@ -394,7 +394,9 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
     """
     The controller is stopped first, so the plant waits at a known tick when it is killed.
 
-    That tick is its last /clock, seen by a listener here.
+    That tick is its last /clock, seen by a listener here. The plant's writer process outlives
+    it and finalizes what it was handed (``biped_record.writer_process``), well within the
+    bound of a writer killed too (test_record_writer_process.py).
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -440,7 +442,8 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
         node.destroy_node()
         rclpy.shutdown(context=context)
     assert result.plant_code == -signal.SIGKILL
-    assert result.recovered and "recovered" in result.recovered, result.recovered
+    # The plant's writer process finalized the record when the plant's pipe closed.
+    assert result.recovered is None and (result.bag / "metadata.yaml").exists()
     ticks = clock_ticks(next(result.bag.glob("*.mcap")))
     assert ticks == list(range(len(ticks)))
     lost = reached[0] - ticks[-1]
@@ -507,13 +510,16 @@ def test_a_summary_that_cannot_be_written_ends_in_one_line_and_a_documented_code
 
 @pytest.mark.slow
 def test_a_full_disk_aborts_the_run_as_record_write_failed(tmp_path, monkeypatch, capsys):
-    """`biped run` with the plant under a 1 MB file size limit (RLIMIT_FSIZE)."""
+    """`biped run` with the plant and its writer under a 1 MB file size limit (RLIMIT_FSIZE)."""
     limit = 1_000_000
 
     def limited(*args, **kwargs):
         def on_start(processes):
             plant = processes["biped_sim"].pid
             resource.prlimit(plant, resource.RLIMIT_FSIZE, (limit, limit))
+            # The record's writer process inherits the limit, or, started already, gets it.
+            for child in Path(f"/proc/{plant}/task/{plant}/children").read_text().split():
+                resource.prlimit(int(child), resource.RLIMIT_FSIZE, (limit, limit))
         return run_scenario(*args, **kwargs, on_start=on_start)
     monkeypatch.setattr(runner, "run_scenario", limited)
     saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
