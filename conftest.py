@@ -1,5 +1,5 @@
 """
-Every run a test starts gets a ROS domain of its own.
+Fixtures every test may use, and a ROS domain of its own for every run a test starts.
 
 `biped run` joins an exported ``ROS_DOMAIN_ID`` (as ROS 2 tools do), and CI exports one for
 any stray process; without it here, each run the tests start reserves a free domain, and a
@@ -27,3 +27,20 @@ def ros_domain(monkeypatch):
             yield reservation.domain_id
         finally:
             rclpy.shutdown()
+
+
+@pytest.fixture(scope="module")
+def biped():
+    """Return the shipped robot's model."""
+    from biped_description.model import load_biped
+
+    return load_biped()
+
+
+@pytest.fixture(scope="module")
+def gait():
+    """Return the shipped nominal gait, the paper's."""
+    from biped_controller.gait_file import load_gait
+    from biped_gait.gaits import gait_path, NOMINAL
+
+    return load_gait(gait_path(NOMINAL))

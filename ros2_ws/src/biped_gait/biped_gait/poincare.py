@@ -150,7 +150,7 @@ def verify(biped: Biped, gait: Gait, progress=None, reduced: bool = True) -> Gai
 
     reduced: find the fixed point and the Jacobian with the FHZD step map (``fhzd``, the
     same map to about 1e-10, much faster: docs/performance.md), so the multipliers are the FHZD
-    Jacobian's (equal to the full model's to 4e-7, ``tests/test_fhzd.py``); the point is
+    Jacobian's (equal to the full model's to 4e-7, ``biped_gait/test/test_fhzd.py``); the point is
     then refined on the full model, and the residual, steps, margins and heading
     sensitivity are measured on it there. The returned fixed point lies on the orbit
     symmetric about +x, where S is defined.
