@@ -138,6 +138,7 @@ def steering(biped):
     return [walk_scenario(scenario, biped, fast=fast)[0] for fast in (True, False)]
 
 
+@pytest.mark.slow
 def test_on_the_main_job_the_two_paths_agree_per_tick_to_1e_9(steering):
     fast, reference = steering
     assert fast.failure is None and reference.failure is None

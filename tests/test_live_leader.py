@@ -237,6 +237,7 @@ def stop(process: subprocess.Popen) -> None:
         process.wait()
 
 
+@pytest.mark.slow
 def test_a_device_outside_the_project_can_be_the_leader(tmp_path):
     """The stand-in (tests/external_leader.py) knows only the documented contract."""
     result = run_with_external_leader(tmp_path, 3.0)

@@ -396,7 +396,7 @@ def test_sigkill_of_the_plant_loses_at_most_one_flush_interval(scenario, tmp_pat
 
     That tick is its last /clock, seen by a listener here. The plant's writer process outlives
     it and finalizes what it was handed (``biped_record.writer_process``), well within the
-    bound of a writer killed too (test_record_writer_process.py).
+    bound of a writer killed too (biped_record/test/test_record_writer_process.py).
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor

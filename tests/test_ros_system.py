@@ -245,6 +245,7 @@ def test_play_delivers_every_recorded_message_in_order(dds_run):
     np.testing.assert_array_equal(np.array(received[:2000]), np.array(recorded))
 
 
+@pytest.mark.slow
 def test_play_at_rate_20_delivers_every_message_of_every_topic(dds_run):
     """
     Replayed 20 times faster than recorded, the last messages are still delivered.

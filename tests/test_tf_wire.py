@@ -141,6 +141,7 @@ def test_a_live_run_publishes_tf_and_tf_static_to_rclpy_and_to_cyclone_dds(tmp_p
         assert_heard_as_recorded(json.loads(path.read_text()), record, kind, least=100)
 
 
+@pytest.mark.slow
 def test_play_publishes_tf_and_a_latched_tf_static_to_a_late_subscriber(tmp_path):
     scenario = load_scenario()
     result = run_scenario(scenario, tmp_path / "run_out", duration=1.0)

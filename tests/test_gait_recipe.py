@@ -21,6 +21,7 @@ def test_recipe_regenerates_the_shipped_gait():
     np.testing.assert_allclose(regenerated.start["dq"], shipped.start["dq"], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_main_job_runs_the_nodes_and_writes_its_record_and_summary(tmp_path):
     out = tmp_path / "run"
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
