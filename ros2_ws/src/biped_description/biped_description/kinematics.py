@@ -36,8 +36,9 @@ def all_finite(array: np.ndarray) -> bool:
     """
     Return whether every element of a float vector is finite.
 
-    A finite sum of squares proves it at a third of ``np.isfinite(array).all()``'s cost per tick;
-    only a NaN, an infinity or an element beyond 1e154 takes the elementwise test.
+    A finite sum of squares proves it, cheaper than ``np.isfinite(array).all()``
+    (docs/performance.md, "Choices measured"); only a NaN, an infinity or an element beyond
+    1e154 takes the elementwise test.
     """
     return math.isfinite(array @ array) or bool(np.isfinite(array).all())
 

@@ -31,7 +31,7 @@ from biped_description.fields import FieldError, printable, shown
 import yaml
 
 #: Files larger than this [bytes] are refused unread. A scenario at its caps written out in
-#: full precision takes about 100 kB; parsing 256 kB of YAML takes about a second here.
+#: full precision takes about 100 kB; what parsing one at the cap costs: docs/performance.md.
 MAX_FILE_BYTES = 256 * 1024
 
 
@@ -96,8 +96,8 @@ def _null(loader, node) -> None:
     return None
 
 
-#: libyaml's parser where PyYAML was built with it: five times faster than PyYAML's own on
-#: a file at the size cap (0.3 s against 1.5 s for 160 kB of short lists here).
+#: libyaml's parser where PyYAML was built with it: several times faster than PyYAML's own
+#: on a file at the size cap (docs/performance.md, "Choices measured").
 _BASE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 

@@ -384,9 +384,9 @@ def write_animation(recording, path: Path, progress=None) -> Path:
     Write ``walk.gif`` of ``recording`` to ``path``: :data:`FRAME_SIZE` px, looping.
 
     One frame per ``1 / FRAME_RATE`` s of sim time (:func:`frame_ticks`). Frames go to the
-    file as they are drawn: Pillow's ``save_all`` would hold all of them (some 300 MB for a
-    30 s run) until the end. ``progress(text)``: told how many frames are drawn, about once a
-    second (None: silent).
+    file as they are drawn: Pillow's ``save_all`` would hold all of them until the end
+    (docs/performance.md, "Choices measured"). ``progress(text)``: told how many frames are
+    drawn, about once a second (None: silent).
     """
     path = Path(path)
     delay_ms = int(round(1000 / FRAME_RATE))
