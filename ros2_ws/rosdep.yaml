@@ -24,6 +24,10 @@ python3-pyarrow-pip:
   '*':
     pip:
       packages: [pyarrow]
+python3-pytest-xdist-pip:
+  '*':
+    pip:
+      packages: [pytest-xdist]
 python3-zstandard-pip:
   '*':
     pip:

@@ -520,8 +520,11 @@ def test_a_full_disk_aborts_the_run_as_record_write_failed(tmp_path, monkeypatch
             # The record's writer process inherits the limit, or, started already, gets it.
             for child in Path(f"/proc/{plant}/task/{plant}/children").read_text().split():
                 resource.prlimit(int(child), resource.RLIMIT_FSIZE, (limit, limit))
-        return run_scenario(*args, **kwargs, on_start=on_start)
-    monkeypatch.setattr(runner, "run_scenario", limited)
+        return runner.run_scenario(*args, **kwargs, on_start=on_start)
+    from biped_bringup import main_job
+
+    # Where `biped run` looks it up (main_job imported it by name, maybe in an earlier test).
+    monkeypatch.setattr(main_job, "run_scenario", limited)
     saved = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     try:
         code = cli.main(["run", "--out", str(tmp_path), "--duration", "5"])

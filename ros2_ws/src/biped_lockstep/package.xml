@@ -26,6 +26,8 @@
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- pytest.ini runs the tests spread over the cores -->
+  <test_depend>python3-pytest-xdist-pip</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -4,7 +4,7 @@
 ``biped run [SCENARIO]`` is the main job: the scenario's three ROS 2 nodes, recorded.
 ``biped walk`` runs the controller and the plant in one process. Each verb is a module of
 ``biped_bringup.commands``, its arguments declared beside its handler; the handlers import
-what they use when they run, so that ``biped -h`` loads no dynamics, ROS or matplotlib.
+what they use when they run, so that ``biped -h`` loads neither ROS nor matplotlib.
 """
 from __future__ import annotations
 

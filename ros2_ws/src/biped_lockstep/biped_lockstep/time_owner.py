@@ -48,6 +48,11 @@ class RunEnded(Exception):
 class TimeOwnerNode(Node):
     """The node whose ticks the peers answer; ``kwargs`` go to ``rclpy.node.Node``."""
 
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        # At once: the shared memory segments its participant just made are the user's alone.
+        restrict_shared_memory()
+
     def open_exchange(self, p, embed: dict, view_every_ns: int, stop=None,
                       bus: LocalBus | None = None, opening_record=None) -> None:
         """
@@ -59,7 +64,6 @@ class TimeOwnerNode(Node):
         process and exchange the tick's messages through it. opening_record: called just
         before the record is opened.
         """
-        restrict_shared_memory()
         self.check_stop = stop or (lambda: None)
         self.period, self.duration, self.realtime = p.control_period, p.duration, p.realtime
         self.period_ns = round(self.period * 1e9)

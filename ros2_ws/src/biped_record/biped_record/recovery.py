@@ -12,9 +12,10 @@ import os
 import shutil
 
 from biped_record.progress import Progress
-from biped_record.reader import CLOCK, open_record, RecordError
+from biped_record.reader import bag_file, CLOCK, open_record, RecordError
 from biped_record.topics import TYPES
 from biped_record.writer import RecordWriteError, RecordWriter
+from biped_record.writer_process import wait_until_written
 
 #: Suffix of the original file that ``recover`` keeps next to the rewritten one.
 KEPT_SUFFIX = ".before-recover"
@@ -37,6 +38,9 @@ def recover(run, progress=None) -> str:
 
 def _recover(run, progress=None) -> str:
     told = Progress(progress)
+    # A plant that died leaves its writer process finishing the record: that comes first.
+    if not wait_until_written(bag_file(run).parent):
+        raise RecordError(f"{bag_file(run)}: its writer process still writes it")
     source = open_record(run, progress=progress)
     bag = source.path.parent
     if source.intact and (bag / "metadata.yaml").exists():

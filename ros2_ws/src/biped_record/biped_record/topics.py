@@ -29,7 +29,7 @@ MARKERS = "/markers"
 IMPACT_IMPULSE = "/impact_impulse"
 #: Fig. 2 (d), (e): theta and q1 and their rates, with /tf (``biped_lockstep.scene``).
 PHASE = "/biped/phase"
-#: At each footstep from the second on: the step's average speeds [m/s] (``step_speeds``).
+#: At each footstep from the second on: the step's average speeds [m/s] (``step_measures``).
 STEP_SPEED = "/biped/step_speed"
 
 #: topic -> ROS type name (package/msg/Type), in recording order.

@@ -65,14 +65,19 @@ class RecordWriterProcess:
         self.mirror = None
         self.failure: RecordWriteError | None = None
         self._pending = bytearray()
+        # A session of its own: a Ctrl-C or a hang-up of the plant's terminal does not reach
+        # it; it ends when the plant's pipe closes.
         self._child = subprocess.Popen(
             [sys.executable, "-m", "biped_record.writer_process", str(self.path)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=False)
-        self._child.stdin.write(json.dumps(custom).encode() + b"\n")
-        self._child.stdin.flush()
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, start_new_session=True)
+        try:
+            self._child.stdin.write(json.dumps(custom).encode() + b"\n")
+            self._child.stdin.flush()
+        except OSError:
+            pass        # the writer ended at once: its answer says why
         answer = self._answer(START_TIMEOUT)
         if answer != OPENED:
-            self._child.wait()
+            self._end_child()
             raise self._failure_from(answer)
         self._open = True
 
@@ -98,7 +103,7 @@ class RecordWriterProcess:
             except OSError:
                 pass
             self.failure = self._failure_from(self._answer(CLOSE_TIMEOUT))
-            self._child.wait()
+            self._end_child()
             raise self.failure from None
         finally:
             self._pending.clear()
@@ -114,10 +119,18 @@ class RecordWriterProcess:
             except OSError:
                 pass        # the writer ended early: its last line says why
             answer = self._answer(CLOSE_TIMEOUT)
-            self._child.wait()
+            self._end_child()
             if answer != FINALIZED:
                 self.failure = self._failure_from(answer)
         return self.failure is None
+
+    def _end_child(self) -> None:
+        for pipe in (self._child.stdin, self._child.stdout):
+            try:
+                pipe.close()
+            except OSError:
+                pass
+        self._child.wait()
 
     def _answer(self, timeout: float) -> str:
         """Return the writer's next line (its state), or why there is none."""
@@ -167,8 +180,11 @@ def _serve(path: str) -> int:
     source, answer = sys.stdin.buffer, sys.stdout
 
     def say(line: str) -> None:
-        answer.write(line + "\n")
-        answer.flush()
+        try:
+            answer.write(line + "\n")
+            answer.flush()
+        except OSError:     # the plant has gone: the record itself is what it leaves
+            pass
 
     def failed(error: RecordWriteError) -> int:
         say(f"{FAILED} {error.errno or 0} {error}")
@@ -200,6 +216,10 @@ def _serve(path: str) -> int:
     except RecordWriteError as error:
         writer.close()
         return failed(error)
+    except Exception as error:  # noqa: BLE001 - a bad frame: keep what was written
+        writer.close()
+        say(f"{FAILED} 0 {path}: the record's writer failed: {error!r}")
+        return 1
     if not writer.close():
         return failed(writer.failure)
     say(FINALIZED)

@@ -50,19 +50,20 @@ class PlantNode(TimeOwnerNode):
         self.state = load_start(p.start_state)
         self.plant = HybridPlant(self.biped, dt=p.control_period)
         self.measure = Measurement(self.biped)
+        self.ground = self.plant.ground_reaction(self.state, np.zeros(NJ), np.zeros(3))
+        tree = TransformTree(urdf)
+        # What can fail comes before the record is opened, so that no record is left open.
         self.open_exchange(p, {"gait": p.start_state,
                                **({"scenario": p.scenario_file} if p.scenario_file else {})},
                            self.tf_every * round(p.control_period * 1e9), stop, bus,
                            opening_record)
-        self.scene = SceneBroadcaster(self.tick_exchange.publish, TransformTree(urdf), urdf,
-                                      obstacles)
+        self.scene = SceneBroadcaster(self.tick_exchange.publish, tree, urdf, obstacles)
         self.edge = EdgeWatch(self.biped.params.limits.foot_roll_torque)
         #: A live leader's commands (None: the leader follows its path).
         self.commands = LiveCommands(p.command_hold) if p.command_topic else None
         if self.commands is not None:
             from geometry_msgs.msg import Twist
             self.create_subscription(Twist, p.command_topic, self.commands.hear, 10, raw=True)
-        self.ground = self.plant.ground_reaction(self.state, np.zeros(NJ), np.zeros(3))
         self._last_status = (-1, None)
 
     # -- status ----------------------------------------------------------------------------
