@@ -312,9 +312,10 @@ def test_the_five_figures_come_from_the_recording_alone(dds_run, tmp_path):
     assert (tmp_path / "walk.gif").read_bytes()[:6] == b"GIF89a"
 
 
-@pytest.mark.parametrize("signals", [[signal.SIGINT], [signal.SIGINT, signal.SIGINT],
-                                     [signal.SIGTERM]], ids=["ctrl-c", "ctrl-c-twice",
-                                                             "sigterm"])
+@pytest.mark.parametrize("signals", [
+    pytest.param([signal.SIGINT], id="ctrl-c"),
+    pytest.param([signal.SIGINT, signal.SIGINT], id="ctrl-c-twice", marks=pytest.mark.slow),
+    pytest.param([signal.SIGTERM], id="sigterm", marks=pytest.mark.slow)])
 def test_ctrl_c_on_biped_run_stops_the_nodes_and_keeps_the_record(tmp_path, signals):
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "biped_bringup.cli", "run", "--out",

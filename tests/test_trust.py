@@ -142,6 +142,7 @@ def assert_unchanged(result, undisturbed, refused_topics, node="biped_sim"):
     assert summarize(undisturbed, load_scenario())["refused_messages"] == {}
 
 
+@pytest.mark.slow
 def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, undisturbed,
                                                                       tmp_path):
     def outsiders(domain_id):
