@@ -27,6 +27,7 @@ from __future__ import annotations
 import fcntl
 import json
 from pathlib import Path
+import selectors
 import signal
 import struct
 import subprocess
@@ -134,8 +135,6 @@ class RecordWriterProcess:
 
     def _answer(self, timeout: float) -> str:
         """Return the writer's next line (its state), or why there is none."""
-        import selectors
-
         with selectors.DefaultSelector() as selector:
             selector.register(self._child.stdout, selectors.EVENT_READ)
             if not selector.select(timeout):
