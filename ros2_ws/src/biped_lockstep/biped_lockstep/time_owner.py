@@ -5,7 +5,9 @@ A subclass loads its world, then calls :meth:`TimeOwnerNode.open_exchange`, and 
 ``probe()`` (the messages of the handshake's probe), ``sense(k, ns)`` (what tick k
 publishes), ``advance(k, ns, replies)`` (step the world on the replies; return a
 :class:`RunEnded` to end the run after this tick), ``status_values(state, failure, text)``
-and ``progress()``. The base runs the handshake, paces the ticks (``--realtime``), exchanges
+and ``margin_values(values, state, text)`` (the status's first values, and what it tells
+of its margins after the refusals) and ``progress()``; ``begin()`` and ``finished()`` if it
+has something to do then. The base runs the handshake, paces the ticks (``--realtime``), exchanges
 each tick's messages with the peers (``biped_lockstep.exchange``), publishes the status and
 tells the runner its lifecycle, says when the run falls behind the wall clock, and reports
 where the time went. :func:`run_time_owner` is the process around it: signals, the peers
