@@ -18,14 +18,15 @@ from contextlib import contextmanager
 import os
 from pathlib import Path
 import re
+import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("biped_description", "biped_lockstep", "biped_sim", "biped_controller",
-            "leader_node", "biped_gait", "biped_bringup")
+KERNEL_SOURCE = Path("ros2_ws/src/biped_description/src")
+KERNEL_DIR = Path("ros2_ws/src/biped_description/biped_description")
 SCENARIO_LOOP = """
 import dataclasses, time
 from biped_bringup.in_process import walk_scenario
@@ -55,16 +56,30 @@ def worktree(revision: str):
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(path),
                         revision], check=True, capture_output=True)
         try:
+            _share_compiled_kernels(revision, path)
             yield path
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                             str(path)], capture_output=True)
 
 
+def _share_compiled_kernels(revision: str, path: Path) -> None:
+    """Give the baseline this tree's compiled chart kernels if their source is the same."""
+    changed = subprocess.run(["git", "-C", str(ROOT), "diff", "--quiet", revision, "--",
+                              str(KERNEL_SOURCE)]).returncode
+    if changed:
+        raise SystemExit(f"{revision}: its chart kernels differ from this tree's; build them "
+                         "in a checkout of it (scripts/setup) and measure it from there")
+    for built in (ROOT / KERNEL_DIR).glob("_chart_kernels*.so"):
+        shutil.copy2(built, path / KERNEL_DIR)
+
+
 def measure(tree: Path, own: bool, args: list, pattern: str) -> float:
     env = dict(os.environ)
     if not own:     # the other tree's packages before this tree's editable installs
-        env["PYTHONPATH"] = os.pathsep.join(str(tree / "ros2_ws" / "src" / p) for p in PACKAGES)
+        env["PYTHONPATH"] = os.pathsep.join(
+            str(package.parent) for package in sorted((tree / "ros2_ws" / "src").glob(
+                "*/package.xml")))
     done = subprocess.run([sys.executable, *args], cwd=tree, env=env, capture_output=True,
                           text=True, timeout=900)
     match = re.search(pattern, done.stdout)
