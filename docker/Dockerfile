@@ -13,7 +13,8 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
 # Every other runtime dependency, and all they need, at the versions requirements.lock pins
 # (the set CI tests), without resolution: pip would otherwise pull a numpy of its own.
 RUN pip3 install --no-cache-dir --break-system-packages --no-deps \
-      apsw==3.54.1.0 backports-zstd==1.8.1 click==8.5.1 cloudpickle==3.1.3 dask==2026.8.0 \
+      apsw==3.54.1.0 backports-zstd==1.8.1 click==8.5.1 cloudpickle==3.1.3 \
+      cyipopt-wheels==1.7.0.dev0 dask==2026.8.0 \
       distributed==2026.8.0 foxglove-sdk==0.30.3 fsspec==2026.9.0 jinja2==3.1.6 \
       locket==1.0.0 lz4==4.4.5 markupsafe==3.0.4 mcap==1.6.0 mcap-ros2-support==0.6.0 \
       msgpack==1.2.4 packaging==26.4 partd==1.4.2 psutil==7.2.2 pyarrow==26.0.1 \

@@ -8,6 +8,10 @@
 #   rosdep update && rosdep install --from-paths ros2_ws/src --ignore-src -y
 # requirements.lock pins the versions CI tests; tests/test_packaging.py checks that every key
 # resolves from rosdistro or from here, and that each PyPI name here is pinned there.
+python3-cyipopt-wheels-pip:
+  '*':
+    pip:
+      packages: [cyipopt-wheels]
 python3-distributed-pip:
   '*':
     pip:

@@ -37,6 +37,7 @@ WORKSPACE = tuple(sorted(p.name for p in SRC.iterdir() if (p / "package.xml").ex
 DEPENDENCIES = {
     "numpy": ("python3-numpy", "numpy"),
     "scipy": ("python3-scipy", "scipy"),
+    "cyipopt": ("python3-cyipopt-wheels-pip", "cyipopt-wheels"),
     "yaml": ("python3-yaml", "pyyaml"),
     "matplotlib": ("python3-matplotlib", "matplotlib"),
     "mpl_toolkits": ("python3-matplotlib", "matplotlib"),

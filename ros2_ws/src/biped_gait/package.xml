@@ -12,6 +12,7 @@
   <exec_depend>biped_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-cyipopt-wheels-pip</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <test_depend>leader_node</test_depend>
   <test_depend>python3-yaml</test_depend>

@@ -18,6 +18,7 @@ setup(
         "setuptools",
         "numpy",
         "scipy",
+        "cyipopt-wheels",
         "pin",
         "biped_description",
         "biped_record",

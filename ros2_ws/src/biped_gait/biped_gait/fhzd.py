@@ -94,7 +94,7 @@ class _Outputs:
 
     def __init__(self, gait: Gait, side: str):
         self.theta_plus = gait.theta_plus
-        self.coefficients = np.zeros((10, 6))
+        self.coefficients = np.zeros((10, 7))
         self.coefficients[:7, :4] = power_coefficients(gait.leg_alpha(side), gait.theta_plus,
                                                        gait.theta_minus)
         self.coefficients[7:, :4] = power_coefficients(gait.arm_alpha(side), gait.theta_plus,
@@ -104,6 +104,7 @@ class _Outputs:
     def set_correction(self, correction: Correction) -> None:
         self.coefficients[:7, 4] = correction.a
         self.coefficients[:7, 5] = correction.b
+        self.coefficients[:7, 6] = correction.c
         self.theta_start = correction.theta_start
         self.span = correction.theta_mid - correction.theta_start
 
@@ -125,7 +126,9 @@ class _Outputs:
                           [w2, 2.0 * w, 2.0],
                           [w2 * w, 3.0 * w2, 6.0 * w],
                           [g, dg, ddg],
-                          [w_c * g, g + w_c * dg, 2.0 * dg + w_c * ddg]])
+                          [w_c * g, g + w_c * dg, 2.0 * dg + w_c * ddg],
+                          [w_c * w_c * g, 2.0 * w_c * g + w_c * w_c * dg,
+                           2.0 * g + 4.0 * w_c * dg + w_c * w_c * ddg]])
         return self.coefficients @ basis
 
 
@@ -205,7 +208,7 @@ class ForcedZeroDynamics:
         self.correction = c = self._controller.start_step(side, x[:NQ], x[NQ:])
         self._outputs[side].set_correction(c)
         if self._kernels is not None:
-            self._kernels[side].set_correction(c.theta_start, c.theta_mid, c.a, c.b)
+            self._kernels[side].set_correction(c.theta_start, c.theta_mid, c.a, c.b, c.c)
         self.side = side
         return reduce(x)
 

@@ -17,21 +17,25 @@ import numpy as np
 FIRST_WALK = "first_walk"
 NOMINAL = "nominal"
 NO_HEADING_TERM = "no_heading_term"
-#: The default gait: nominal with its correction term shaped for margin. Two solves, each
-#: warm-started from the last, the blend free: ``biped gait optimize --initial nominal
-#: --speed 0.577 --free-blend --reference-push 2 --max-iterations 150 --out follow_2N.yaml``,
-#: then the same from follow_2N.yaml with ``--reference-push 5 --max-iterations 120``. The
-#: blend ends at its upper bound (0.95) and the post-impact ankle roll under a 5 N lateral
-#: push at its limit less the torque margin (45 N m).
+#: The default gait: nominal with its correction term shaped for margin and the cycle form
+#: of h_c (``correction_form: cycle``). Made in three solves, each warm-started from the
+#: last, the blend free: ``biped gait optimize --initial nominal --speed 0.577 --solver
+#: slsqp --free-blend --reference-push 2 --max-iterations 150 --out follow_2N.yaml``, then
+#: the same from follow_2N.yaml with ``--reference-push 5 --max-iterations 120``, then,
+#: with ``correction_form: cycle`` added to that file, ``biped gait optimize --initial
+#: FILE --speed 0.577 --free-blend --reference-push 5 --heading-weight 0 --heading-bound
+#: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md).
 FOLLOW = "follow"
-#: Its siblings at other speeds, with the impact poses free too (``--free-blend --free-poses``):
-#: ``follow_0.80`` from follow_2N at 0.8 m/s with ``--reference-push 3`` (150 iterations),
-#: ``follow_1.00`` from follow_0.80 at 1.0 m/s, the same push (120); ``follow_0.35`` from an
-#: intermediate at 0.45 m/s (nominal, ``--reference-push 2``, 161 iterations) at 0.35 m/s
-#: with ``--reference-push 2`` and a step of 0.22 m asked (200); then ``follow_0.32``,
-#: ``_0.28``, ``_0.25``, ``_0.22`` (and ``_0.20``), each from the one before at its speed,
-#: ``--reference-push 2 --box 1 --max-iterations 80``. ``follow_library`` lists them, slowest
-#: first, and starts on ``follow``.
+#: Its siblings at other speeds, with the impact poses free too (``--free-blend --free-poses``),
+#: made with SLSQP and shipped with ``correction_form: cycle`` added and their measured
+#: blocks rewritten by ``biped gait verify --write``: ``follow_0.80`` from follow_2N at 0.8
+#: m/s with ``--reference-push 3`` (150 iterations), ``follow_1.00`` from follow_0.80 at 1.0
+#: m/s, the same push (120); ``follow_0.35`` from an intermediate at 0.45 m/s (nominal,
+#: ``--reference-push 2``, 161 iterations) at 0.35 m/s with ``--reference-push 2`` and a step
+#: of 0.22 m asked (200); then ``follow_0.32``, ``_0.28``, ``_0.25``, ``_0.22`` (and
+#: ``_0.20``), each from the one before at its speed, ``--reference-push 2 --box 1
+#: --max-iterations 80``. ``follow_library`` lists them, slowest first, and starts on
+#: ``follow``.
 FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40

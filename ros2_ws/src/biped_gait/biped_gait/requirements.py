@@ -38,7 +38,12 @@ class Requirements:
     lateral hand force over one step from the cycle, either way, under which the stance
     ankle roll's demand right after the next impact (where the correction term's spike
     falls) must stay ``torque_margin`` below its limit (0: no such constraint);
-    step_length [m]: asked for along the line of travel (None: free, if the poses are).
+    step_length [m]: asked for along the line of travel (None: free, if the poses are);
+    heading_bound [rad/N]: |S| at most this, as a constraint (None: none; with it the
+    heading term can leave the cost, heading_weight 0, which keeps the cost's curvature
+    that of the effort); reference_pull [N]: a constant hand force backward along the line
+    of travel from the cycle on, under which three steps are walked without -dtheta/dt
+    falling below 0.05 rad/s (0: no such constraint; ``optimize.PULL_STEPS``).
     """
 
     speed: float
@@ -53,6 +58,8 @@ class Requirements:
     samples: int = 41
     reference_push: float = 0.0
     step_length: float | None = None
+    heading_bound: float | None = None
+    reference_pull: float = 0.0
 
     def __post_init__(self):
         if not (np.isfinite(self.speed) and 0.05 <= self.speed <= 3.0):
@@ -73,6 +80,12 @@ class Requirements:
         if self.step_length is not None and not (np.isfinite(self.step_length)
                                                  and 0.05 <= self.step_length <= 0.6):
             raise ValueError(f"step_length must lie in [0.05, 0.6] m, got {self.step_length}")
+        if self.heading_bound is not None and not (np.isfinite(self.heading_bound)
+                                                   and 0.0 < self.heading_bound <= 1e-2):
+            raise ValueError(f"heading_bound must lie in (0, 1e-2] rad/N, got "
+                             f"{self.heading_bound}")
+        if not (np.isfinite(self.reference_pull) and 0.0 <= self.reference_pull <= 50.0):
+            raise ValueError(f"reference_pull must lie in [0, 50] N, got {self.reference_pull}")
         if self.samples < 5:
             raise ValueError(f"samples must be at least 5 per step, got {self.samples}")
 

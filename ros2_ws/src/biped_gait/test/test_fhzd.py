@@ -227,3 +227,28 @@ def test_the_compiled_vector_field_is_the_numpy_reference_on_both_charts(biped, 
                 np.testing.assert_allclose(fast.acceleration(z, force),
                                            reference.acceleration(z, force), rtol=0,
                                            atol=1e-12)
+
+
+def test_with_the_cycle_form_the_compiled_law_and_field_are_the_numpy_references(
+        biped, gait, right_start):
+    """Off the cycle the cycle form's c is not zero: both paths carry it the same way."""
+    from dataclasses import replace
+
+    cycle = replace(gait, correction_form="cycle")
+    fast, reference = fhzd.ForcedZeroDynamics(biped, cycle), fhzd.ForcedZeroDynamics(
+        biped, cycle, fast=False)
+    x = right_start.x
+    force = np.array([2.0, -3.0, 0.5])
+    ours, theirs = fast.step("right", x, force), reference.step("right", x, force)
+    assert np.abs(theirs.correction.c).max() > 1e-3
+    np.testing.assert_allclose(ours.outcome.x, theirs.outcome.x, rtol=0, atol=1e-11)
+    laws = HZDController(biped, cycle), HZDController(biped, cycle, fast=False)
+    torques = [law("right", x[:12], x[12:], force).joint_torques for law in laws]
+    np.testing.assert_allclose(torques[0], torques[1], rtol=0, atol=1e-9)
+    # The reduced field is the full closed loop's with it too (the lift stays on y = 0).
+    z = reference.start_step("right", x)
+    q, dq = reference.lift(z)
+    command = laws[1]("right", q, dq, force)
+    full = acceleration(biped["right"], biped["right"].model.createData(), q, dq, command.u,
+                        force)
+    np.testing.assert_allclose(reference.full_acceleration(z, force), full, rtol=0, atol=1e-8)

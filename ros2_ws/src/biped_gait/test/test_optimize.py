@@ -4,16 +4,19 @@ import sys
 
 from biped_controller.core.law import HZDController
 from biped_controller.gait_file import load_gait
+from biped_description.kinematics import theta_rate
 from biped_description.model import load_biped
 from biped_gait.closed_loop import walk
 from biped_gait.design import impact_poses, pose_design
 from biped_gait.fhzd import ForcedZeroDynamics, Reduced
 from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
-from biped_gait.optimize import Freedom, GaitProblem, impact_ankle_roll
+from biped_gait.optimize import (Freedom, GaitProblem, HEADING_ROW_SCALE, impact_ankle_roll,
+                                 optimize_gait, PULL_MIN_THETA_RATE, PULL_STEPS)
 from biped_gait.poincare import fixed_point, heading_sensitivity
 from biped_gait.requirements import Requirements
 from biped_gait.step_map import FullModel
+from biped_sim.core.integrator import PlantState
 import numpy as np
 import pytest
 
@@ -60,11 +63,58 @@ def test_its_heading_sensitivity_is_that_of_the_full_model_on_the_symmetric_orbi
         heading_sensitivity(FullModel(biped, gait), symmetric, delta=2.0), rel=1e-5)
 
 
+def test_the_cost_gradient_is_the_costs_central_difference(biped, gait):
+    """
+    The chain rule through S (not a forward difference of S^2) gives the cost's row.
+
+    Nominal is heading-neutral (S below 1e-6 rad/N), where the heading term's gradient is
+    small and its curvature large: a forward difference of the cost is off by that
+    curvature times the step, up to 6% of the gradient here.
+    """
+    problem = GaitProblem(biped, gait, Requirements(speed=0.577))
+    v = problem.v0
+    row = problem.jacobian(v)[0]
+    step = 1e-5
+    for i in (0, 5, 20, 30):
+        ahead, behind = v.copy(), v.copy()
+        ahead[i] += step
+        behind[i] -= step
+        central = (problem.evaluate(ahead).cost - problem.evaluate(behind).cost) / (2 * step)
+        assert row[i] == pytest.approx(central, rel=1e-3), i
+
+
+def test_a_reference_pull_reads_the_theta_rate_of_the_pulled_closed_loop(biped, gait):
+    """Three steps under a backward hand force: the FHZD's -dtheta/dt against the 1 kHz loop."""
+    pull = 1.5
+    problem = GaitProblem(biped, gait, Requirements(speed=0.577, reference_pull=pull,
+                                                    heading_bound=1e-4))
+    e = problem.evaluate(problem.v0)
+    rates = (e.margins["pull_theta_rate"] + PULL_MIN_THETA_RATE).reshape(PULL_STEPS, -1)
+    along = np.array([np.cos(e.yaw / 2), np.sin(e.yaw / 2)])
+    force = -pull * np.r_[along, 0.0]
+    x = problem.state(problem.v0)
+    loop = walk(biped, gait, PULL_STEPS, force=lambda _t, _s: force, record=True,
+                start=PlantState(0.0, "left", x[:12], x[12:]))
+    stance = loop.series["stance"]
+    starts = np.r_[0, np.flatnonzero(np.diff(stance) != 0) + 1, len(stance)]
+    ticked = [min(-theta_rate(dq) for dq in loop.series["dq"][a:b])
+              for a, b in zip(starts[:-1], starts[1:])]
+    np.testing.assert_allclose(rates.min(axis=1), ticked[:PULL_STEPS], atol=0.02)
+    assert rates.min(axis=1)[-1] < rates.min(axis=1)[0]     # the pull slows it, step on step
+    # The heading bound's two rows are the bound less S either way.
+    np.testing.assert_allclose(e.margins["heading"] * HEADING_ROW_SCALE,
+                               1e-4 - np.array([e.sensitivity, -e.sensitivity]), rtol=1e-12)
+
+
 def test_the_requirements_refuse_nonsense():
     with pytest.raises(ValueError, match="speed"):
         Requirements(speed=-1.0)
     with pytest.raises(ValueError, match="heading_weight"):
         Requirements(speed=0.5, heading_weight=float("nan"))
+    with pytest.raises(ValueError, match="reference_pull"):
+        Requirements(speed=0.5, reference_pull=-1.0)
+    with pytest.raises(ValueError, match="heading_bound"):
+        Requirements(speed=0.5, heading_bound=0.0)
 
 
 def test_a_gaits_impact_poses_are_those_of_the_design_they_give_back():
@@ -93,9 +143,13 @@ def test_freeing_the_blend_and_the_poses_changes_nothing_at_the_initial_guess():
     assert rebuilt.correction_blend == gait.correction_blend
     ours, theirs = free.evaluate(free.v0), fixed.evaluate(fixed.v0)
     np.testing.assert_allclose(ours.equality, theirs.equality, atol=1e-8)
-    # Two more rows: the ankle roll after a 3 N push either way, nominal far past them.
-    assert len(ours.inequality) == len(theirs.inequality) + 2
-    assert np.all(ours.margins["impact_ankle_roll"] < -2.0)       # 10 N m a unit
+    # Eight more rows: each ankle roll either way after a 3 N push either way; nominal far
+    # past them.
+    assert len(ours.inequality) == len(theirs.inequality) + 8
+    rows = ours.margins["impact_ankle_roll"].reshape(2, 2, 2)      # sign, push, ankle
+    assert np.all(rows.min(axis=(0, 2)) < -2.0)                    # 10 N m a unit
+    np.testing.assert_allclose(ours.margins["impact_ankle_roll_demand"],
+                               45.0 - 10.0 * rows.min(axis=(0, 2)))
 
 
 def test_the_post_impact_ankle_roll_of_the_constraint_is_the_full_closed_loops(biped, gait):
@@ -115,9 +169,10 @@ def test_the_post_impact_ankle_roll_of_the_constraint_is_the_full_closed_loops(b
 @pytest.mark.slow
 def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nominal(tmp_path):
     """
-    docs/results.md: ``biped gait optimize --speed 0.577 --max-iterations 40 --out nominal.yaml``.
+    Run the recipe of docs/results.md, and walk what it makes.
 
-    From first_walk, the default initial gait.
+    ``biped gait optimize --speed 0.577 --solver slsqp --max-iterations 40 --out nominal.yaml``,
+    from first_walk, the default initial gait.
 
     The optimizer stops at its iteration limit, not at an optimum, so its coefficients depend on
     rounding (the compiled law's and the reference's differ in the last bits, and the gait by
@@ -127,7 +182,8 @@ def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nom
     """
     out = tmp_path / "nominal.yaml"
     done = subprocess.run([sys.executable, "-m", "biped_bringup.cli", "gait", "optimize",
-                           "--speed", "0.577", "--max-iterations", "40", "--out", str(out)],
+                           "--speed", "0.577", "--solver", "slsqp", "--max-iterations", "40",
+                           "--out", str(out)],
                           capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "iteration  10:" in done.stderr        # progress while it runs
@@ -143,3 +199,24 @@ def test_the_documented_command_regenerates_a_gait_that_walks_as_the_shipped_nom
         assert ours["margins"][name] == pytest.approx(value, rel=0.05), name
     assert ours["optimization"]["cost"] == pytest.approx(theirs["optimization"]["cost"],
                                                          rel=0.02)
+
+
+@pytest.mark.slow
+def test_ipopt_converges_to_the_stated_tolerances_within_two_minutes(biped):
+    """
+    From the shipped nominal, the heading term as a bound (so the cost is the effort).
+
+    The paper's recipe (SLSQP, 40 iterations) stops short of an optimum; IPOPT ends where the
+    KKT residual and the constraint violation are inside the stated tolerances, and the gait
+    it gives is a stable cycle at the speed asked.
+    """
+    gait = load_gait(gait_path(NOMINAL))
+    requirements = Requirements(speed=0.577, heading_weight=0.0, heading_bound=1e-6)
+    found, solve = optimize_gait(biped, gait, requirements, "converged", max_iterations=100)
+    assert solve["solver"] == "ipopt" and solve["converged"], solve["message"]
+    assert solve["feasibility"] <= 1e-7 and solve["optimality"] <= 1e-3
+    assert solve["cost"] < 1.0                 # less effort than nominal, its initial guess
+    assert abs(solve["heading_sensitivity"]) <= 1e-6 * (1 + 1e-6)
+    x, residual, _ = fixed_point(Reduced(biped, found), np.r_[found.start["q"],
+                                                              found.start["dq"]])
+    assert residual < 1e-9

@@ -39,11 +39,14 @@ def optimize(args) -> int:
     try:
         requirements = Requirements(speed=args.speed, heading_weight=args.heading_weight,
                                     reference_push=args.reference_push,
-                                    step_length=args.step_length)
+                                    step_length=args.step_length,
+                                    heading_bound=args.heading_bound,
+                                    reference_pull=args.reference_pull)
         gait, solve = optimize_gait(biped, initial, requirements, args.name or out.stem,
                                     max_iterations=args.max_iterations,
                                     progress=print_progress, bound=args.box,
-                                    freedom=Freedom(args.free_blend, args.free_poses))
+                                    freedom=Freedom(args.free_blend, args.free_poses),
+                                    solver=args.solver)
     except ValueError as err:
         print(f"biped gait optimize: {err}", file=sys.stderr)
         return CommandExit.REFUSED
@@ -135,8 +138,12 @@ def add_to(commands) -> None:
                                  help="initial guess: a gait file or the name of a shipped "
                                       "gait (default first_walk)")
     optimize_parser.add_argument("--name", help="the gait's name (default: from --out)")
+    optimize_parser.add_argument("--solver", choices=("ipopt", "slsqp"), default="ipopt",
+                                 help="NLP solver: ipopt (default; converges to the stated "
+                                      "tolerances) or slsqp (the paper's recipe, which stops "
+                                      "at its iteration limit)")
     optimize_parser.add_argument("--max-iterations", type=lambda t: max(1, int(t)), default=200,
-                                 help="SLSQP iterations at most (default 200)")
+                                 help="solver iterations at most (default 200)")
     optimize_parser.add_argument("--box", type=positive, default=5.0,
                                  help="each unknown moves at most this many times its scale "
                                       "from the initial gait (default 5; 1 for short "
@@ -153,6 +160,14 @@ def add_to(commands) -> None:
                                  help="lateral hand force [N] over one step, either way, under "
                                       "which the stance ankle roll's demand after the next "
                                       "impact stays within its limit (default 0: none)")
+    optimize_parser.add_argument("--reference-pull", type=float, default=0.0,
+                                 help="hand force [N] backward along the line of travel, from "
+                                      "the cycle on, under which three steps are walked "
+                                      "without stalling (default 0: none)")
+    optimize_parser.add_argument("--heading-bound", type=positive,
+                                 help="|S| [rad/N] at most this, as a constraint (default: "
+                                      "none); with --heading-weight 0 the cost is the effort "
+                                      "alone")
     optimize_parser.add_argument("--robot", help="robot parameter YAML (default: the shipped "
                                  "one)")
     optimize_parser.set_defaults(handler=optimize)
