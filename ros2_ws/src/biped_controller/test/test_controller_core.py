@@ -4,9 +4,12 @@ The controller's pieces.
 Bezier polynomials, the correction term, the linearizing law checked against the real closed-loop
 flow, state reconstruction and gait files.
 """
+from dataclasses import replace
+
 from biped_controller.core.bezier import bezier, Cubic
 from biped_controller.core.correction import Correction
-from biped_controller.core.gait import Gait, gait_from_dict, GaitError, with_measured
+from biped_controller.core.gait import (fingerprint, Gait, gait_from_dict, GaitError,
+                                        with_measured)
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import chart_state
 from biped_controller.gait_file import load_gait, save_gait
@@ -66,6 +69,104 @@ def test_correction_cancels_the_error_and_vanishes_three_times_smoothly_from_mid
     for order, power in zip(range(3), (4, 3, 2)):
         ratio = np.abs(far[order]) / np.abs(near[order])
         np.testing.assert_allclose(ratio, 2.0 ** power, rtol=0.02)
+
+
+def test_a_correction_given_a_curvature_has_it_at_the_impact_and_still_blends_out():
+    error, slope, curvature = RNG.normal(size=7), RNG.normal(size=7), RNG.normal(size=7)
+    paper = Correction.cancelling(0.19, 0.005, error, slope)
+    held = Correction.cancelling(0.19, 0.005, error, slope, curvature)
+    assert not paper.c.any()
+    value, first, second = held(0.19)
+    np.testing.assert_allclose(value, error, atol=1e-15)
+    np.testing.assert_allclose(first, slope, atol=1e-12)
+    np.testing.assert_allclose(second, curvature, atol=1e-9)
+    assert not np.allclose(paper(0.19)[2], curvature)
+    # Its derivatives are those of its values, and it is C^3 at theta_mid as before.
+    h = 1e-6
+    for theta in (0.15, 0.05):
+        up, down = held(theta + h), held(theta - h)
+        np.testing.assert_allclose(held(theta)[1], (up[0] - down[0]) / (2 * h), atol=1e-7)
+        np.testing.assert_allclose(held(theta)[2], (up[1] - down[1]) / (2 * h), atol=1e-6)
+    d = 1e-3
+    near, far = held(0.005 + d), held(0.005 + 2 * d)
+    for order, power in zip(range(3), (4, 3, 2)):
+        np.testing.assert_allclose(np.abs(far[order]) / np.abs(near[order]), 2.0 ** power,
+                                   rtol=0.02)
+    assert not np.any(np.concatenate(held(-0.1)))
+
+
+def test_on_its_own_cycle_the_cycle_form_is_the_papers_and_off_it_it_is_not(biped):
+    """
+    A gait's cycle form holds h_c'' at an impact to the one its own cycle has there.
+
+    At the cycle's post-impact state the two forms give the same correction; off it, the
+    cycle form's curvature at the impact stays the cycle's while the paper's follows the
+    error. Both charts, the right mirroring the left.
+    """
+    from biped_gait.gaits import gait_path, NOMINAL
+
+    nominal = load_gait(gait_path(NOMINAL))
+    cycle = replace(nominal, correction_form="cycle")
+    q, dq = nominal.start["q"], nominal.start["dq"]
+    paper_law, cycle_law = HZDController(biped, nominal), HZDController(biped, cycle)
+    on_cycle = cycle_law.start_step("left", q, dq)
+    np.testing.assert_allclose(on_cycle.c, 0.0, atol=1e-9)
+    np.testing.assert_allclose(on_cycle.a, paper_law.start_step("left", q, dq).a, atol=0)
+    off = dq.copy()
+    off[2] += 0.3                     # the stance roll's rate off the cycle
+    for side, sign in (("left", 1.0), ("right", MIRROR_SIGNS)):
+        q_side, dq_side = q * sign, off * sign
+        paper_c, cycle_c = (law.start_step(side, q_side, dq_side) for law in
+                            (paper_law, cycle_law))
+        th = paper_c.theta_start
+        np.testing.assert_allclose(cycle_c(th)[2], cycle.impact_curvature(side), atol=1e-9)
+        assert np.abs(paper_c(th)[2] - cycle.impact_curvature(side)).max() > 1.0
+    np.testing.assert_allclose(cycle.impact_curvature("right"),
+                               MIRROR_SIGNS[2:9] * cycle.impact_curvature("left"))
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_the_arm_torque_governor_yields_in_the_arm_and_keeps_the_legs_feedback(biped, fast):
+    """
+    A hand force the arm cannot hold: the governed law asks the arm for its share, no more.
+
+    Its leg outputs still get the paper's v_l (the rows of L_g L_f h u + L_f^2 h - J D^-1
+    (C + G - J^T F) are v_l's); without the governor the arm is asked past its limit; at a
+    force it can hold the two laws are the same, bit for bit.
+    """
+    from biped_controller.core.law import ARM_TORQUE_SHARE
+    from biped_gait.gaits import gait_path, NOMINAL
+
+    nominal = load_gait(gait_path(NOMINAL))
+    governed = replace(nominal, arm_torque_governor=True)
+    q, dq = nominal.start["q"], nominal.start["dq"].copy()
+    dq[9:12] += 6.0                   # the arm swinging fast: its impedance damps it hard
+    limits = joint_torque_limits(biped.params)
+    arm = [PHYSICAL_JOINTS.index(n) for n in ("shoulder_yaw", "shoulder_pitch", "elbow")]
+    paper_law, governed_law = (HZDController(biped, g, fast=fast) for g in (nominal, governed))
+    for law in (paper_law, governed_law):
+        law.start_step("left", q, dq)
+    held = np.array([0.0, 0.0, 5.0])
+    dq_held = nominal.start["dq"]
+    for law in (paper_law, governed_law):
+        law.start_step("left", q, dq_held)
+    np.testing.assert_array_equal(paper_law("left", q, dq_held, held).u,
+                                  governed_law("left", q, dq_held, held).u)
+    for law in (paper_law, governed_law):
+        law.start_step("left", q, dq)
+    heavy = np.array([60.0, 0.0, -40.0])
+    paper, ours = paper_law("left", q, dq, heavy), governed_law("left", q, dq, heavy)
+    assert np.abs(paper.joint_torques[arm]).max() > limits[arm].max()
+    assert np.all(np.abs(ours.joint_torques[arm]) <= ARM_TORQUE_SHARE * limits[arm] + 1e-9)
+    assert np.isclose(np.abs(ours.joint_torques[arm] / limits[arm]).max(), ARM_TORQUE_SHARE)
+    prepared = governed_law.prepare("left", q, dq)
+
+    def rhs(command):
+        return prepared.decoupling @ command.u + prepared.drift - prepared.jm @ (
+            prepared.bias - prepared.hand_force_map @ heavy)
+    np.testing.assert_allclose(rhs(ours)[:7], prepared.v_legs, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(rhs(paper)[:7], prepared.v_legs, rtol=0, atol=1e-8)
+    assert not np.allclose(rhs(ours)[7:], rhs(paper)[7:])
 
 
 def closed_loop_flow(biped, controller, side, x, force, h):
@@ -183,6 +284,20 @@ def test_gait_file_round_trip_and_errors(gait, tmp_path):
     ]:
         with pytest.raises(GaitError, match=message):
             gait_from_dict(broken)
+    # The correction form: written only when it is not the paper's (so that the fingerprints
+    # of files written before it existed still match), read back, and checked.
+    assert "correction_form" not in good
+    started = replace(gait, start={"stance": "left", "q": np.full(12, 0.1),
+                                   "dq": np.full(12, -0.5)}, correction_form="cycle",
+                      measured={})
+    save_gait(started, path)
+    assert load_gait(path).correction_form == "cycle"
+    assert "correction_form: cycle" in path.read_text()
+    assert fingerprint(started) != fingerprint(replace(started, correction_form="paper"))
+    with pytest.raises(GaitError, match="correction_form: expected one of paper, cycle"):
+        gait_from_dict({**good, "correction_form": "smooth"})
+    with pytest.raises(GaitError, match="correction_form: cycle needs the start block"):
+        gait_from_dict({**good, "correction_form": "cycle"})
     (tmp_path / "bad.yaml").write_text("format: [unclosed")
     with pytest.raises(GaitError, match="bad.yaml"):
         load_gait(tmp_path / "bad.yaml")

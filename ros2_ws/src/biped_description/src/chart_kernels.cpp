@@ -435,14 +435,18 @@ class ChartKernel {
     law_set_ = true;
   }
 
-  // correction.Correction: beta = (theta_start, theta_mid, a, b).
-  void set_correction(double theta_start, double theta_mid, const VecRef &a, const VecRef &b) {
+  // correction.Correction: beta = (theta_start, theta_mid, a, b, c).
+  void set_correction(double theta_start, double theta_mid, const VecRef &a, const VecRef &b,
+                      const VecRef &c) {
     check_size("a", a, N_LEG);
     check_size("b", b, N_LEG);
+    check_size("c", c, N_LEG);
     theta_start_ = theta_start;
     theta_mid_ = theta_mid;
     a_ = a;
     b_ = b;
+    c_ = c;
+    quadratic_ = !c.isZero(0.0);
   }
 
   // HZDController.prepare: every force-free term of the law, in one flat buffer.
@@ -577,10 +581,18 @@ class ChartKernel {
       const double g = std::pow(1.0 - sigma, 4);
       const double dg = -4.0 * std::pow(1.0 - sigma, 3) / span;
       const double ddg = 12.0 * std::pow(1.0 - sigma, 2) / (span * span);
-      const Vec line = a_ + b_ * w;
-      h_c = line * g;
-      h_c_1 = b_ * g + line * dg;
-      h_c_2 = 2.0 * b_ * dg + line * ddg;
+      if (!quadratic_) {  // the paper's form, evaluated as it always was
+        const Vec line = a_ + b_ * w;
+        h_c = line * g;
+        h_c_1 = b_ * g + line * dg;
+        h_c_2 = 2.0 * b_ * dg + line * ddg;
+      } else {
+        const Vec line = a_ + (b_ + c_ * w) * w;
+        const Vec slope = b_ + 2.0 * c_ * w;
+        h_c = line * g;
+        h_c_1 = slope * g + line * dg;
+        h_c_2 = 2.0 * c_ * g + 2.0 * slope * dg + line * ddg;
+      }
     }
   }
 
@@ -642,7 +654,8 @@ class ChartKernel {
   double theta_plus_ = 0, theta_minus_ = 0, eps_l_ = 1, K_l_ = 0, N_l_ = 0, M_m_ = 1, K_m_ = 0,
          N_m_ = 0, eps_m_ = 1, l1_ = 0, l2_ = 0;
   double theta_start_ = 0, theta_mid_ = 1;
-  Vec a_ = Vec::Zero(N_LEG), b_ = Vec::Zero(N_LEG);
+  Vec a_ = Vec::Zero(N_LEG), b_ = Vec::Zero(N_LEG), c_ = Vec::Zero(N_LEG);
+  bool quadratic_ = false;
 };
 
 }  // namespace

@@ -13,6 +13,9 @@ coefficients ``[a0, a1, a2, a3]`` of a degree-3 Bezier polynomial in
     theta_plus: 0.19            # rad, theta right after an impact (s = 0)
     theta_minus: -0.19          # rad, theta at the next impact (s = 1)
     correction_blend: 0.5       # fraction of the step by which h_c has decayed to zero
+    correction_form: cycle      # optional: paper (the default) or cycle (core/correction.py)
+    arm_torque_governor: true   # optional (default false): the law holds the arm's torques
+                                #   within their limits (core/law.py)
     leg:                        # q_a = (q3..q9) in the LEFT-stance chart [rad]
       stance_roll: [a0, a1, a2, a3]
       stance_knee: ...
@@ -42,6 +45,8 @@ import hashlib
 import json
 import math
 
+from biped_controller.core.bezier import Cubic
+from biped_controller.core.correction import impact_curvature
 from biped_description.fields import (FieldError, listed, mapping, number, number_field,
                                       required, shown, unknown, vector)
 from biped_description.model import check_side, LEFT, MIRROR_SIGNS
@@ -50,6 +55,8 @@ from biped_description.urdf import JOINT_VELOCITY_LIMIT
 import numpy as np
 
 FORMAT = "biped-gait/1"
+#: How h_c's curvature at an impact is set (``Gait.correction_form``, core/correction.py).
+CORRECTION_FORMS = ("paper", "cycle")
 LEG_OUTPUTS = ("stance_roll", "stance_knee", "stance_hip_pitch", "stance_hip_roll",
                "swing_hip_roll", "swing_hip_pitch", "swing_knee")
 ARM_OUTPUTS = ("hand_x", "hand_y", "hand_z")
@@ -67,7 +74,13 @@ class Gait:
     Virtual constraints of one gait, for left stance (right stance mirrors them).
 
     leg: (7, 4) Bezier coefficients of q3..q9 [rad]; arm: (3, 4) of the hand relative to the
-    shoulder in torso axes [m]; theta_plus, theta_minus [rad]; correction_blend [-].
+    shoulder in torso axes [m]; theta_plus, theta_minus [rad]; correction_blend [-];
+    correction_form: ``paper`` (h_c's curvature at the impact is what the error gives) or
+    ``cycle`` (it is held at the one the gait's own cycle has there, which needs a start
+    state: ``impact_curvature``); cycle_curvature: that curvature (7,) [rad/rad^2], left
+    stance, when it is not the start state's (``between`` two gaits mixes theirs);
+    arm_torque_governor: the law of this gait holds the arm's torques within a share of
+    their limits (``law.ARM_TORQUE_SHARE``) by yielding in the arm's impedance.
     """
 
     name: str
@@ -78,6 +91,9 @@ class Gait:
     correction_blend: float = 0.5
     start: dict | None = None
     measured: dict = field(default_factory=dict)
+    correction_form: str = "paper"
+    cycle_curvature: np.ndarray | None = None
+    arm_torque_governor: bool = False
 
     def __post_init__(self):
         if not self.theta_plus > self.theta_minus:
@@ -85,6 +101,13 @@ class Gait:
                             f"({self.theta_minus}): theta decreases through a forward step")
         if not 0.0 < self.correction_blend < 1.0:
             raise GaitError(f"correction_blend must lie in (0, 1), got {self.correction_blend}")
+        if self.correction_form not in CORRECTION_FORMS:
+            raise GaitError(f"correction_form must be one of {', '.join(CORRECTION_FORMS)}, "
+                            f"got {self.correction_form!r}")
+        if self.correction_form == "cycle" and self.start is None \
+                and self.cycle_curvature is None:
+            raise GaitError("correction_form cycle needs a start state (the cycle's "
+                            "post-impact state)")
         for name, array, rows in (("leg", self.leg, 7), ("arm", self.arm, 3)):
             if array.shape != (rows, 4) or not np.all(np.isfinite(array)):
                 raise GaitError(f"{name}: expected {rows} outputs of 4 finite coefficients")
@@ -103,11 +126,38 @@ class Gait:
     def arm_alpha(self, side: str) -> np.ndarray:
         return self.arm if check_side(side) == LEFT else ARM_MIRROR[:, None] * self.arm
 
+    def impact_curvature(self, side: str) -> np.ndarray | None:
+        """
+        Return the h_c'' [rad/rad^2] the law gives the leg outputs at an impact (7,).
+
+        None for the paper's form; for ``cycle``, the curvature at the impact of the paper's
+        correction on the gait's own cycle (its start state), in ``side``'s chart.
+        """
+        if self.correction_form == "paper":
+            return None
+        curvature = self.cycle_curvature if self.cycle_curvature is not None \
+            else self._start_curvature()
+        return curvature if check_side(side) == LEFT else LEG_MIRROR * curvature
+
+    def _start_curvature(self) -> np.ndarray:
+        """Return the paper's h_c'' at the start state's impact, left stance (7,) [rad/rad^2]."""
+        start = self.start
+        q, dq = np.asarray(start["q"]), np.asarray(start["dq"])
+        th, dth = -q[1] - 0.5 * q[3], -dq[1] - 0.5 * dq[3]
+        h, h_s, _ = Cubic(self.leg_alpha(start["stance"]))(self.phase(th))
+        error = q[2:9] - h
+        slope = dq[2:9] / dth - h_s / (self.theta_minus - self.theta_plus)
+        curvature = impact_curvature(error, slope, self.theta_mid - th)
+        return curvature if check_side(start["stance"]) == LEFT else LEG_MIRROR * curvature
+
     def to_dict(self) -> dict:
         data = {
             "format": FORMAT, "name": self.name,
             "theta_plus": float(self.theta_plus), "theta_minus": float(self.theta_minus),
             "correction_blend": float(self.correction_blend),
+            **({} if self.correction_form == "paper" else
+               {"correction_form": self.correction_form}),
+            **({"arm_torque_governor": True} if self.arm_torque_governor else {}),
             "leg": {n: [float(v) for v in row] for n, row in zip(LEG_OUTPUTS, self.leg)},
             "arm": {n: [float(v) for v in row] for n, row in zip(ARM_OUTPUTS, self.arm)},
         }
@@ -170,8 +220,8 @@ START_RATE_RANGE = (-5 * JOINT_VELOCITY_LIMIT, 5 * JOINT_VELOCITY_LIMIT)
 #: A measured speed [m/s] past this is no walk's.
 MEASURED_SPEED_RANGE = (0.0, 10.0)
 MAX_NAME_LENGTH = 100
-KNOWN_FIELDS = ("format", "name", "theta_plus", "theta_minus", "correction_blend", "leg",
-                "arm", "start", "measured")
+KNOWN_FIELDS = ("format", "name", "theta_plus", "theta_minus", "correction_blend",
+                "correction_form", "arm_torque_governor", "leg", "arm", "start", "measured")
 
 
 def _coefficients(data: dict, section: str, names: tuple, limits: tuple,
@@ -220,6 +270,16 @@ def _gait(data) -> Gait:
                    low_open=True)
     if blend == 1.0:
         raise FieldError("correction_blend: expected a fraction in (0, 1), got 1")
+    form = data.get("correction_form", "paper")
+    if form not in CORRECTION_FORMS:
+        raise FieldError(f"correction_form: expected one of {', '.join(CORRECTION_FORMS)}, "
+                         f"got {shown(form)}")
+    if form == "cycle" and data.get("start") is None:
+        raise FieldError("correction_form: cycle needs the start block (the cycle's "
+                         "post-impact state, whose correction it keeps the curvature of)")
+    governor = data.get("arm_torque_governor", False)
+    if not isinstance(governor, bool):
+        raise FieldError(f"arm_torque_governor: expected true or false, got {shown(governor)}")
     measured = mapping(data.get("measured") or {}, "measured")
     if "speed" in measured:
         number(measured["speed"], "measured.speed", *MEASURED_SPEED_RANGE, "m/s",
@@ -229,7 +289,7 @@ def _gait(data) -> Gait:
                 arm=_coefficients(data, "arm", ARM_OUTPUTS, ARM_RANGE, "m"),
                 correction_blend=blend,
                 start=_start(data["start"]) if data.get("start") is not None else None,
-                measured=dict(measured))
+                measured=dict(measured), correction_form=form, arm_torque_governor=governor)
 
 
 def gait_from_dict(data) -> Gait:
@@ -249,7 +309,8 @@ def between(first: Gait, second: Gait, weight: float) -> Gait:
     """
     Return the gait ``weight`` [0, 1] of the way from ``first`` to ``second``.
 
-    Coefficients, thetas and blend move linearly; the start state and measured block are
+    Coefficients, thetas, blend and (for the ``cycle`` form, which both must have) the
+    cycles' curvature at the impact move linearly; the start state and measured block are
     dropped, since neither describes the blend of two cycles.
     """
     if not 0.0 <= weight <= 1.0:
@@ -260,8 +321,17 @@ def between(first: Gait, second: Gait, weight: float) -> Gait:
     def mix(a, b):
         return (1.0 - weight) * a + weight * b
 
+    for field_name in ("correction_form", "arm_torque_governor"):
+        if getattr(first, field_name) != getattr(second, field_name):
+            raise ValueError(f"between: {first.name} and {second.name} differ in "
+                             f"{field_name}")
+    curvature = None
+    if first.correction_form == "cycle":
+        curvature = mix(first.impact_curvature("left"), second.impact_curvature("left"))
     return Gait(name=f"{first.name}..{second.name}@{weight:.2f}",
                 theta_plus=mix(first.theta_plus, second.theta_plus),
                 theta_minus=mix(first.theta_minus, second.theta_minus),
                 leg=mix(first.leg, second.leg), arm=mix(first.arm, second.arm),
-                correction_blend=mix(first.correction_blend, second.correction_blend))
+                correction_blend=mix(first.correction_blend, second.correction_blend),
+                correction_form=first.correction_form, cycle_curvature=curvature,
+                arm_torque_governor=first.arm_torque_governor)

@@ -15,6 +15,13 @@ Differentiating twice along (3): ``y'' = L_f^2 h + L_g L_f h u + L_ge L_f h F_e`
 where ``F_t`` is the measured hand force rotated from odom into torso axes (the frame of
 y_m), so the arm obeys the impedance (10) ``M_m y_m'' + N_m/eps_m y_m' + K_m/eps_m^2 y_m =
 F_t``. Gains are scalars times identity.
+
+Beyond the paper, for a gait with ``arm_torque_governor: true``, the arm's torque governor:
+where v_m would ask an arm joint for more than ``ARM_TORQUE_SHARE`` of its torque limit,
+v_m is changed just enough that it asks for that share (:meth:`HZDController.finish`). The
+arm then yields to the hand force rather than the law ask a torque the arm does not have;
+the leg outputs keep their v_l, and the legs' torques take the coupling. At the share or
+below, the law is the paper's, bit for bit.
 """
 from __future__ import annotations
 
@@ -30,6 +37,12 @@ from biped_description.kinematics import as_vector, LWA, solve, theta, THETA_GRA
 from biped_description.model import ARM, Biped, check_side, LEG_ACTUATED, NQ
 import numpy as np
 import pinocchio as pin
+
+#: The share [-] of an arm joint's torque limit the arm's torque governor holds it to.
+ARM_TORQUE_SHARE = 0.97
+#: The physical arm joints, in the order of the chart's arm inputs u[7:10].
+_ARM_JOINTS = [PHYSICAL_JOINTS.index(name)
+               for name in ("shoulder_yaw", "shoulder_pitch", "elbow")]
 
 
 @dataclass(frozen=True)
@@ -167,6 +180,9 @@ class HZDController:
         Cheap (no new kernels), so that a scheduler can move the gait at every impact.
         """
         self.gait = gait
+        self._arm_limits = (ARM_TORQUE_SHARE * self._torque_limits[_ARM_JOINTS]
+                            if gait.arm_torque_governor else None)
+        self._arm_limit_list = None if self._arm_limits is None else self._arm_limits.tolist()
         self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
         self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
         if self._kernel is not None:
@@ -182,7 +198,12 @@ class HZDController:
         return self._kernel
 
     def start_step(self, side: str, q, dq) -> Correction:
-        """Set beta so that the leg outputs and their rates vanish at (q, dq)."""
+        """
+        Set beta so that the leg outputs and their rates vanish at (q, dq).
+
+        With the gait's ``correction_form: cycle``, h_c'' at (q, dq) is the one the cycle has
+        at its impact (``Gait.impact_curvature``).
+        """
         side = check_side(side)
         th, dth = theta(q), theta_rate(dq)
         if not abs(dth) > 0.0:
@@ -201,7 +222,8 @@ class HZDController:
                                  f"theta_minus = {self.gait.theta_minus:.4f} rad")
             theta_mid = th + 0.5 * (self.gait.theta_minus - th)
         self.side = side
-        self.correction = Correction.cancelling(th, theta_mid, error, error_slope)
+        self.correction = Correction.cancelling(th, theta_mid, error, error_slope,
+                                                self.gait.impact_curvature(side))
         return self.correction
 
     def __call__(self, side: str, q, dq, force) -> Command:
@@ -275,7 +297,7 @@ class HZDController:
             kernel = self._kernel[side]
             if self._kernel_correction.get(side) is not self.correction:
                 c = self.correction
-                kernel.set_correction(c.theta_start, c.theta_mid, c.a, c.b)
+                kernel.set_correction(c.theta_start, c.theta_mid, c.a, c.b, c.c)
                 self._kernel_correction[side] = c
             terms = kernel.law_prepare(q, dq)
         except (TypeError, ValueError):
@@ -307,7 +329,31 @@ class HZDController:
             torques = joint_torques(p.side, u)
             over = np.abs(torques) > self._torque_limits
             over = over if over.any() else ()
+        governed = self._govern_arm(p, u)
+        if governed is not None:
+            u = governed
+            torques = joint_torques(p.side, u)
+            over = np.abs(torques) > self._torque_limits
         saturated = tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o)
         return Command(
             u=u, joint_torques=torques, y=p.y, dy=p.dy, theta=p.theta, s=p.s,
             condition=p.condition, saturated=saturated)
+
+    def _govern_arm(self, p: Prepared, u: np.ndarray):
+        """
+        Return u with the arm's v_m changed so no arm input exceeds its share, or None.
+
+        u is linear in v (``L_g L_f h u = v - L_f^2 h + ...``): the change of v_m that brings
+        the arm inputs to the share of their limits, where they were beyond it, is the one
+        the arm block of (L_g L_f h)^-1 maps to that change of the arm inputs.
+        """
+        limits = self._arm_limits
+        if limits is None:
+            return None
+        # Checked on Python floats: the governor looks at every tick and rarely acts.
+        if all(abs(t) <= limit for t, limit in zip(u[7:10].tolist(), self._arm_limit_list)):
+            return None
+        arm = u[7:10]
+        held = np.clip(arm, -limits, limits)
+        columns = np.linalg.solve(p.decoupling, np.eye(10)[:, 7:10])   # of (L_g L_f h)^-1
+        return u + columns @ np.linalg.solve(columns[7:10], held - arm)
