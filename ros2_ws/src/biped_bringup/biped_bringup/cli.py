@@ -11,11 +11,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from biped_bringup.commands import gait, play, plot, recover, run, sweep, teleop, walk
+from biped_bringup.commands import (compare, gait, play, plot, recover, run, sweep, teleop,
+                                    walk)
 from biped_record.exit_codes import CommandExit
 
 #: The verbs in the order ``biped -h`` lists them.
-VERBS = (run, plot, play, recover, teleop, walk, gait, sweep)
+VERBS = (run, plot, play, recover, teleop, walk, gait, sweep, compare)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -170,3 +170,40 @@ def test_cases_not_yet_run_are_counted_and_the_figures_are_drawn_for_every_grid(
     assert heading.endswith("; 1 not run")
     paths = make_sweep_figures(spec, partial, folder)
     assert len(paths) == len(spec.grids) and all(p.stat().st_size > 10000 for p in paths)
+
+
+# -- two envelopes overlaid ------------------------------------------------------------------
+
+def test_two_sweeps_of_one_spec_are_matched_by_the_leader_and_overlaid(synthetic, tmp_path):
+    """The second follows one push further each way; the counts and figures say so."""
+    from biped_bringup.sweep.compare import compare_figures, followed_counts
+    import yaml
+
+    spec, rows, _ = synthetic
+    text = yaml.safe_dump(SPEC)
+    folders = []
+    for name, wider in (("first", False), ("second", True)):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "spec.yaml").write_text(text)
+        journal = sweep.Journal(folder / "cases.csv")
+        for case, row in zip(spec.cases, rows):
+            row = dict(row)
+            if wider and abs(case.parameters["push_y"]) == 4.0 and "push" in case.grids:
+                row.update(followed=True, outcome="completed", failure_reason="")
+            # The case ids digest the gait: the two sweeps' differ.
+            row["case_id"] = f"{name}-{row['case_id']}"
+            journal.append(row)
+        journal.close()
+        folders.append(folder)
+    counts = followed_counts(*folders)
+    assert counts["push"] == (3, 5, 5)
+    assert counts["turns"] == (4, 4, 6)
+    paths = compare_figures(*folders, ("paper", "new"), tmp_path / "overlay")
+    # Every grid of up to two axes, not the hypercube or the three-axis grid.
+    assert [p.name for p in paths] == ["overlay_push.png", "overlay_turns.png",
+                                       "overlay_speeds.png"]
+    assert all(p.stat().st_size > 5000 for p in paths)
+    (folders[1] / "spec.yaml").write_text(text + "# another spec\n")
+    with pytest.raises(sweep.SweepError, match="different specs"):
+        followed_counts(*folders)
