@@ -1,5 +1,5 @@
 """
-Sensor noise and model error in the closed loop and the sweep (issue 21, item 5).
+Sensor noise and model error in the closed loop and the sweep.
 
 Zero noise is the noiseless walk to the bit; noise is reproduced by its seed; the noise at
 impact reaches only the correction term; a mass error changes the plant's robot and not

@@ -1,5 +1,5 @@
 # How much sensor noise and model error the shipped gait's controller stands, walking
-# straight behind a leader at the gait's speed (0.577 m/s, K_L = 10 N/m) (issue 21, item 5).
+# straight behind a leader at the gait's speed (0.577 m/s, K_L = 10 N/m).
 # Units: s, Hz, rad/s, N/m, N s/m; mass_error and random_seed are pure numbers.
 #   velocity_noise [rad/s]: standard deviation of Gaussian noise added to each of the 11
 #     joint velocities the controller measures, on every tick;

@@ -1,4 +1,4 @@
-# What following a person takes (issue 21's targets, and its aims in brackets): turns of
+# What following a person takes (the targets, and the aims in brackets): turns of
 # 30 degrees on 1 m and 90 on 2 m (90 on 1 m) at the gait's speed, straight leaders from
 # 0.2 to 1.0 m/s and 1.8x (0.15 to 1.2 m/s), constant lateral pushes of +-5 N (+-10 N).
 # 18 cases of 15 s on the default gait; `biped sweep targets.yaml --gait nominal` runs them
