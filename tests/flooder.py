@@ -1,16 +1,18 @@
 """
-A process on a run's domain that floods one topic with unsigned messages, as fast as it can.
+A process on a run's domain that floods one topic with unsigned messages.
 
-``python flooder.py TOPIC [SECONDS [FIELD=VALUE ...]]`` (ROS_DOMAIN_ID and
+``python flooder.py TOPIC [SECONDS [FIELD=VALUE ...]] [--rate HZ] [--now]`` (ROS_DOMAIN_ID and
 ROS_AUTOMATIC_DISCOVERY_RANGE from the environment, no run key) publishes well-formed messages
 of the topic's type with stamps near the run's current tick (followed on /clock) and the given
 fields set (e.g. ``linear.x=0.5``), for SECONDS of wall time from its first message (default:
-until killed), then prints how many it sent and idles until killed.
+until killed), then prints how many it sent and idles until killed. It publishes as fast as
+it can, or HZ messages a second; it begins at the first /clock message, or with ``--now`` at
+once (stamped 0 until the clock is heard). It prints ``flooding`` when it begins.
 """
 from __future__ import annotations
 
+import argparse
 import struct
-import sys
 import time
 
 from biped_lockstep.qos import QOS
@@ -19,12 +21,13 @@ import rclpy
 from rclpy.serialization import serialize_message
 
 
-def main(topic: str, seconds: float, fields=()) -> None:
+def main(topic: str, seconds: float, fields=(), rate: float | None = None,
+         now_or_clock: bool = False) -> None:
     rclpy.init()
     node = rclpy.create_node("flooder")
     kind = topics.message_class(topic)
     publisher = node.create_publisher(kind, topic, QOS)
-    now = {"ns": None}
+    now = {"ns": 0 if now_or_clock else None}
 
     def on_clock(data: bytes):
         sec, nanosec = struct.unpack_from("<iI", data, 4)
@@ -48,8 +51,13 @@ def main(topic: str, seconds: float, fields=()) -> None:
                 continue
             if started is None:
                 started = time.monotonic()
-            if time.monotonic() - started > seconds:
+                print("flooding", flush=True)
+            elapsed = time.monotonic() - started
+            if elapsed > seconds:
                 break
+            if rate is not None and sent > elapsed * rate:
+                time.sleep(min(0.01, (sent - elapsed * rate) / rate))
+                continue
             # Serialized once per tick followed: a publish of bytes is the cheapest there is.
             if not batch or sent % 2000 == 0:
                 batch = []
@@ -70,4 +78,11 @@ def main(topic: str, seconds: float, fields=()) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], float(sys.argv[2]) if len(sys.argv) > 2 else float("inf"), sys.argv[3:])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("topic")
+    parser.add_argument("seconds", nargs="?", type=float, default=float("inf"))
+    parser.add_argument("fields", nargs="*")
+    parser.add_argument("--rate", type=float, help="messages a second (default: at most)")
+    parser.add_argument("--now", action="store_true", help="begin at once, not at /clock")
+    args = parser.parse_args()
+    main(args.topic, args.seconds, args.fields, args.rate, args.now)

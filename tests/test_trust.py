@@ -31,6 +31,10 @@ import yaml
 DURATION = 2.0
 INTRUDER = Path(__file__).with_name("intruder.py")
 FLOODER = Path(__file__).with_name("flooder.py")
+#: Messages a second of each flood: a reader's history (qos.QOS, 50 deep) every 25 ms, so
+#: that a message of the run's can be pushed out of one before it is read, yet few enough
+#: that a busy machine's nodes keep up with refusing them.
+FLOOD_RATE = 2000.0
 
 
 @pytest.fixture(scope="module")
@@ -105,18 +109,55 @@ def intruders(modes, domain_id: int) -> list:
                              env=outsider_environment(domain_id))]
 
 
-def flooders(topics, domain_id: int, seconds: float) -> list:
-    return [subprocess.Popen([sys.executable, str(FLOODER), topic, str(seconds)],
-                             env=outsider_environment(domain_id), stdout=subprocess.DEVNULL)
-            for topic in topics]
+def flooders(topics, domain_id: int) -> list:
+    """Start a flood of FLOOD_RATE messages a second on each topic, until killed."""
+    return [subprocess.Popen([sys.executable, str(FLOODER), topic, "--now", "--rate",
+                              str(FLOOD_RATE)], env=outsider_environment(domain_id),
+                             stdout=subprocess.DEVNULL) for topic in topics]
 
 
-def run_among(scenario, out: Path, start_outsiders):
+def wait_for_refusals(logs: Path, floods: dict, processes, timeout: float = 60.0) -> None:
+    """Return once each flooded node has logged its first refusal of its flooded topic."""
+    deadline = time.monotonic() + timeout
+    waiting = dict(floods)
+    while waiting:
+        for topic, node in list(waiting.items()):
+            log = logs / f"{node}.log"
+            if log.exists() and f"refusing messages on {topic} " in log.read_text():
+                del waiting[topic]
+        dead = [p.args for p in processes if p.poll() is not None]
+        assert not dead, f"a flooder ended before the flood reached the nodes: {dead}"
+        assert time.monotonic() < deadline, f"no refusal after {timeout} s: {waiting}"
+        time.sleep(0.05)
+
+
+def run_among(scenario, out: Path, start_outsiders=None, floods=None):
+    """
+    Run the scenario with outsiders started with its nodes, and floods (topic -> the node
+    that takes it) on from the first tick to the last.
+
+    Discovery of a new participant can take seconds, longer than a run; so the run is held
+    (one node stopped: the plant, or the leader where the plant is flooded) until every
+    flooded node has refused the flood, and the flood lasts until the run has ended.
+    """
     domain_id = free_domain()
     outsiders = []
+
+    def on_start(processes):
+        if floods:
+            held = processes["leader" if "biped_sim" in floods.values() else "biped_sim"]
+            held.send_signal(signal.SIGSTOP)
+            try:
+                outsiders.extend(flooders(floods, domain_id))
+                wait_for_refusals(Path(out) / "logs", floods, outsiders)
+            finally:
+                held.send_signal(signal.SIGCONT)
+        if start_outsiders is not None:
+            outsiders.extend(start_outsiders(domain_id))
+
     try:
         result = run_scenario(scenario, out, duration=DURATION, domain_id=domain_id,
-                              on_start=lambda _: outsiders.extend(start_outsiders(domain_id)))
+                              on_start=on_start)
     finally:
         for process in outsiders:
             process.send_signal(signal.SIGINT)
@@ -171,8 +212,8 @@ def test_a_flood_on_the_peers_inputs_is_counted_by_them_and_blames_no_one(scenar
                                                                           tmp_path):
     # Two processes flood what the leader and the controller take from the plant; the peers
     # refuse it and report it, and the plant does not take the lost re-requests for silence.
-    result = run_among(scenario, tmp_path, lambda domain_id: flooders(
-        ["/hand/odom", "/joint_states"], domain_id, 3.0))
+    result = run_among(scenario, tmp_path, floods={
+        "/hand/odom": "leader", "/joint_states": "biped_controller"})
     summary = summarize(result, load_scenario())
     assert summary["failure"] is None, summary["failure"]
     assert_unchanged(result, undisturbed, ["/hand/odom"], node="leader")
@@ -184,8 +225,8 @@ def test_a_flood_on_the_peers_inputs_is_counted_by_them_and_blames_no_one(scenar
 def test_a_flood_on_the_intended_pose_leaves_every_tick_in_the_record(scenario, undisturbed,
                                                                       tmp_path):
     # The plant waits for the pose as for every reply, and re-requests it when it is lost.
-    result = run_among(scenario, tmp_path, lambda domain_id: flooders(
-        ["/leader/intended_pose"], domain_id, 3.0))
+    result = run_among(scenario, tmp_path, floods={
+        "/leader/intended_pose": "biped_sim"})
     assert_unchanged(result, undisturbed, ["/leader/intended_pose"])
     assert len(record(result.bag)["/leader/intended_pose"]) == round(DURATION / 1e-3)
 
