@@ -133,12 +133,13 @@ def wait_for_refusals(logs: Path, floods: dict, processes, timeout: float = 60.0
 
 def run_among(scenario, out: Path, start_outsiders=None, floods=None):
     """
-    Run the scenario with outsiders started with its nodes, and floods (topic -> the node
-    that takes it) on from the first tick to the last.
+    Run the scenario among outsiders and floods; return its result.
 
-    Discovery of a new participant can take seconds, longer than a run; so the run is held
-    (one node stopped: the plant, or the leader where the plant is flooded) until every
-    flooded node has refused the flood, and the flood lasts until the run has ended.
+    start_outsiders(domain_id) starts processes with the run's nodes; floods (topic -> the
+    node that takes it) are on from the first tick to the last. Discovery of a new
+    participant can take seconds, longer than a run; so the run is held (one node stopped:
+    the plant, or the leader where the plant is flooded) until every flooded node has
+    refused the flood, and the flood lasts until the run has ended.
     """
     domain_id = free_domain()
     outsiders = []

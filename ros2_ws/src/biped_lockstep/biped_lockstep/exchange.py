@@ -144,10 +144,15 @@ class TickExchange:
         return [topic for topic in wanted if ns not in self._replies[topic]]
 
     def _wait(self, ns: int, wanted, timeout: float) -> list:
-        """Spin until every wanted topic has its reply stamped ``ns``; those still missing."""
+        """
+        Spin until every wanted topic has its reply stamped ``ns``; those still missing.
+
+        It spins at least once, so that a wait the scheduler cut short still looks.
+        """
         started = time.perf_counter()
         deadline = time.monotonic() + timeout
         spin_once = self.executor.spin_once
+        looked = False
         try:
             while True:
                 if self.bus is not None:
@@ -158,10 +163,11 @@ class TickExchange:
                     if self.bus is not None:
                         self._serve_others()
                     return missing
-                if remaining <= 0:
+                if remaining <= 0 and looked:
                     return missing
                 self.stop()
-                spin_once(timeout_sec=min(remaining, 0.05))
+                spin_once(timeout_sec=min(max(remaining, 0.0), 0.05))
+                looked = True
         finally:
             self.wait_time += time.perf_counter() - started
 
