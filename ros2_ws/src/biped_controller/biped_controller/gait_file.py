@@ -15,7 +15,7 @@ __all__ = ["load_gait", "load_library", "start_gait_file", "save_gait", "default
 
 #: The default: ``follow``, the paper's gait with its correction term shaped for margin (a
 #: slow decay, a bounded post-impact ankle roll under a 5 N lateral push); biped_gait.gaits
-#: has its recipe. ``gaits/follow_library.yaml`` adds its siblings from 0.35 to 1.0 m/s; the
+#: has its recipe. ``gaits/follow_library.yaml`` adds its slower siblings, from 0.20 m/s; the
 #: paper's own gait is ``gaits/nominal.yaml``.
 DEFAULT_GAIT = "gaits/follow.yaml"
 

@@ -26,20 +26,18 @@ NO_HEADING_TERM = "no_heading_term"
 #: FILE --speed 0.577 --free-blend --reference-push 5 --heading-weight 0 --heading-bound
 #: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md).
 FOLLOW = "follow"
-#: Its siblings at other speeds, with the impact poses free too (``--free-blend --free-poses``),
-#: made with SLSQP and shipped with ``correction_form: cycle`` added and their measured
-#: blocks rewritten by ``biped gait verify --write``: ``follow_0.80`` from follow_2N at 0.8
-#: m/s with ``--reference-push 3`` (150 iterations), ``follow_1.00`` from follow_0.80 at 1.0
-#: m/s, the same push (120); ``follow_0.35`` from an intermediate at 0.45 m/s (nominal,
-#: ``--reference-push 2``, 161 iterations) at 0.35 m/s with ``--reference-push 2`` and a step
-#: of 0.22 m asked (200); then ``follow_0.32``, ``_0.28``, ``_0.25``, ``_0.22`` (and
-#: ``_0.20``), each from the one before at its speed, ``--reference-push 2 --box 1
-#: --max-iterations 80``. ``follow_library`` lists them, slowest first, and starts on
-#: ``follow``.
+#: Its slower siblings, each solved by IPOPT from the one before, the blend and the impact
+#: poses free, with a constant backward pull in the problem: ``biped gait optimize --initial
+#: A --speed V --free-blend --free-poses --reference-push 2 --reference-pull 1
+#: --heading-weight 0 --heading-bound 1e-6``, ``follow_0.35`` at 0.35 m/s from the last
+#: release's ``follow_0.35`` (an SLSQP solve with a 0.22 m step asked), then ``follow_0.28``,
+#: ``follow_0.22`` and ``follow_0.20`` at their speeds, each from the one before.
+#: ``follow_library`` lists them, slowest first, with ``follow`` last, its start.
 FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
-#: without the heading term (21). ``biped gait optimize --speed 0.577 --max-iterations 40
-#: --out nominal.yaml`` (add ``--heading-weight 0`` for the other) regenerates them.
+#: without the heading term (21), the paper's recipe (SLSQP): ``biped gait optimize --speed
+#: 0.577 --solver slsqp --max-iterations 40 --out nominal.yaml`` (add ``--heading-weight 0``
+#: for the other) regenerates them.
 NOMINAL_REQUIREMENTS = Requirements(speed=0.577, heading_weight=1.0)
 NO_HEADING_TERM_REQUIREMENTS = Requirements(speed=0.577, heading_weight=0.0)
 #: Offsets found by a Nelder-Mead search (objective: the worst ratio of torque, friction and

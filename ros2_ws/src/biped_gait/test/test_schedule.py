@@ -152,10 +152,13 @@ def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_from_the_defau
     assert default_gait_file() == gait_path(FOLLOW)
     assert library.start_gait.name == FOLLOW
     speeds = [g.measured["speed"] for g in library.gaits]
-    assert speeds == sorted(speeds) and speeds[0] < 0.4 and speeds[-1] >= 1.0
+    # From 0.2 m/s up to the default, which follows faster leaders itself.
+    assert speeds == sorted(speeds) and speeds[0] <= 0.2 + 1e-6
+    assert library.gaits[-1] is library.start_gait
     for gait in library.gaits:       # each as verified, fingerprint checked on loading
         assert gait.measured["residual"] < 1e-8, gait.name
         assert gait.measured["largest_multiplier"] < 1.0, gait.name
         assert min(gait.measured["margins"].values()) > 0.0, gait.name
+        assert gait.measured["optimization"]["converged"], gait.name
     controller = ScheduledController(biped, library)
     assert np.all(np.diff(controller.cues) > 0.0)
