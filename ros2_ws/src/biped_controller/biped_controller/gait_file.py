@@ -5,7 +5,7 @@ import os
 from pathlib import Path
 
 from biped_controller.core.gait import fingerprint, Gait, gait_from_dict, GaitError
-from biped_controller.core.schedule import GaitLibrary, HYSTERESIS, LIBRARY_FORMAT
+from biped_controller.core.schedule import FORCE_CUE, GaitLibrary, HYSTERESIS, LIBRARY_FORMAT
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
@@ -106,12 +106,14 @@ def load_library(path: str | Path) -> GaitLibrary:
         gaits: [follow_0.25, follow_0.40, follow_0.58]   # files NAME.yaml beside this one
         start: follow_0.58
         hysteresis: 0.1        # [gaits] the target must be off before the law moves
+        force_cue: 0.1         # [m/s per N] weight of the hand force in the cue (default 0)
     """
     path = Path(path)
     data = _read(path)
     if not (isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT):
         return GaitLibrary.of(load_gait(path))
-    unknown = sorted(set(map(str, data)) - {"format", "name", "gaits", "start", "hysteresis"})
+    fields = {"format", "name", "gaits", "start", "hysteresis", "force_cue"}
+    unknown = sorted(set(map(str, data)) - fields)
     if unknown:
         raise GaitError(f"{path}: unknown field(s) {', '.join(unknown)}")
     names = data.get("gaits")
@@ -123,6 +125,9 @@ def load_library(path: str | Path) -> GaitLibrary:
     hysteresis = data.get("hysteresis", HYSTERESIS)
     if isinstance(hysteresis, bool) or not isinstance(hysteresis, (int, float)):
         raise GaitError(f"{path}: hysteresis: expected a number in [0, 0.5)")
+    force_cue = data.get("force_cue", FORCE_CUE)
+    if isinstance(force_cue, bool) or not isinstance(force_cue, (int, float)):
+        raise GaitError(f"{path}: force_cue: expected a number in [0, 1] m/s per N")
     gaits = []
     for name in names:
         file = member_file(path, name)
@@ -131,7 +136,7 @@ def load_library(path: str | Path) -> GaitLibrary:
         gaits.append(load_gait(file))
     try:
         return GaitLibrary(str(data.get("name", path.stem)), tuple(gaits),
-                           names.index(data["start"]), float(hysteresis))
+                           names.index(data["start"]), float(hysteresis), float(force_cue))
     except ValueError as err:
         raise GaitError(f"{path}: {err}") from None
 

@@ -11,7 +11,7 @@ from biped_controller.core import schedule
 from biped_controller.core.gait import between
 from biped_controller.core.law import HZDController
 from biped_controller.core.schedule import controller_for, GaitLibrary, hip_speed, \
-    ScheduledController
+    hip_velocity, ScheduledController
 from biped_controller.gait_file import GaitError, load_gait, load_library
 from biped_gait import closed_loop
 from biped_gait.closed_loop import walk
@@ -62,6 +62,26 @@ def test_a_forward_pull_moves_the_law_up_the_library_and_none_keeps_it(biped, tw
     assert ran[0] == FIRST_WALK and NOMINAL in ran, ran
     # Once up, it stays up while the pull lasts: the hysteresis holds it.
     assert ran[ran.index(NOMINAL):] == [NOMINAL] * (len(ran) - ran.index(NOMINAL)), ran
+
+
+def test_the_force_cue_adds_the_hand_force_along_the_hips_motion_before_the_impact(
+        biped, two_gaits):
+    gait = two_gaits.gaits[1]
+    q, dq = gait.start["q"], gait.start["dq"]
+    plain = ScheduledController(biped, two_gaits)
+    cued = ScheduledController(biped, GaitLibrary("pair", two_gaits.gaits, 0, force_cue=0.1))
+    velocity = hip_velocity(biped, "left", q, dq)
+    back = np.r_[-0.25 * velocity / np.linalg.norm(velocity), 0.0]      # N
+    across = np.r_[np.array([-velocity[1], velocity[0]]) / np.linalg.norm(velocity), 0.0]
+    for controller in (plain, cued):
+        assert controller.target("left", q, dq) == pytest.approx(1.0)   # no tick yet
+        controller("left", q, dq, back)
+    # 0.1 m/s per N times 0.25 N back: the cue of a hip 0.025 m/s slower.
+    gap = cued.cues[1] - cued.cues[0]
+    assert cued.target("left", q, dq) == pytest.approx(1.0 - 0.025 / gap, rel=1e-9)
+    assert plain.target("left", q, dq) == pytest.approx(1.0)
+    cued("left", q, dq, 3.0 * across)                 # a force across the motion: no cue
+    assert cued.target("left", q, dq) == pytest.approx(1.0)
 
 
 def test_a_switched_step_starts_on_the_new_gaits_constraints(biped, two_gaits):
@@ -130,6 +150,7 @@ def test_a_library_file_names_gait_files_beside_it_and_is_checked(tmp_path):
     assert load_gait(path).name == NOMINAL          # what a walk starts with
     for bad, field in (({"start": "other"}, "start"), ({"gaits": []}, "gaits"),
                        ({"gaits": ["../x"]}, "gaits"), ({"hysteresis": 0.7}, "hysteresis"),
+                       ({"force_cue": 2.0}, "force_cue"), ({"force_cue": "x"}, "force_cue"),
                        ({"extra": 1}, "extra")):
         path.write_text(yaml.safe_dump({"format": "biped-gait-library/1", "name": "pair",
                                         "gaits": [FIRST_WALK, NOMINAL], "start": NOMINAL,

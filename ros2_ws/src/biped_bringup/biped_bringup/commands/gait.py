@@ -41,7 +41,9 @@ def optimize(args) -> int:
                                     reference_push=args.reference_push,
                                     step_length=args.step_length,
                                     heading_bound=args.heading_bound,
-                                    reference_pull=args.reference_pull)
+                                    reference_pull=args.reference_pull,
+                                    **({} if args.friction_margin is None else
+                                       {"friction_margin": args.friction_margin}))
         gait, solve = optimize_gait(biped, initial, requirements, args.name or out.stem,
                                     max_iterations=args.max_iterations,
                                     progress=print_progress, bound=args.box,
@@ -164,6 +166,10 @@ def add_to(commands) -> None:
                                  help="hand force [N] backward along the line of travel, from "
                                       "the cycle on, under which three steps are walked "
                                       "without stalling (default 0: none)")
+    optimize_parser.add_argument("--friction-margin", type=float,
+                                 help="share [-] of the friction coefficient kept in reserve "
+                                      "on the cycle: tangential force at most (1 - margin) mu "
+                                      "times the normal force (default: Requirements', 0.2)")
     optimize_parser.add_argument("--heading-bound", type=positive,
                                  help="|S| [rad/N] at most this, as a constraint (default: "
                                       "none); with --heading-weight 0 the cost is the effort "

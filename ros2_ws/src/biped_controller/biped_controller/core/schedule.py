@@ -2,13 +2,15 @@
 A gait library, and the law that walks along it.
 
 A library holds stable cycles of one robot at several speeds, slowest first. At each impact
-the :class:`ScheduledController` reads one cue from the robot's own post-impact state, the
-hip's horizontal speed over the new stance foot, and places it among the cycles' own
-post-impact cues: that gives a target position along the library (2.5: half way from the
-third gait to the fourth). The law's position moves towards it by at most ``MAX_MOVE`` a
-step, on the gait ``between`` its two neighbours (coefficients, thetas and blend mixed
-linearly). The hand force stays the only thing the robot knows of the leader: a leader who
-walks faster pulls the hip faster, and the cue follows.
+the :class:`ScheduledController` reads one cue, the hip's horizontal speed over the new
+stance foot right after the impact, plus ``force_cue`` times the hand force along the hip's
+motion on the tick before it (a leader who slows pulls back before the hip has slowed), and
+places it among the cycles' own post-impact cues (their hand force is zero): that gives a
+target position along the library (2.5: half way from the third gait to the fourth). The
+law's position moves towards it by at most ``MAX_MOVE`` a step, on the gait ``between`` its
+two neighbours (coefficients, thetas and blend mixed linearly). The hand force stays the
+only thing the robot knows of the leader: a leader who walks faster pulls the hip faster,
+and the cue follows.
 
 Moving is made continuous by the correction term: the step's ``start_step`` cancels the
 difference between the new gait's constraints and the state the old one left, so the
@@ -37,6 +39,8 @@ HYSTERESIS = 0.1
 SAFE_ANKLE_ROLL = 0.7
 #: The largest move along the library in one step [gaits].
 MAX_MOVE = 0.25
+#: Default weight of the hand force in the cue [m/s per N]: none, the hip speed alone.
+FORCE_CUE = 0.0
 
 
 @dataclass(frozen=True)
@@ -45,13 +49,15 @@ class GaitLibrary:
     Gaits of one robot, ordered by speed, and the one a walk starts with.
 
     name; gaits: each with a start state (its verified post-impact fixed point, left
-    stance); start: index of the gait whose start state begins a walk; hysteresis [gaits].
+    stance); start: index of the gait whose start state begins a walk; hysteresis [gaits];
+    force_cue [m/s per N]: the weight of the hand force along the hip's motion in the cue.
     """
 
     name: str
     gaits: tuple
     start: int = 0
     hysteresis: float = HYSTERESIS
+    force_cue: float = FORCE_CUE
 
     def __post_init__(self):
         if not self.gaits:
@@ -66,6 +72,9 @@ class GaitLibrary:
         if not 0.0 <= self.hysteresis < 0.5:
             raise ValueError(f"gait library {self.name}: hysteresis must lie in [0, 0.5), "
                              f"got {self.hysteresis}")
+        if not (np.isfinite(self.force_cue) and 0.0 <= self.force_cue <= 1.0):
+            raise ValueError(f"gait library {self.name}: force_cue must lie in [0, 1] m/s per "
+                             f"N, got {self.force_cue}")
 
     @property
     def start_gait(self) -> Gait:
@@ -77,14 +86,19 @@ class GaitLibrary:
         return cls(gait.name, (gait,), 0)
 
 
-def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
-    """Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``."""
+def hip_velocity(biped: Biped, side: str, q, dq, data=None) -> np.ndarray:
+    """Return the hip's (base_link's) horizontal velocity [m/s] at chart state (q, dq)."""
     chart = biped[check_side(side)]
     data = data if data is not None else chart.model.createData()
     pin.forwardKinematics(chart.model, data, np.asarray(q, float), np.asarray(dq, float))
     velocity = pin.getFrameVelocity(chart.model, data, chart.frame["base_link"],
                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-    return float(np.hypot(*velocity.linear[:2]))
+    return velocity.linear[:2].copy()
+
+
+def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
+    """Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``."""
+    return float(np.hypot(*hip_velocity(biped, side, q, dq, data)))
 
 
 class ScheduledController:
@@ -110,6 +124,7 @@ class ScheduledController:
                              "with their order")
         self.position = float(library.start)
         self.side = None
+        self._last_force = None
         self.positions, self.refused = [], []
         self._ankle_limit = biped.params.limits.foot_roll_torque
 
@@ -126,8 +141,17 @@ class ScheduledController:
         return self.law.correction
 
     def target(self, side: str, q, dq) -> float:
-        """Return the position along the library whose cue the post-impact state has."""
-        cue = hip_speed(self.biped, side, q, dq, self._data[check_side(side)])
+        """
+        Return the position along the library whose cue the post-impact state has.
+
+        With ``force_cue``, the hand force along the hip's motion on the last tick before
+        the impact is part of it.
+        """
+        velocity = hip_velocity(self.biped, side, q, dq, self._data[check_side(side)])
+        speed = float(np.hypot(*velocity))
+        cue = speed
+        if self.library.force_cue and self._last_force is not None and speed > 0.0:
+            cue += self.library.force_cue * float(self._last_force @ velocity) / speed
         if not np.isfinite(cue):
             return self.position
         return float(np.interp(cue, self.cues, np.arange(len(self.cues))))
@@ -177,7 +201,9 @@ class ScheduledController:
         return self.law.prepare(side, q, dq)
 
     def finish(self, prepared: Prepared, force) -> Command:
-        return self.law.finish(prepared, force)
+        command = self.law.finish(prepared, force)
+        self._last_force = np.asarray(force, dtype=float)[:2]
+        return command
 
     def __call__(self, side: str, q, dq, force) -> Command:
         return self.finish(self.prepare(side, q, dq), force)
