@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from biped_bringup.sweep.case import outcome_class
-from biped_bringup.sweep.figures import _axis_label
+from biped_bringup.sweep.figures import axis_label
 from biped_bringup.sweep.run import read_results, SweepError
 from biped_bringup.sweep.spec import load_spec, PARAMETERS
 import numpy as np
@@ -96,8 +96,8 @@ def compare_figures(first: str | Path, second: str | Path, names: tuple[str, str
                     fontweight="bold")
         ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys] if y_name else [""])
-        ax.set_xlabel(_axis_label(spec, x_name))
-        ax.set_ylabel(_axis_label(spec, y_name) if y_name else "")
+        ax.set_xlabel(axis_label(spec, x_name))
+        ax.set_ylabel(axis_label(spec, y_name) if y_name else "")
         ax.set_title(f"{spec.name} / {grid.name}\nupper: {names[0]}; lower, bold: {names[1]}",
                      fontsize=10)
         ax.legend(handles=[Patch(color=colour, label=label) for label, colour in

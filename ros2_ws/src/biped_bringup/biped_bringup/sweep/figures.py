@@ -49,7 +49,8 @@ def _colour(name: str) -> str:
     return CLASS_COLOURS.get(name, CRASHED_COLOUR)
 
 
-def _axis_label(spec, name: str) -> str:
+def axis_label(spec, name: str) -> str:
+    """Return the label of case parameter ``name``'s axis, with its unit."""
     p = PARAMETERS[name]
     if name == "speed_ratio":
         return f"leader's final speed / gait's {spec.gait_speed:.3f} m/s"
@@ -147,8 +148,8 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
                                   markeredgecolor="black", linestyle="",
                                   label=reference["label"]))
     ticks(ax)
-    ax.set_xlabel(_axis_label(spec, x_name))
-    ax.set_ylabel(_axis_label(spec, y_name) if y_name else "")
+    ax.set_xlabel(axis_label(spec, x_name))
+    ax.set_ylabel(axis_label(spec, y_name) if y_name else "")
     # The leader's parameters that hold across the map (the speed schedule is in the spec).
     first = cases[0].parameters
     fixed = {k: first[k] for k in ("turn_angle", "turn_radius", "stiffness", "damping",
@@ -217,8 +218,8 @@ def _scatter_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
             a.plot(reference[x_name], reference[y_name] if y_name else 0.0, marker="*",
                    markersize=16, color="gold", markeredgecolor="black", linestyle="",
                    label=reference["label"] if a is ax else None)
-        a.set_xlabel(_axis_label(spec, x_name))
-        a.set_ylabel(_axis_label(spec, y_name) if y_name else "")
+        a.set_xlabel(axis_label(spec, x_name))
+        a.set_ylabel(axis_label(spec, y_name) if y_name else "")
     ax.legend(fontsize=8)
     ax.set_title(f"{spec.name} / {grid.name}: outcome of {len(rows)} sampled cases",
                  fontsize=10)
