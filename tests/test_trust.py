@@ -89,6 +89,10 @@ def last_status(bag: Path) -> dict:
     return {kv.key: kv.value for kv in status.values}
 
 
+#: What the plant refuses from a second set of the nodes: its peers' replies, unsigned.
+SECOND_SET_REFUSED = {"/joint_commands": "biped_sim", "/leader/wrench": "biped_sim"}
+
+
 def second_node_set(scenario, domain_id: int, out: Path) -> list:
     """Start the three nodes of another run, without a key, on the same domain."""
     out.mkdir()
@@ -116,45 +120,48 @@ def flooders(topics, domain_id: int) -> list:
                              stdout=subprocess.DEVNULL) for topic in topics]
 
 
-def wait_for_refusals(logs: Path, floods: dict, processes, timeout: float = 60.0) -> None:
-    """Return once each flooded node has logged its first refusal of its flooded topic."""
+def wait_for_refusals(logs: Path, refusals: dict, processes, timeout: float = 60.0) -> None:
+    """Return once each node of ``refusals`` (topic -> node) has logged a refusal of its topic."""
     deadline = time.monotonic() + timeout
-    waiting = dict(floods)
+    waiting = dict(refusals)
     while waiting:
         for topic, node in list(waiting.items()):
             log = logs / f"{node}.log"
             if log.exists() and f"refusing messages on {topic} " in log.read_text():
                 del waiting[topic]
         dead = [p.args for p in processes if p.poll() is not None]
-        assert not dead, f"a flooder ended before the flood reached the nodes: {dead}"
+        assert not dead, f"an outsider ended before the run's nodes heard it: {dead}"
         assert time.monotonic() < deadline, f"no refusal after {timeout} s: {waiting}"
         time.sleep(0.05)
 
 
-def run_among(scenario, out: Path, start_outsiders=None, floods=None):
+def run_among(scenario, out: Path, start_outsiders=None, floods=None, refused=None):
     """
     Run the scenario among outsiders and floods; return its result.
 
     start_outsiders(domain_id) starts processes with the run's nodes; floods (topic -> the
     node that takes it) are on from the first tick to the last. Discovery of a new
     participant can take seconds, longer than a run; so the run is held (one node stopped:
-    the plant, or the leader where the plant is flooded) until every flooded node has
-    refused the flood, and the flood lasts until the run has ended.
+    the plant, or the leader where the plant is to refuse) until every node of ``floods``
+    and ``refused`` (topic -> node) has refused its topic, and a flood lasts until the run
+    has ended.
     """
     domain_id = free_domain()
     outsiders = []
+    awaited = {**(floods or {}), **(refused or {})}
 
     def on_start(processes):
-        if floods:
-            held = processes["leader" if "biped_sim" in floods.values() else "biped_sim"]
+        held = processes["leader" if "biped_sim" in awaited.values() else "biped_sim"]
+        if awaited:
             held.send_signal(signal.SIGSTOP)
-            try:
-                outsiders.extend(flooders(floods, domain_id))
-                wait_for_refusals(Path(out) / "logs", floods, outsiders)
-            finally:
+        try:
+            outsiders.extend(flooders(floods, domain_id) if floods else [])
+            outsiders.extend(start_outsiders(domain_id) if start_outsiders else [])
+            if awaited:
+                wait_for_refusals(Path(out) / "logs", awaited, outsiders)
+        finally:
+            if awaited:
                 held.send_signal(signal.SIGCONT)
-        if start_outsiders is not None:
-            outsiders.extend(start_outsiders(domain_id))
 
     try:
         result = run_scenario(scenario, out, duration=DURATION, domain_id=domain_id,
@@ -191,7 +198,7 @@ def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, 
         return (second_node_set(scenario, domain_id, tmp_path / "other")
                 + intruders(["zero-torque", "huge-wrench", "fake-status", "fake-sensors"],
                             domain_id))
-    result = run_among(scenario, tmp_path / "run", outsiders)
+    result = run_among(scenario, tmp_path / "run", outsiders, refused=SECOND_SET_REFUSED)
     assert_unchanged(result, undisturbed, ["/joint_commands", "/leader/wrench"])
     peers = {name: (result.logs / f"{name}.log").read_text() for name in
              ("biped_controller", "leader")}
@@ -235,7 +242,7 @@ def test_a_flood_on_the_intended_pose_leaves_every_tick_in_the_record(scenario, 
 @pytest.mark.slow
 def test_a_second_node_set_alone_changes_nothing(scenario, undisturbed, tmp_path):
     result = run_among(scenario, tmp_path / "run", lambda domain_id: second_node_set(
-        scenario, domain_id, tmp_path / "other"))
+        scenario, domain_id, tmp_path / "other"), refused=SECOND_SET_REFUSED)
     assert_unchanged(result, undisturbed, ["/joint_commands", "/leader/wrench"])
 
 

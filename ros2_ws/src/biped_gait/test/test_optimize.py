@@ -11,7 +11,8 @@ from biped_gait.design import impact_poses, pose_design
 from biped_gait.fhzd import ForcedZeroDynamics, Reduced
 from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
-from biped_gait.optimize import (Freedom, GaitProblem, HEADING_ROW_SCALE, impact_ankle_roll,
+from biped_gait.optimize import (FEASIBILITY_TOLERANCE, Freedom, GaitProblem,
+                                 HEADING_ROW_SCALE, impact_ankle_roll, OPTIMALITY_TOLERANCE,
                                  optimize_gait, PULL_MIN_THETA_RATE, PULL_STEPS)
 from biped_gait.poincare import fixed_point, heading_sensitivity
 from biped_gait.requirements import Requirements
@@ -214,9 +215,11 @@ def test_ipopt_converges_to_the_stated_tolerances_within_two_minutes(biped):
     requirements = Requirements(speed=0.577, heading_weight=0.0, heading_bound=1e-6)
     found, solve = optimize_gait(biped, gait, requirements, "converged", max_iterations=100)
     assert solve["solver"] == "ipopt" and solve["converged"], solve["message"]
-    assert solve["feasibility"] <= 1e-7 and solve["optimality"] <= 1e-3
+    assert solve["feasibility"] <= FEASIBILITY_TOLERANCE
+    assert solve["optimality"] <= OPTIMALITY_TOLERANCE
     assert solve["cost"] < 1.0                 # less effort than nominal, its initial guess
-    assert abs(solve["heading_sensitivity"]) <= 1e-6 * (1 + 1e-6)
+    # The bound's rows, (1e-6 - |S|) / HEADING_ROW_SCALE, are met to the stated feasibility.
+    assert abs(solve["heading_sensitivity"]) <= 1e-6 + FEASIBILITY_TOLERANCE * HEADING_ROW_SCALE
     x, residual, _ = fixed_point(Reduced(biped, found), np.r_[found.start["q"],
                                                               found.start["dq"]])
     assert residual < 1e-9
