@@ -7,7 +7,7 @@ of the topic's type with stamps near the run's current tick (followed on /clock)
 fields set (e.g. ``linear.x=0.5``), for SECONDS of wall time from its first message (default:
 until killed), then prints how many it sent and idles until killed. It publishes as fast as
 it can, or HZ messages a second; it begins at the first /clock message, or with ``--now`` at
-once (stamped 0 until the clock is heard). It prints ``flooding`` when it begins.
+once (stamped 0 until the clock is heard).
 """
 from __future__ import annotations
 
@@ -22,12 +22,12 @@ from rclpy.serialization import serialize_message
 
 
 def main(topic: str, seconds: float, fields=(), rate: float | None = None,
-         now_or_clock: bool = False) -> None:
+         at_once: bool = False) -> None:
     rclpy.init()
     node = rclpy.create_node("flooder")
     kind = topics.message_class(topic)
     publisher = node.create_publisher(kind, topic, QOS)
-    now = {"ns": 0 if now_or_clock else None}
+    now = {"ns": 0 if at_once else None}
 
     def on_clock(data: bytes):
         sec, nanosec = struct.unpack_from("<iI", data, 4)
@@ -51,7 +51,6 @@ def main(topic: str, seconds: float, fields=(), rate: float | None = None,
                 continue
             if started is None:
                 started = time.monotonic()
-                print("flooding", flush=True)
             elapsed = time.monotonic() - started
             if elapsed > seconds:
                 break
