@@ -41,6 +41,8 @@ def test_the_cue_is_the_hips_horizontal_speed_from_the_stance_foot(biped, gait):
     after = data.oMf[chart.frame["base_link"]].translation.copy()
     assert hip_speed(biped, "left", q, dq) == pytest.approx(
         np.hypot(*((after - before)[:2] / h)), rel=1e-6)
+    # Moving backward, the same speed reads negative: not as walking forward.
+    assert hip_speed(biped, "left", q, -dq) == pytest.approx(-hip_speed(biped, "left", q, dq))
 
 
 def test_a_library_of_one_gait_is_the_plain_law(biped, gait):

@@ -86,19 +86,36 @@ class GaitLibrary:
         return cls(gait.name, (gait,), 0)
 
 
-def hip_velocity(biped: Biped, side: str, q, dq, data=None) -> np.ndarray:
-    """Return the hip's (base_link's) horizontal velocity [m/s] at chart state (q, dq)."""
+def hip_motion(biped: Biped, side: str, q, dq, data=None) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the hip's (base_link's) horizontal velocity [m/s] and its forward axis (unit).
+
+    At chart state (q, dq) of ``side``, odom axes.
+    """
     chart = biped[check_side(side)]
     data = data if data is not None else chart.model.createData()
     pin.forwardKinematics(chart.model, data, np.asarray(q, float), np.asarray(dq, float))
-    velocity = pin.getFrameVelocity(chart.model, data, chart.frame["base_link"],
+    frame = chart.frame["base_link"]
+    velocity = pin.getFrameVelocity(chart.model, data, frame,
                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-    return velocity.linear[:2].copy()
+    forward = pin.updateFramePlacement(chart.model, data, frame).rotation[:2, 0]
+    return velocity.linear[:2].copy(), forward / np.linalg.norm(forward)
+
+
+def hip_velocity(biped: Biped, side: str, q, dq, data=None) -> np.ndarray:
+    """Return the hip's (base_link's) horizontal velocity [m/s] at chart state (q, dq)."""
+    return hip_motion(biped, side, q, dq, data)[0]
 
 
 def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
-    """Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``."""
-    return float(np.hypot(*hip_velocity(biped, side, q, dq, data)))
+    """
+    Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``.
+
+    Negative where the hip moves backward (against base_link's forward axis): a robot
+    pulled into walking backward is not read as walking forward.
+    """
+    velocity, forward = hip_motion(biped, side, q, dq, data)
+    return float(np.copysign(np.hypot(*velocity), velocity @ forward))
 
 
 class ScheduledController:
@@ -147,9 +164,9 @@ class ScheduledController:
         With ``force_cue``, the hand force along the hip's motion on the last tick before
         the impact is part of it.
         """
-        velocity = hip_velocity(self.biped, side, q, dq, self._data[check_side(side)])
+        velocity, forward = hip_motion(self.biped, side, q, dq, self._data[check_side(side)])
         speed = float(np.hypot(*velocity))
-        cue = speed
+        cue = float(np.copysign(speed, velocity @ forward))
         if self.library.force_cue and self._last_force is not None and speed > 0.0:
             cue += self.library.force_cue * float(self._last_force @ velocity) / speed
         if not np.isfinite(cue):
