@@ -378,12 +378,6 @@ def impact_ankle_rolls(dynamics: ForcedZeroDynamics, controller: HZDController,
     return command.joint_torques[ANKLE_ROLLS]
 
 
-def impact_ankle_roll(dynamics: ForcedZeroDynamics, controller: HZDController,
-                      x: np.ndarray, push: np.ndarray) -> float:
-    """Return the larger |ankle roll torque| [N m] of ``impact_ankle_rolls``."""
-    return float(np.abs(impact_ankle_rolls(dynamics, controller, x, push)).max())
-
-
 _WORKER_PROBLEM: GaitProblem | None = None
 
 

@@ -12,7 +12,7 @@ from biped_gait.fhzd import ForcedZeroDynamics, Reduced
 from biped_gait.gaits import FIRST_WALK, gait_path, NOMINAL
 from biped_gait.margins import step_margins
 from biped_gait.optimize import (FEASIBILITY_TOLERANCE, Freedom, GaitProblem,
-                                 HEADING_ROW_SCALE, impact_ankle_roll, OPTIMALITY_TOLERANCE,
+                                 HEADING_ROW_SCALE, impact_ankle_rolls, OPTIMALITY_TOLERANCE,
                                  optimize_gait, PULL_MIN_THETA_RATE, PULL_STEPS)
 from biped_gait.poincare import fixed_point, heading_sensitivity
 from biped_gait.requirements import Requirements
@@ -157,8 +157,8 @@ def test_the_post_impact_ankle_roll_of_the_constraint_is_the_full_closed_loops(b
     """The FHZD step and the law at the impact against the 1 kHz closed loop, pushed."""
     x = np.r_[gait.start["q"], gait.start["dq"]]
     for push in (np.array([0.0, 3.0, 0.0]), np.array([0.0, -3.0, 0.0])):
-        demand = impact_ankle_roll(ForcedZeroDynamics(biped, gait), HZDController(biped, gait),
-                                   x, push)
+        demand = np.abs(impact_ankle_rolls(ForcedZeroDynamics(biped, gait),
+                                           HZDController(biped, gait), x, push)).max()
         loop = walk(biped, gait, 2, force=lambda _t, _s: push, record=True)
         first = np.flatnonzero(np.diff(loop.series["stance"]) != 0)[0] + 1
         ticked = np.abs(loop.series["joint_torques"][first][[0, 4]]).max()

@@ -41,6 +41,7 @@ and right steps mirror each other.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 import hashlib
 import json
 import math
@@ -49,7 +50,8 @@ from biped_controller.core.bezier import Cubic
 from biped_controller.core.correction import impact_curvature
 from biped_description.fields import (FieldError, listed, mapping, number, number_field,
                                       required, shown, unknown, vector)
-from biped_description.model import check_side, LEFT, MIRROR_SIGNS
+from biped_description.kinematics import theta, theta_rate
+from biped_description.model import check_side, LEFT, LEG_ACTUATED, MIRROR_SIGNS
 from biped_description.params import PLAUSIBLE
 from biped_description.urdf import JOINT_VELOCITY_LIMIT
 import numpy as np
@@ -136,17 +138,18 @@ class Gait:
         if self.correction_form == "paper":
             return None
         curvature = self.cycle_curvature if self.cycle_curvature is not None \
-            else self._start_curvature()
+            else self._start_curvature
         return curvature if check_side(side) == LEFT else LEG_MIRROR * curvature
 
+    @cached_property
     def _start_curvature(self) -> np.ndarray:
-        """Return the paper's h_c'' at the start state's impact, left stance (7,) [rad/rad^2]."""
+        """Compute the paper's h_c'' at the start state's impact, left stance (7,) [rad/rad^2]."""
         start = self.start
         q, dq = np.asarray(start["q"]), np.asarray(start["dq"])
-        th, dth = -q[1] - 0.5 * q[3], -dq[1] - 0.5 * dq[3]
+        th, dth = theta(q), theta_rate(dq)
         h, h_s, _ = Cubic(self.leg_alpha(start["stance"]))(self.phase(th))
-        error = q[2:9] - h
-        slope = dq[2:9] / dth - h_s / (self.theta_minus - self.theta_plus)
+        error = q[LEG_ACTUATED] - h
+        slope = dq[LEG_ACTUATED] / dth - h_s / (self.theta_minus - self.theta_plus)
         curvature = impact_curvature(error, slope, self.theta_mid - th)
         return curvature if check_side(start["stance"]) == LEFT else LEG_MIRROR * curvature
 
