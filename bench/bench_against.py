@@ -64,12 +64,19 @@ def worktree(revision: str):
 
 
 def _share_compiled_kernels(revision: str, path: Path) -> None:
-    """Give the baseline this tree's compiled chart kernels if their source is the same."""
+    """
+    Give the baseline this tree's compiled chart kernels if their source is the same.
+
+    Where it differs, the baseline's own are compiled in its worktree (about a minute).
+    """
     changed = subprocess.run(["git", "-C", str(ROOT), "diff", "--quiet", revision, "--",
                               str(KERNEL_SOURCE)]).returncode
     if changed:
-        raise SystemExit(f"{revision}: its chart kernels differ from this tree's; build them "
-                         "in a checkout of it (scripts/setup) and measure it from there")
+        print(f"{revision}: its chart kernels differ from this tree's: compiling them",
+              file=sys.stderr, flush=True)
+        subprocess.run([sys.executable, "setup.py", "build_ext", "--inplace"],
+                       cwd=path / KERNEL_DIR.parent, check=True, capture_output=True)
+        return
     for built in (ROOT / KERNEL_DIR).glob("_chart_kernels*.so"):
         shutil.copy2(built, path / KERNEL_DIR)
 

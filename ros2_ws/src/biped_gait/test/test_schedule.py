@@ -10,8 +10,8 @@ import shutil
 from biped_controller.core import schedule
 from biped_controller.core.gait import between
 from biped_controller.core.law import HZDController
-from biped_controller.core.schedule import controller_for, GaitLibrary, hip_speed, \
-    hip_velocity, ScheduledController
+from biped_controller.core.schedule import controller_for, GaitLibrary, hip_motion, \
+    hip_speed, ScheduledController
 from biped_controller.gait_file import GaitError, load_gait, load_library
 from biped_gait import closed_loop
 from biped_gait.closed_loop import walk
@@ -72,7 +72,7 @@ def test_the_force_cue_adds_the_hand_force_along_the_hips_motion_before_the_impa
     q, dq = gait.start["q"], gait.start["dq"]
     plain = ScheduledController(biped, two_gaits)
     cued = ScheduledController(biped, GaitLibrary("pair", two_gaits.gaits, 0, force_cue=0.1))
-    velocity = hip_velocity(biped, "left", q, dq)
+    velocity, _ = hip_motion(biped, "left", q, dq)
     back = np.r_[-0.25 * velocity / np.linalg.norm(velocity), 0.0]      # N
     across = np.r_[np.array([-velocity[1], velocity[0]]) / np.linalg.norm(velocity), 0.0]
     for controller in (plain, cued):

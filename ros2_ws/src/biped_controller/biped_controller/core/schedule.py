@@ -102,11 +102,6 @@ def hip_motion(biped: Biped, side: str, q, dq, data=None) -> tuple[np.ndarray, n
     return velocity.linear[:2].copy(), forward / np.linalg.norm(forward)
 
 
-def hip_velocity(biped: Biped, side: str, q, dq, data=None) -> np.ndarray:
-    """Return the hip's (base_link's) horizontal velocity [m/s] at chart state (q, dq)."""
-    return hip_motion(biped, side, q, dq, data)[0]
-
-
 def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
     """
     Return the hip's (base_link's) horizontal speed [m/s] at chart state (q, dq) of ``side``.
