@@ -12,6 +12,7 @@ Every process runs with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST on a domain of i
 """
 import json
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -107,7 +108,8 @@ def test_the_generated_tf2_msgs_has_jazzy_s_type_hash_and_cdr_layout(ros_domain)
 
 def listener(kind: str, out: Path, domain_id: int) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, str(LISTENER), kind, str(out)],
-                            env=localhost_environment(domain_id))
+                            env=localhost_environment(domain_id), stdout=subprocess.PIPE,
+                            text=True)
 
 
 def finish(process: subprocess.Popen, timeout: float = 30.0) -> None:
@@ -125,9 +127,17 @@ def test_a_live_run_publishes_tf_and_tf_static_to_rclpy_and_to_cyclone_dds(tmp_p
     heard = {"rclpy": tmp_path / "rclpy.json", "cyclonedds": tmp_path / "cyclonedds.json"}
     listeners = []
 
-    def start(_processes):
+    def start(processes):
+        # Discovery can take seconds: the run is held (its leader stopped, the plant waiting
+        # for it) until each listener has matched the plant's /tf publisher.
         domain_id = int((out / "domain_id").read_text())
-        listeners.extend(listener(kind, path, domain_id) for kind, path in heard.items())
+        processes["leader"].send_signal(signal.SIGSTOP)
+        try:
+            listeners.extend(listener(kind, path, domain_id) for kind, path in heard.items())
+            for process in listeners:          # a listener that never matches ends at TIMEOUT
+                assert process.stdout.readline().strip() == "matched", process.args
+        finally:
+            processes["leader"].send_signal(signal.SIGCONT)
 
     try:
         result = run_scenario(scenario, out, duration=DURATION, on_start=start)
@@ -136,7 +146,7 @@ def test_a_live_run_publishes_tf_and_tf_static_to_rclpy_and_to_cyclone_dds(tmp_p
             finish(process)
     assert result.plant_code == 0, (result.logs / "biped_sim.log").read_text()[-2000:]
     record = recorded(result.bag)
-    # The listeners join while the nodes start: they hear the last second or more at 100 Hz.
+    # Matched before tick 0, they hear the run's /tf (100 Hz, 3 s).
     for kind, path in heard.items():
         assert_heard_as_recorded(json.loads(path.read_text()), record, kind, least=100)
 

@@ -10,8 +10,10 @@ as rosidl maps them (``tf2_msgs::msg::dds_::TFMessage_`` on ``rt/tf``), on the d
 ``ROS_DOMAIN_ID``, over UDP to 127.0.0.1 only.
 
 Each message is written as a list of ``[parent, child, stamp_ns, tx, ty, tz, qx, qy, qz, qw]``,
-under "/tf" or "/tf_static". It stops ``IDLE`` s after the last message (once one came), at
-``TIMEOUT`` s, or at SIGTERM, and writes the file then.
+under "/tf" or "/tf_static". It prints ``matched`` once its /tf reader has matched a
+publisher. It stops ``IDLE`` s after the last /tf message (once one came: /tf_static comes
+before a run's first tick, which may be seconds later), at ``TIMEOUT`` s, or at SIGTERM,
+and writes the file then.
 """
 import json
 import os
@@ -19,7 +21,7 @@ import signal
 import sys
 import time
 
-#: Seconds without a message, once one came, after which the run is taken to be over.
+#: Seconds without a /tf message, once one came, after which the run is taken to be over.
 IDLE = 3.0
 #: Seconds after which the listener gives up in any case.
 TIMEOUT = 90.0
@@ -39,10 +41,18 @@ class Heard:
     def __init__(self):
         self.topics = {"/tf": [], "/tf_static": []}
         self.last = None
+        self.told = False
 
     def add(self, topic: str, message) -> None:
         self.topics[topic].append([row(transform) for transform in message.transforms])
-        self.last = time.monotonic()
+        if topic == "/tf":
+            self.last = time.monotonic()
+
+    def matched(self, publishers: int) -> None:
+        """Print ``matched`` the first time the /tf reader has a publisher."""
+        if publishers and not self.told:
+            print("matched", flush=True)
+            self.told = True
 
     def over(self, started: float) -> bool:
         now = time.monotonic()
@@ -59,13 +69,14 @@ def listen_rclpy(heard: Heard, stopped) -> None:
     dynamic = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     static = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(TFMessage, "/tf", lambda m: heard.add("/tf", m), dynamic)
+    tf = node.create_subscription(TFMessage, "/tf", lambda m: heard.add("/tf", m), dynamic)
     node.create_subscription(TFMessage, "/tf_static", lambda m: heard.add("/tf_static", m),
                              static)
     started = time.monotonic()
     try:
         while not stopped() and not heard.over(started):
             rclpy.spin_once(node, timeout_sec=0.05)
+            heard.matched(tf.get_publisher_count())
     finally:
         node.destroy_node()
         rclpy.shutdown()
@@ -159,7 +170,9 @@ def listen_cyclonedds(heard: Heard, stopped) -> None:
     while not stopped() and not heard.over(started):
         for topic, reader in readers.items():
             for message in reader.take(N=100):
-                heard.add(topic, message)
+                if isinstance(message, message_type):    # not a writer's unregistering
+                    heard.add(topic, message)
+        heard.matched(len(readers["/tf"].get_matched_publications()))
         time.sleep(0.01)
 
 
