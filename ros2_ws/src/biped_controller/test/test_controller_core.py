@@ -8,7 +8,7 @@ from dataclasses import replace
 
 from biped_controller.core.bezier import bezier, Cubic
 from biped_controller.core.correction import Correction
-from biped_controller.core.gait import (fingerprint, Gait, gait_from_dict, GaitError,
+from biped_controller.core.gait import (fingerprint, Gait, gait_from_dict, GaitError, PullLean,
                                         with_measured)
 from biped_controller.core.law import Gains, HZDController
 from biped_controller.core.reconstruction import chart_state
@@ -169,6 +169,72 @@ def test_the_arm_torque_governor_yields_in_the_arm_and_keeps_the_legs_feedback(b
     assert not np.allclose(rhs(ours)[7:], rhs(paper)[7:])
 
 
+def test_a_lean_pitches_the_torso_forward_and_leaves_the_step_where_it_was(biped, gait):
+    """
+    On the leaned constraints the torso is pitched forward by the lean; the swing foot, and
+    so the step, stays (to second order: the hip rolls lie between the two pitch joints).
+    """
+    from biped_description.kinematics import update_frames
+
+    lean = 0.1
+    for side in ("left", "right"):
+        chart = biped[side]
+        data = chart.model.createData()
+        for s in (0.0, 0.5, 1.0):
+            poses = []
+            for alpha in (gait.leg_alpha(side), gait.leg_alpha(side, lean)):
+                q = np.zeros(12)
+                q[1] = -0.1
+                q[2:9] = Cubic(alpha)(s)[0]
+                update_frames(chart, data, q)
+                torso = data.oMf[chart.frame["base_link"]].rotation
+                poses.append((np.arctan2(-torso[2, 0], torso[0, 0]),
+                              data.oMf[chart.swing_sole].translation.copy()))
+            (pitch, foot), (leaned_pitch, leaned_foot) = poses
+            assert np.isclose(leaned_pitch - pitch, lean, atol=2e-3)
+            assert np.linalg.norm(leaned_foot - foot) < 3e-3
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_the_pull_lean_leans_in_a_step_after_a_pull_and_not_without_one(biped, fast):
+    """
+    A gait with a pull lean is the paper's law, bit for bit, while the hand force stays
+    under its offset; a step after a backward pull past it starts on the leaned
+    constraints, with the outputs still cancelled at the impact, and a forward pull (the
+    robot towed) leans nothing.
+    """
+    from biped_gait.gaits import gait_path, NOMINAL
+
+    nominal = load_gait(gait_path(NOMINAL))
+    rule = PullLean(gain=0.02, offset=1.0, limit=0.3)
+    q, dq = nominal.start["q"], nominal.start["dq"]
+    laws = [HZDController(biped, g, fast=fast)
+            for g in (nominal, replace(nominal, pull_lean=rule))]
+
+    def step_after(pull):
+        """Walk a left-stance tick under ``pull``, then start a right step; return the laws."""
+        for law in laws:
+            law.start_step("left", q, dq)
+            law("left", q, dq, pull)
+            law.start_step("right", q, dq)
+        return laws
+
+    paper, leaning = step_after(np.array([-0.9, 0.3, 0.0]))
+    assert leaning.lean == 0.0
+    np.testing.assert_array_equal(paper("right", q, dq, np.zeros(3)).u,
+                                  leaning("right", q, dq, np.zeros(3)).u)
+    paper, leaning = step_after(np.array([3.0, 0.0, 0.0]))
+    assert leaning.lean == 0.0
+    paper, leaning = step_after(np.array([-3.0, 0.0, 0.0]))
+    forward = np.cos(q[0])          # the hip's forward axis is about the stance yaw's
+    assert np.isclose(leaning.lean, rule.gain * (3.0 * forward - rule.offset), rtol=0.05)
+    command = leaning("right", q, dq, np.zeros(3))
+    np.testing.assert_allclose(command.y[:7], 0.0, atol=1e-12)
+    np.testing.assert_allclose(command.dy[:7], 0.0, atol=1e-9)
+    assert not np.allclose(command.u, paper("right", q, dq, np.zeros(3)).u)
+    assert rule.angle(1e3) == rule.limit
+
+
 def closed_loop_flow(biped, controller, side, x, force, h):
     """One RK4 step of the continuous-time closed loop (the law re-evaluated every stage)."""
     chart = biped[side]
@@ -298,6 +364,17 @@ def test_gait_file_round_trip_and_errors(gait, tmp_path):
         gait_from_dict({**good, "correction_form": "smooth"})
     with pytest.raises(GaitError, match="correction_form: cycle needs the start block"):
         gait_from_dict({**good, "correction_form": "cycle"})
+    # The pull lean: read back, in the fingerprint, its fields checked by name.
+    leaning = replace(gait, pull_lean=PullLean(0.02, 1.0, 0.3), measured={})
+    save_gait(leaning, path)
+    assert load_gait(path).pull_lean == PullLean(0.02, 1.0, 0.3)
+    assert fingerprint(leaning) != fingerprint(gait)
+    for block, message in [({"gain": 0.02, "offset": 1.0}, "pull_lean.limit: missing"),
+                           ({"gain": -0.1, "offset": 1.0, "limit": 0.3}, "pull_lean.gain"),
+                           ({"gain": 0.02, "offset": 1.0, "limit": 0.3, "rate": 1},
+                            "unknown field")]:
+        with pytest.raises(GaitError, match=message):
+            gait_from_dict({**good, "pull_lean": block})
     (tmp_path / "bad.yaml").write_text("format: [unclosed")
     with pytest.raises(GaitError, match="bad.yaml"):
         load_gait(tmp_path / "bad.yaml")

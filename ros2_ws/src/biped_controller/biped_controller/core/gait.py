@@ -16,6 +16,10 @@ coefficients ``[a0, a1, a2, a3]`` of a degree-3 Bezier polynomial in
     correction_form: cycle      # optional: paper (the default) or cycle (core/correction.py)
     arm_torque_governor: true   # optional (default false): the law holds the arm's torques
                                 #   within their limits (core/law.py)
+    pull_lean:                  # optional (default none): lean the torso into a hand force
+      gain: 0.02                #   that holds the robot back (PullLean) [rad/N]
+      offset: 1.0               #   [N]
+      limit: 0.3                #   [rad]
     leg:                        # q_a = (q3..q9) in the LEFT-stance chart [rad]
       stance_roll: [a0, a1, a2, a3]
       stance_knee: ...
@@ -40,7 +44,7 @@ and right steps mirror each other.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from functools import cached_property
 import hashlib
 import json
@@ -70,6 +74,44 @@ class GaitError(ValueError):
     """A gait file is malformed; the message names the field."""
 
 
+#: The leg outputs a torso lean moves (left stance): the torso pitches forward about the
+#: stance hip by the lean, and the swing hip pitches back by as much, so that the swing
+#: thigh, and with it the step, stays where it was in the world.
+LEAN_DIRECTION = np.array([0.0, 0.0, 1.0, 0.0, 0.0, -1.0, 0.0])
+#: Each PullLean field's largest value and unit (the least is 0).
+PULL_LEAN_FIELDS = {"gain": (0.1, "rad/N"), "offset": (50.0, "N"), "limit": (0.5, "rad")}
+
+
+@dataclass(frozen=True)
+class PullLean:
+    """
+    Beyond the paper: a torso lean [rad] into a hand force that holds the robot back.
+
+    A backward hand force ``pull`` [N] at the hand's height (about 1.05 m) tips the robot
+    back about its stance foot; a torso pitched forward by ``lean`` moves the centre of mass
+    forward by about 0.092 m/rad (the shipped robot), which balances ``0.034 pull`` rad. The
+    lean is ``gain (pull - offset)``, 0 below ``offset`` (the pull the gait stands by itself)
+    and at most ``limit``, set at each impact from the pull over the step before: so the
+    robot still slows under a pull, as the paper's does, but does not stall under one its
+    gait would not stand. gain [rad/N], offset [N], limit [rad].
+    """
+
+    gain: float
+    offset: float
+    limit: float
+
+    def __post_init__(self):
+        for name, (high, unit) in PULL_LEAN_FIELDS.items():
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= high):
+                raise GaitError(f"pull_lean.{name}: expected a number in [0, {high}] {unit}, "
+                                f"got {value!r}")
+
+    def angle(self, pull: float) -> float:
+        """Return the lean [rad] for a backward hand force ``pull`` [N] (negative: towed)."""
+        return min(max(self.gain * (pull - self.offset), 0.0), self.limit)
+
+
 @dataclass(frozen=True)
 class Gait:
     """
@@ -82,7 +124,9 @@ class Gait:
     state: ``impact_curvature``); cycle_curvature: that curvature (7,) [rad/rad^2], left
     stance, when it is not the start state's (``between`` two gaits mixes theirs);
     arm_torque_governor: the law of this gait holds the arm's torques within a share of
-    their limits (``law.ARM_TORQUE_SHARE``) by yielding in the arm's impedance.
+    their limits (``law.ARM_TORQUE_SHARE``) by yielding in the arm's impedance;
+    pull_lean: the law leans the torso into a hand force that holds the robot back
+    (:class:`PullLean`), or None.
     """
 
     name: str
@@ -96,6 +140,7 @@ class Gait:
     correction_form: str = "paper"
     cycle_curvature: np.ndarray | None = None
     arm_torque_governor: bool = False
+    pull_lean: PullLean | None = None
 
     def __post_init__(self):
         if not self.theta_plus > self.theta_minus:
@@ -122,8 +167,10 @@ class Gait:
         """Return s = (theta - theta_plus) / (theta_minus - theta_plus)."""
         return (theta - self.theta_plus) / (self.theta_minus - self.theta_plus)
 
-    def leg_alpha(self, side: str) -> np.ndarray:
-        return self.leg if check_side(side) == LEFT else LEG_MIRROR[:, None] * self.leg
+    def leg_alpha(self, side: str, lean: float = 0.0) -> np.ndarray:
+        """Return the leg coefficients in ``side``'s chart, the torso leaned by ``lean`` [rad]."""
+        leg = self.leg + lean * LEAN_DIRECTION[:, None] if lean else self.leg
+        return leg if check_side(side) == LEFT else LEG_MIRROR[:, None] * leg
 
     def arm_alpha(self, side: str) -> np.ndarray:
         return self.arm if check_side(side) == LEFT else ARM_MIRROR[:, None] * self.arm
@@ -161,6 +208,8 @@ class Gait:
             **({} if self.correction_form == "paper" else
                {"correction_form": self.correction_form}),
             **({"arm_torque_governor": True} if self.arm_torque_governor else {}),
+            **({} if self.pull_lean is None else
+               {"pull_lean": {k: float(v) for k, v in asdict(self.pull_lean).items()}}),
             "leg": {n: [float(v) for v in row] for n, row in zip(LEG_OUTPUTS, self.leg)},
             "arm": {n: [float(v) for v in row] for n, row in zip(ARM_OUTPUTS, self.arm)},
         }
@@ -224,7 +273,8 @@ START_RATE_RANGE = (-5 * JOINT_VELOCITY_LIMIT, 5 * JOINT_VELOCITY_LIMIT)
 MEASURED_SPEED_RANGE = (0.0, 10.0)
 MAX_NAME_LENGTH = 100
 KNOWN_FIELDS = ("format", "name", "theta_plus", "theta_minus", "correction_blend",
-                "correction_form", "arm_torque_governor", "leg", "arm", "start", "measured")
+                "correction_form", "arm_torque_governor", "pull_lean", "leg", "arm", "start",
+                "measured")
 
 
 def _coefficients(data: dict, section: str, names: tuple, limits: tuple,
@@ -283,6 +333,7 @@ def _gait(data) -> Gait:
     governor = data.get("arm_torque_governor", False)
     if not isinstance(governor, bool):
         raise FieldError(f"arm_torque_governor: expected true or false, got {shown(governor)}")
+    pull_lean = _pull_lean(data["pull_lean"]) if data.get("pull_lean") is not None else None
     measured = mapping(data.get("measured") or {}, "measured")
     if "speed" in measured:
         number(measured["speed"], "measured.speed", *MEASURED_SPEED_RANGE, "m/s",
@@ -292,7 +343,16 @@ def _gait(data) -> Gait:
                 arm=_coefficients(data, "arm", ARM_OUTPUTS, ARM_RANGE, "m"),
                 correction_blend=blend,
                 start=_start(data["start"]) if data.get("start") is not None else None,
-                measured=dict(measured), correction_form=form, arm_torque_governor=governor)
+                measured=dict(measured), correction_form=form, arm_torque_governor=governor,
+                pull_lean=pull_lean)
+
+
+def _pull_lean(value) -> PullLean:
+    block = mapping(value, "pull_lean")
+    unknown(block, tuple(PULL_LEAN_FIELDS), "pull_lean")
+    return PullLean(**{name: number(required(block, name, "pull_lean."), f"pull_lean.{name}",
+                                    0.0, high, unit)
+                       for name, (high, unit) in PULL_LEAN_FIELDS.items()})
 
 
 def gait_from_dict(data) -> Gait:
@@ -324,7 +384,7 @@ def between(first: Gait, second: Gait, weight: float) -> Gait:
     def mix(a, b):
         return (1.0 - weight) * a + weight * b
 
-    for field_name in ("correction_form", "arm_torque_governor"):
+    for field_name in ("correction_form", "arm_torque_governor", "pull_lean"):
         if getattr(first, field_name) != getattr(second, field_name):
             raise ValueError(f"between: {first.name} and {second.name} differ in "
                              f"{field_name}")
@@ -337,4 +397,4 @@ def between(first: Gait, second: Gait, weight: float) -> Gait:
                 leg=mix(first.leg, second.leg), arm=mix(first.arm, second.arm),
                 correction_blend=mix(first.correction_blend, second.correction_blend),
                 correction_form=first.correction_form, cycle_curvature=curvature,
-                arm_torque_governor=first.arm_torque_governor)
+                arm_torque_governor=first.arm_torque_governor, pull_lean=first.pull_lean)

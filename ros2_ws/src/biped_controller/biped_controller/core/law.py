@@ -22,6 +22,12 @@ v_m is changed just enough that it asks for that share (:meth:`HZDController.fin
 arm then yields to the hand force rather than the law ask a torque the arm does not have;
 the leg outputs keep their v_l, and the legs' torques take the coupling. At the share or
 below, the law is the paper's, bit for bit.
+
+Beyond the paper, for a gait with ``pull_lean``, the torso leans into a pull: at each impact
+the mean hand force of the step that ended, along the hip's forward axis, sets a lean
+(``core.gait.PullLean``) that offsets the stance and swing hip pitch outputs for the whole
+step (``Gait.leg_alpha``); the correction term cancels the change at the impact as it
+cancels any post-impact error. With no pull past the gait's offset the law is the paper's.
 """
 from __future__ import annotations
 
@@ -170,6 +176,8 @@ class HZDController:
                              .parentJoint for side in ("left", "right")}
         self.side = None
         self.correction = None
+        self.lean, self.pull = 0.0, None
+        self._pull_force, self._pull_ticks = [0.0, 0.0], 0
         self._kernel, self._kernel_correction = (chart_kernels(biped) if fast else None), {}
         self.set_gait(gait)
 
@@ -183,14 +191,19 @@ class HZDController:
         self._arm_limits = (ARM_TORQUE_SHARE * self._torque_limits[_ARM_JOINTS]
                             if gait.arm_torque_governor else None)
         self._arm_limit_list = None if self._arm_limits is None else self._arm_limits.tolist()
-        self._leg = {side: Cubic(gait.leg_alpha(side)) for side in ("left", "right")}
+        self._set_law()
+
+    def _set_law(self) -> None:
+        gait = self.gait
+        self._leg = {side: Cubic(gait.leg_alpha(side, self.lean)) for side in ("left", "right")}
         self._arm = {side: Cubic(gait.arm_alpha(side)) for side in ("left", "right")}
         if self._kernel is not None:
             params = self.biped.params
             for side, kernel in self._kernel.items():
-                kernel.set_law(gait.leg_alpha(side), gait.arm_alpha(side), gait.theta_plus,
-                               gait.theta_minus, asdict(self.gains), params.upper_arm.length,
-                               params.forearm.length, self._torque_limits)
+                kernel.set_law(gait.leg_alpha(side, self.lean), gait.arm_alpha(side),
+                               gait.theta_plus, gait.theta_minus, asdict(self.gains),
+                               params.upper_arm.length, params.forearm.length,
+                               self._torque_limits)
 
     @property
     def kernels(self) -> dict | None:
@@ -202,12 +215,23 @@ class HZDController:
         Set beta so that the leg outputs and their rates vanish at (q, dq).
 
         With the gait's ``correction_form: cycle``, h_c'' at (q, dq) is the one the cycle has
-        at its impact (``Gait.impact_curvature``).
+        at its impact (``Gait.impact_curvature``); with its ``pull_lean``, the step's lean is
+        set first, from ``pull``, the mean hand force [N] of the step before against the
+        hip's forward axis (the same however often a step is started over, as a scheduler
+        trying gaits does).
         """
         side = check_side(side)
         th, dth = theta(q), theta_rate(dq)
         if not abs(dth) > 0.0:
             raise ValueError("start_step: dtheta/dt is zero; theta cannot parametrize the step")
+        if side != self.side:
+            self.pull = self._pull(side, q) if self._pull_ticks else None
+            self._pull_force, self._pull_ticks = [0.0, 0.0], 0
+        rule = self.gait.pull_lean
+        lean = rule.angle(self.pull) if rule is not None and self.pull is not None else 0.0
+        if lean != self.lean:
+            self.lean = lean
+            self._set_law()
         s = self.gait.phase(th)
         ds = 1.0 / (self.gait.theta_minus - self.gait.theta_plus)
         h, h_s, _ = self._leg[side](s)
@@ -225,6 +249,14 @@ class HZDController:
         self.correction = Correction.cancelling(th, theta_mid, error, error_slope,
                                                 self.gait.impact_curvature(side))
         return self.correction
+
+    def _pull(self, side: str, q) -> float:
+        """Return the mean hand force [N] of the last step against the hip's forward axis."""
+        chart, data = self.biped[side], self._data[side]
+        pin.framesForwardKinematics(chart.model, data, q)
+        forward = data.oMf[chart.frame["base_link"]].rotation[:2, 0]
+        force = np.array(self._pull_force) / self._pull_ticks
+        return -float(force @ forward) / float(np.linalg.norm(forward))
 
     def __call__(self, side: str, q, dq, force) -> Command:
         """
@@ -334,6 +366,9 @@ class HZDController:
             u = governed
             torques = joint_torques(p.side, u)
             over = np.abs(torques) > self._torque_limits
+        self._pull_force[0] += float(force[0])
+        self._pull_force[1] += float(force[1])
+        self._pull_ticks += 1
         saturated = tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o)
         return Command(
             u=u, joint_torques=torques, y=p.y, dy=p.dy, theta=p.theta, s=p.s,
