@@ -24,7 +24,9 @@ NO_HEADING_TERM = "no_heading_term"
 #: the same from follow_2N.yaml with ``--reference-push 5 --max-iterations 120``, then,
 #: with ``correction_form: cycle`` added to that file, ``biped gait optimize --initial
 #: FILE --speed 0.577 --free-blend --reference-push 5 --heading-weight 0 --heading-bound
-#: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md).
+#: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md). Its ``pull_lean``
+#: block (gain 0.02 rad/N, offset 1 N, limit 0.3 rad) was added to the solved file and its
+#: measured block refreshed (``biped gait verify --write``): the lean is zero on the cycle.
 FOLLOW = "follow"
 #: Its slower siblings, each solved by IPOPT from the one before, the blend and the impact
 #: poses free, with a constant backward pull in the problem: ``biped gait optimize --initial
