@@ -207,4 +207,45 @@ measured:
     - -1.9267515290116861
     - -1.755676668525667
     - -0.9682100395869941
+  optimization:
+    solver: ipopt
+    success: true
+    message: the stated tolerances met
+    converged: true
+    feasibility: 8.601491258142246e-08
+    optimality: 2.3054756893880606e-05
+    feasibility_tolerance: 1.0e-07
+    optimality_tolerance: 0.001
+    iterations: 28
+    evaluations: 1270
+    wall_time: 71.98571866400016
+    cost: 0.8676902243607798
+    effort: 1381.2387438217354
+    heading_sensitivity: -9.922206043455617e-07
+    speed: 0.5770000008031676
+    fixed_point_residual: 1.1860368373916035e-07
+    worst_margin: 7.779395654438258e-07
+    correction_blend: 0.9000751870966671
+    freedom:
+      blend: true
+      poses: false
+    impact_ankle_roll:
+    - 5.156183859777599
+    - 1.628918811712908
+    initial_gait: follow
+    requirements:
+      speed: 0.577
+      heading_weight: 0.0
+      torque_margin: 5.0
+      friction_margin: 0.2
+      min_normal_force: 50.0
+      min_clearance: 0.02
+      min_theta_rate: 0.2
+      max_condition: 2000.0
+      force_step: 0.25
+      samples: 41
+      reference_push: 5.0
+      step_length: null
+      heading_bound: 1.0e-06
+      reference_pull: 0.0
   fingerprint: sha256:47265593b681ed0823310f7c24dd59aad3e3c8119b08a0a592506659c3b5b511

@@ -171,8 +171,10 @@ def test_the_arm_torque_governor_yields_in_the_arm_and_keeps_the_legs_feedback(b
 
 def test_a_lean_pitches_the_torso_forward_and_leaves_the_step_where_it_was(biped, gait):
     """
-    On the leaned constraints the torso is pitched forward by the lean; the swing foot, and
-    so the step, stays (to second order: the hip rolls lie between the two pitch joints).
+    On the leaned constraints the torso is pitched forward by the lean.
+
+    The swing foot, and so the step, stays where it was (to second order: the hip rolls lie
+    between the two pitch joints).
     """
     from biped_description.kinematics import update_frames
 
@@ -198,9 +200,10 @@ def test_a_lean_pitches_the_torso_forward_and_leaves_the_step_where_it_was(biped
 @pytest.mark.parametrize("fast", [True, False])
 def test_the_pull_lean_leans_in_a_step_after_a_pull_and_not_without_one(biped, fast):
     """
-    A gait with a pull lean is the paper's law, bit for bit, while the hand force stays
-    under its offset; a step after a backward pull past it starts on the leaned
-    constraints, with the outputs still cancelled at the impact, and a forward pull (the
+    A gait with a pull lean leans in the step after a backward pull past its offset only.
+
+    Under the offset the law is the paper's, bit for bit; past it the step starts on the
+    leaned constraints, the outputs still cancelled at the impact; a forward pull (the
     robot towed) leans nothing.
     """
     from biped_gait.gaits import gait_path, NOMINAL

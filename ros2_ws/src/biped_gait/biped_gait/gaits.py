@@ -24,9 +24,7 @@ NO_HEADING_TERM = "no_heading_term"
 #: the same from follow_2N.yaml with ``--reference-push 5 --max-iterations 120``, then,
 #: with ``correction_form: cycle`` added to that file, ``biped gait optimize --initial
 #: FILE --speed 0.577 --free-blend --reference-push 5 --heading-weight 0 --heading-bound
-#: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md). Its ``pull_lean``
-#: block (gain 0.02 rad/N, offset 1 N, limit 0.3 rad) was added to the solved file and its
-#: measured block refreshed (``biped gait verify --write``): the lean is zero on the cycle.
+#: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md).
 FOLLOW = "follow"
 #: Its slower siblings, each solved by IPOPT from the one before, the blend and the impact
 #: poses free, with a constant backward pull in the problem: ``biped gait optimize --initial
@@ -34,7 +32,10 @@ FOLLOW = "follow"
 #: --heading-weight 0 --heading-bound 1e-6``, ``follow_0.35`` at 0.35 m/s from the last
 #: release's ``follow_0.35`` (an SLSQP solve with a 0.22 m step asked), then ``follow_0.28``,
 #: ``follow_0.22`` and ``follow_0.20`` at their speeds, each from the one before.
-#: ``follow_library`` lists them, slowest first, with ``follow`` last, its start.
+#: ``follow_library`` lists them, slowest first, with ``follow`` last, its start. Each of the
+#: five files then had a ``pull_lean`` block (gain 0.02 rad/N, offset 1 N, limit 0.3 rad)
+#: added and its measured block re-stamped (``biped gait verify --write``, the solve's
+#: ``optimization`` entry kept): the lean is zero on a cycle, so the cycle is unchanged.
 FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21), the paper's recipe (SLSQP): ``biped gait optimize --speed
