@@ -5,7 +5,8 @@ import os
 from pathlib import Path
 
 from biped_controller.core.gait import fingerprint, Gait, gait_from_dict, GaitError
-from biped_controller.core.schedule import FORCE_CUE, GaitLibrary, HYSTERESIS, LIBRARY_FORMAT
+from biped_controller.core.schedule import (FORCE_CUE, GaitLibrary, HYSTERESIS, LIBRARY_FORMAT,
+                                            MAX_MOVE)
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
@@ -107,12 +108,13 @@ def load_library(path: str | Path) -> GaitLibrary:
         start: follow_0.58
         hysteresis: 0.1        # [gaits] the target must be off before the law moves
         force_cue: 0.1         # [m/s per N] weight of the hand force in the cue (default 0)
+        max_move: 0.25         # [gaits] the largest move in one step (default 0.25)
     """
     path = Path(path)
     data = _read(path)
     if not (isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT):
         return GaitLibrary.of(load_gait(path))
-    fields = {"format", "name", "gaits", "start", "hysteresis", "force_cue"}
+    fields = {"format", "name", "gaits", "start", "hysteresis", "force_cue", "max_move"}
     unknown = sorted(set(map(str, data)) - fields)
     if unknown:
         raise GaitError(f"{path}: unknown field(s) {', '.join(unknown)}")
@@ -128,6 +130,9 @@ def load_library(path: str | Path) -> GaitLibrary:
     force_cue = data.get("force_cue", FORCE_CUE)
     if isinstance(force_cue, bool) or not isinstance(force_cue, (int, float)):
         raise GaitError(f"{path}: force_cue: expected a number in [0, 1] m/s per N")
+    max_move = data.get("max_move", MAX_MOVE)
+    if isinstance(max_move, bool) or not isinstance(max_move, (int, float)):
+        raise GaitError(f"{path}: max_move: expected a number in (0, 4] gaits")
     gaits = []
     for name in names:
         file = member_file(path, name)
@@ -136,7 +141,8 @@ def load_library(path: str | Path) -> GaitLibrary:
         gaits.append(load_gait(file))
     try:
         return GaitLibrary(str(data.get("name", path.stem)), tuple(gaits),
-                           names.index(data["start"]), float(hysteresis), float(force_cue))
+                           names.index(data["start"]), float(hysteresis), float(force_cue),
+                           float(max_move))
     except ValueError as err:
         raise GaitError(f"{path}: {err}") from None
 

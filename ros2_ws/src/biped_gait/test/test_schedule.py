@@ -5,6 +5,7 @@ The scheduler reads only the robot's own post-impact state: a leader who pulls h
 the hip faster, and the law moves up the library; the correction term starts each switched
 step on the new gait's constraints, so the outputs start at zero there as after any impact.
 """
+from dataclasses import replace
 import shutil
 
 from biped_controller.core import schedule
@@ -108,6 +109,11 @@ def test_the_law_moves_at_most_a_quarter_gait_a_step_and_not_where_the_ankle_wou
     moves = np.diff(controller.positions)
     assert moves.max() > 0.0 and np.all(np.abs(moves) <= schedule.MAX_MOVE + 1e-12)
     assert controller.positions[-1] == pytest.approx(1.0)
+    # A library's own max_move bounds its moves instead.
+    wide = ScheduledController(biped, replace(two_gaits, max_move=0.5))
+    _walk_with(biped, wide, two_gaits, 10, pull)
+    wide_moves = np.diff(wide.positions)
+    assert wide_moves.max() > schedule.MAX_MOVE and np.all(np.abs(wide_moves) <= 0.5 + 1e-12)
     # With no room for any spike, and staying taken to ask nothing, every move is refused
     # and the walk stays on its gait.
     monkeypatch.setattr(schedule, "SAFE_ANKLE_ROLL", 1e-6)
@@ -153,6 +159,7 @@ def test_a_library_file_names_gait_files_beside_it_and_is_checked(tmp_path):
     for bad, field in (({"start": "other"}, "start"), ({"gaits": []}, "gaits"),
                        ({"gaits": ["../x"]}, "gaits"), ({"hysteresis": 0.7}, "hysteresis"),
                        ({"force_cue": 2.0}, "force_cue"), ({"force_cue": "x"}, "force_cue"),
+                       ({"max_move": 0.0}, "max_move"), ({"max_move": "x"}, "max_move"),
                        ({"extra": 1}, "extra")):
         path.write_text(yaml.safe_dump({"format": "biped-gait-library/1", "name": "pair",
                                         "gaits": [FIRST_WALK, NOMINAL], "start": NOMINAL,

@@ -7,7 +7,7 @@ stance foot right after the impact, plus ``force_cue`` times the hand force alon
 motion on the tick before it (a leader who slows pulls back before the hip has slowed), and
 places it among the cycles' own post-impact cues (their hand force is zero): that gives a
 target position along the library (2.5: half way from the third gait to the fourth). The
-law's position moves towards it by at most ``MAX_MOVE`` a step, on the gait ``between`` its
+law's position moves towards it by at most ``max_move`` a step, on the gait ``between`` its
 two neighbours (coefficients, thetas and blend mixed linearly). The hand force stays the
 only thing the robot knows of the leader: a leader who walks faster pulls the hip faster,
 and the cue follows.
@@ -37,7 +37,7 @@ LIBRARY_FORMAT = "biped-gait-library/1"
 HYSTERESIS = 0.1
 #: The largest fraction [-] of the ankle rolls' torque limit a move may ask for at once.
 SAFE_ANKLE_ROLL = 0.7
-#: The largest move along the library in one step [gaits].
+#: Default largest move along the library in one step [gaits].
 MAX_MOVE = 0.25
 #: Default weight of the hand force in the cue [m/s per N]: none, the hip speed alone.
 FORCE_CUE = 0.0
@@ -50,7 +50,8 @@ class GaitLibrary:
 
     name; gaits: each with a start state (its verified post-impact fixed point, left
     stance); start: index of the gait whose start state begins a walk; hysteresis [gaits];
-    force_cue [m/s per N]: the weight of the hand force along the hip's motion in the cue.
+    force_cue [m/s per N]: the weight of the hand force along the hip's motion in the cue;
+    max_move [gaits]: the largest move in one step.
     """
 
     name: str
@@ -58,6 +59,7 @@ class GaitLibrary:
     start: int = 0
     hysteresis: float = HYSTERESIS
     force_cue: float = FORCE_CUE
+    max_move: float = MAX_MOVE
 
     def __post_init__(self):
         if not self.gaits:
@@ -75,6 +77,9 @@ class GaitLibrary:
         if not (np.isfinite(self.force_cue) and 0.0 <= self.force_cue <= 1.0):
             raise ValueError(f"gait library {self.name}: force_cue must lie in [0, 1] m/s per "
                              f"N, got {self.force_cue}")
+        if not (np.isfinite(self.max_move) and 0.0 < self.max_move <= 4.0):
+            raise ValueError(f"gait library {self.name}: max_move must lie in (0, 4] gaits, "
+                             f"got {self.max_move}")
 
     @property
     def start_gait(self) -> Gait:
@@ -179,7 +184,7 @@ class ScheduledController:
         """Move along the library (not on the first step), then set the correction term."""
         if self.side is not None:
             off = self.target(side, q, dq) - self.position
-            move = float(np.clip(off, -MAX_MOVE, MAX_MOVE))
+            move = float(np.clip(off, -self.library.max_move, self.library.max_move))
             if abs(off) > self.library.hysteresis:
                 current = self.law.gait
                 # A move may ask what staying asks, where that is more than the safe share.
