@@ -172,6 +172,10 @@ def test_play_publishes_tf_and_a_latched_tf_static_to_a_late_subscriber(tmp_path
         finally:
             finish(ear)
     assert player.returncode == 0, stderr
-    # 101 messages over 5 s of replay, the first second or two before the listener is up.
-    assert_heard_as_recorded(json.loads(heard_path.read_text()), record,
-                             "rclpy after biped play", least=40)
+    # 101 messages over 5 s of replay, those before the listener was matched missed (how
+    # many depends on discovery): from its first one on, every later one came.
+    heard = json.loads(heard_path.read_text())
+    assert_heard_as_recorded(heard, record, "rclpy after biped play", least=5)
+    recorded_stamps = [message[0][2] for message in record["/tf"]]
+    first = recorded_stamps.index(heard["/tf"][0][0][2])
+    assert [message[0][2] for message in heard["/tf"]] == recorded_stamps[first:]
