@@ -14,11 +14,12 @@ import yaml
 __all__ = ["load_gait", "load_library", "start_gait_file", "save_gait", "default_gait_file",
            "GaitError"]
 
-#: The default: ``follow``, the paper's gait with its correction term shaped for margin (a
-#: slow decay, a bounded post-impact ankle roll under a 5 N lateral push); biped_gait.gaits
-#: has its recipe. ``gaits/follow_library.yaml`` adds its slower siblings, from 0.20 m/s; the
-#: paper's own gait is ``gaits/nominal.yaml``.
-DEFAULT_GAIT = "gaits/follow.yaml"
+#: The default: ``follow_library``, ``follow`` (the paper's gait with its correction term
+#: shaped for margin: a slow decay, a bounded post-impact ankle roll under a 5 N lateral push)
+#: and its slower siblings from 0.20 m/s, which the law moves along (core/schedule.py); a
+#: walk starts on ``follow``. biped_gait.gaits has their recipes; the paper's own gait is
+#: ``gaits/nominal.yaml``.
+DEFAULT_GAIT = "gaits/follow_library.yaml"
 
 
 def default_gait_file() -> Path:

@@ -179,7 +179,7 @@ def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_from_the_defau
     from biped_gait.gaits import FOLLOW, FOLLOW_LIBRARY
 
     library = load_library(gait_path(FOLLOW_LIBRARY))
-    assert default_gait_file() == gait_path(FOLLOW)
+    assert default_gait_file() == gait_path(FOLLOW_LIBRARY)
     assert library.start_gait.name == FOLLOW
     speeds = [g.measured["speed"] for g in library.gaits]
     # From 0.2 m/s up to the default, which follows faster leaders itself.
@@ -190,5 +190,6 @@ def test_the_shipped_library_holds_stable_cycles_ordered_by_speed_from_the_defau
         assert gait.measured["largest_multiplier"] < 1.0, gait.name
         assert min(gait.measured["margins"].values()) > 0.0, gait.name
         assert gait.measured["optimization"]["converged"], gait.name
+        assert gait.pull_lean == library.start_gait.pull_lean, gait.name
     controller = ScheduledController(biped, library)
     assert np.all(np.diff(controller.cues) > 0.0)
