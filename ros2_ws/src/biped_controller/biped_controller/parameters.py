@@ -26,7 +26,7 @@ GAIN_NAMES = tuple(field.name for field in fields(Gains))
 
 CONTROLLER_PARAMETERS = ParameterTable(
     Parameter("gait", str, "", "",
-              "gait or gait library file ('' = the shipped default, follow)"),
+              "gait or gait library file ('' = the shipped default, follow_library)"),
     Parameter("robot", str, "", "", "robot parameter YAML ('' = the shipped one)"),
     *(Parameter(name, float, getattr(Gains, name), _GAIN_MEANINGS[name][0],
                 f"{_GAIN_MEANINGS[name][1]}; positive") for name in GAIN_NAMES),

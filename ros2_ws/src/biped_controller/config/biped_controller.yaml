@@ -5,7 +5,7 @@
   ros__parameters:
     # exit when the plant has been silent this long after tick 0 [s]; [0.01, 1e+06]
     watchdog_timeout: 30.0
-    # gait or gait library file ('' = the shipped default, follow)
+    # gait or gait library file ('' = the shipped default, follow_library)
     gait: ""
     # robot parameter YAML ('' = the shipped one)
     robot: ""

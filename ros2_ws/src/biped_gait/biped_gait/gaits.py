@@ -26,16 +26,18 @@ NO_HEADING_TERM = "no_heading_term"
 #: FILE --speed 0.577 --free-blend --reference-push 5 --heading-weight 0 --heading-bound
 #: 1e-6`` (IPOPT, converged to the stated tolerances: docs/results.md).
 FOLLOW = "follow"
-#: Its slower siblings, each solved by IPOPT from the one before, the blend and the impact
-#: poses free, with a constant backward pull in the problem: ``biped gait optimize --initial
-#: A --speed V --free-blend --free-poses --reference-push 2 --reference-pull 1
-#: --heading-weight 0 --heading-bound 1e-6``, ``follow_0.35`` at 0.35 m/s from the last
-#: release's ``follow_0.35`` (an SLSQP solve with a 0.22 m step asked), then ``follow_0.28``,
-#: ``follow_0.22`` and ``follow_0.20`` at their speeds, each from the one before.
-#: ``follow_library`` lists them, slowest first, with ``follow`` last, its start. Each of the
-#: five files then had a ``pull_lean`` block (gain 0.02 rad/N, offset 1 N, limit 0.3 rad)
-#: added and its measured block re-stamped (``biped gait verify --write``, the solve's
-#: ``optimization`` entry kept): the lean is zero on a cycle, so the cycle is unchanged.
+#: Its slower siblings, solved by IPOPT, the blend and the impact poses free, with a
+#: constant backward pull in the problem and 45% of the friction coefficient in reserve:
+#: ``biped gait optimize --initial A --speed V --free-blend --free-poses --reference-push 2
+#: --reference-pull 1 --friction-margin 0.45 --heading-weight 0 --heading-bound 1e-6``, A
+#: for ``follow_0.35``, ``follow_0.28`` and ``follow_0.22`` the last release's gait of the
+#: same name (each solved so from the one before, without the friction reserve), for
+#: ``follow_0.20`` the new ``follow_0.22``. ``follow_library`` lists them, slowest first,
+#: with ``follow`` last, its start. Every ``follow`` file has a ``pull_lean`` block (gain
+#: 0.02 rad/N, offset 1 N, limit 0.3 rad): added to ``follow`` and to the last release's
+#: siblings, whose measured blocks were re-stamped (``biped gait verify --write``, the
+#: solve's ``optimization`` entry kept: the lean is zero on a cycle), and carried from them
+#: into the new siblings' solves.
 FOLLOW_LIBRARY = "follow_library"
 #: The shipped optimized gaits: from first_walk (the initial guess), the same speed, with and
 #: without the heading term (21), the paper's recipe (SLSQP): ``biped gait optimize --speed
