@@ -181,11 +181,15 @@ class ReplyingNode(Node):
         if ns >= 0:
             self.ticks += 1
             self.busy_time += time.perf_counter() - started
-        elif not self._settled and self.bus is None:
-            # The handshake's probe answered, start-up is over: later collections leave its
-            # objects out (a long pause in a tick otherwise). Composed, the plant does it.
+        elif not self._settled:
+            # The handshake's probe answered, start-up is over: every shared-memory segment
+            # the participant listens on exists now, some made after the node was, and later
+            # collections leave start-up's objects out (a long pause in a tick otherwise;
+            # composed, the plant does that).
             self._settled = True
-            settle_memory()
+            restrict_shared_memory()
+            if self.bus is None:
+                settle_memory()
 
     def _on_status(self, data: bytes) -> None:
         for status in deserialize_message(data, DiagnosticArray).status:

@@ -152,6 +152,9 @@ class TimeOwnerNode(Node):
             self.status(0, "aborted", "peer_silent", text)
             return ExitCode.PEER_SILENT
         self.get_logger().info("handshake done: controller and leader answer")
+        # Discovery is done: the segments the participant made after the node was are
+        # narrowed too.
+        restrict_shared_memory()
         self._enter(RUNNING)
         self.begin()
         settle_memory()
