@@ -125,15 +125,16 @@ def load_library(path: str | Path) -> GaitLibrary:
         raise GaitError(f"{path}: gaits: expected a list of 1 to 32 gait file names beside it")
     if data.get("start") not in names:
         raise GaitError(f"{path}: start: expected one of the gaits {names}")
-    hysteresis = data.get("hysteresis", HYSTERESIS)
-    if isinstance(hysteresis, bool) or not isinstance(hysteresis, (int, float)):
-        raise GaitError(f"{path}: hysteresis: expected a number in [0, 0.5)")
-    force_cue = data.get("force_cue", FORCE_CUE)
-    if isinstance(force_cue, bool) or not isinstance(force_cue, (int, float)):
-        raise GaitError(f"{path}: force_cue: expected a number in [0, 1] m/s per N")
-    max_move = data.get("max_move", MAX_MOVE)
-    if isinstance(max_move, bool) or not isinstance(max_move, (int, float)):
-        raise GaitError(f"{path}: max_move: expected a number in (0, 4] gaits")
+
+    def number(key: str, default: float, expected: str) -> float:
+        value = data.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise GaitError(f"{path}: {key}: expected a number in {expected}")
+        return float(value)
+
+    hysteresis = number("hysteresis", HYSTERESIS, "[0, 0.5)")
+    force_cue = number("force_cue", FORCE_CUE, "[0, 1] m/s per N")
+    max_move = number("max_move", MAX_MOVE, "(0, 4] gaits")
     gaits = []
     for name in names:
         file = member_file(path, name)
@@ -142,8 +143,7 @@ def load_library(path: str | Path) -> GaitLibrary:
         gaits.append(load_gait(file))
     try:
         return GaitLibrary(str(data.get("name", path.stem)), tuple(gaits),
-                           names.index(data["start"]), float(hysteresis), float(force_cue),
-                           float(max_move))
+                           names.index(data["start"]), hysteresis, force_cue, max_move)
     except ValueError as err:
         raise GaitError(f"{path}: {err}") from None
 

@@ -78,6 +78,17 @@ def update_frames(chart: Chart, data: pin.Data, q: np.ndarray, dq=None) -> None:
         pin.updateFramePlacements(chart.model, data)
 
 
+def hip_forward(chart: Chart, data: pin.Data) -> np.ndarray:
+    """
+    Return base_link's forward axis in the horizontal plane (unit, odom axes).
+
+    From the joint placements of the last kinematic pass (``update_frames``).
+    """
+    placement = pin.updateFramePlacement(chart.model, data, chart.frame["base_link"])
+    forward = placement.rotation[:2, 0]
+    return forward / np.linalg.norm(forward)
+
+
 def swing_foot(chart: Chart, data: pin.Data, q, dq):
     """Swing foot position [m] and velocity [m/s] relative to the stance foot, odom axes."""
     update_frames(chart, data, q, dq)

@@ -39,7 +39,8 @@ from biped_controller.core.gait import Gait
 from biped_description.arm import hand_in_shoulder
 from biped_description.joints import joint_torque_limits, joint_torques, NJ, PHYSICAL_JOINTS
 from biped_description.kernels import chart_kernels, PREPARED_LAYOUT, PREPARED_SIZE
-from biped_description.kinematics import as_vector, LWA, solve, theta, THETA_GRADIENT, theta_rate
+from biped_description.kinematics import (as_vector, hip_forward, LWA, solve, theta,
+                                          THETA_GRADIENT, theta_rate, update_frames)
 from biped_description.model import ARM, Biped, check_side, LEG_ACTUATED, NQ
 import numpy as np
 import pinocchio as pin
@@ -253,10 +254,9 @@ class HZDController:
     def _pull(self, side: str, q) -> float:
         """Return the mean hand force [N] of the last step against the hip's forward axis."""
         chart, data = self.biped[side], self._data[side]
-        pin.framesForwardKinematics(chart.model, data, q)
-        forward = data.oMf[chart.frame["base_link"]].rotation[:2, 0]
+        update_frames(chart, data, q)
         force = np.array(self._pull_force) / self._pull_ticks
-        return -float(force @ forward) / float(np.linalg.norm(forward))
+        return -float(force @ hip_forward(chart, data))
 
     def __call__(self, side: str, q, dq, force) -> Command:
         """

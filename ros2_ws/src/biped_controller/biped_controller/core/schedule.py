@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from biped_controller.core.gait import between, Gait
 from biped_controller.core.law import as_vector, Command, Gains, HZDController, Prepared
 from biped_description.joints import ANKLE_ROLLS
+from biped_description.kinematics import hip_forward
 from biped_description.model import Biped, check_side, NQ
 import numpy as np
 import pinocchio as pin
@@ -100,11 +101,9 @@ def hip_motion(biped: Biped, side: str, q, dq, data=None) -> tuple[np.ndarray, n
     chart = biped[check_side(side)]
     data = data if data is not None else chart.model.createData()
     pin.forwardKinematics(chart.model, data, np.asarray(q, float), np.asarray(dq, float))
-    frame = chart.frame["base_link"]
-    velocity = pin.getFrameVelocity(chart.model, data, frame,
+    velocity = pin.getFrameVelocity(chart.model, data, chart.frame["base_link"],
                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-    forward = pin.updateFramePlacement(chart.model, data, frame).rotation[:2, 0]
-    return velocity.linear[:2].copy(), forward / np.linalg.norm(forward)
+    return velocity.linear[:2].copy(), hip_forward(chart, data)
 
 
 def hip_speed(biped: Biped, side: str, q, dq, data=None) -> float:
