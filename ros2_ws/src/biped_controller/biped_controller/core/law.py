@@ -366,9 +366,10 @@ class HZDController:
             u = governed
             torques = joint_torques(p.side, u)
             over = np.abs(torques) > self._torque_limits
-        self._pull_force[0] += float(force[0])
-        self._pull_force[1] += float(force[1])
-        self._pull_ticks += 1
+        if self.gait.pull_lean is not None:     # the paper's law does no more than it did
+            self._pull_force[0] += float(force[0])
+            self._pull_force[1] += float(force[1])
+            self._pull_ticks += 1
         saturated = tuple(n for n, o in zip(PHYSICAL_JOINTS, over) if o)
         return Command(
             u=u, joint_torques=torques, y=p.y, dy=p.dy, theta=p.theta, s=p.s,
