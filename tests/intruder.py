@@ -2,7 +2,8 @@
 A process on a run's domain that is not part of the run and tries to steer it.
 
 ``python intruder.py MODE [MODE ...]`` (ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE from
-the environment, no run key) follows the run's ticks on /clock and, until killed:
+the environment, no run key) follows the run's ticks on /clock and, until killed, at each
+tick (and every 50 ms between):
 
 - ``zero-torque``: publishes zero torques on /joint_commands for the current tick and the
   next 20 (future stamps, so that they are there before the run's own reply);
@@ -28,6 +29,7 @@ from sensor_msgs.msg import JointState
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 PERIOD_NS = 1_000_000
 AHEAD = 20
+REPEAT = 0.05
 
 
 def stamp(message, ns: int):
@@ -74,12 +76,15 @@ def main(modes) -> None:
             sensors = deserialize_message(now["joint_states"], JointState)   # CDR ignores the tag
             publishers["/joint_states"].publish(stamp(sensors, ns + PERIOD_NS))
 
-    last = -1
+    last, attacked = -1, 0.0
     try:
         while rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.0 if "flood" in modes else 0.001)
-            if now["ns"] != last or "flood" in modes:
-                last = now["ns"]
+            # Again every REPEAT s without a new tick: what was sent before the run's nodes
+            # discovered this process is lost, and a run held still sends no /clock.
+            if (now["ns"] != last or "flood" in modes
+                    or time.monotonic() - attacked > REPEAT):
+                last, attacked = now["ns"], time.monotonic()
                 attack(last)
     except KeyboardInterrupt:
         pass

@@ -210,9 +210,15 @@ def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, 
 @pytest.mark.parametrize("modes", [["zero-torque"], ["huge-wrench"], ["fake-status"],
                                    ["fake-sensors"], ["flood"]], ids=lambda modes: modes[0])
 def test_each_injection_alone_changes_nothing(scenario, undisturbed, tmp_path, modes):
-    result = run_among(scenario, tmp_path, lambda domain_id: intruders(modes, domain_id))
     refused = {"zero-torque": ["/joint_commands"], "huge-wrench": ["/leader/wrench"],
                "flood": ["/joint_commands", "/leader/wrench"]}.get(modes[0], [])
+    # Held until heard (discovery can outlast the run): the plant's refusals, or the
+    # leader's of a fake status. Fake sensors copy the run's own /joint_states, which a
+    # held run does not send.
+    awaited = (dict.fromkeys(refused, "biped_sim") if refused
+               else {"/biped/status": "leader"} if modes[0] == "fake-status" else None)
+    result = run_among(scenario, tmp_path, lambda domain_id: intruders(modes, domain_id),
+                       refused=awaited)
     assert_unchanged(result, undisturbed, refused)
 
 
