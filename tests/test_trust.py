@@ -21,7 +21,7 @@ from biped_bringup.runner import (DomainReservation, LOCK_DIRECTORY, node_parame
                                   run_scenario)
 from biped_bringup.scenario import load_scenario
 from biped_lockstep.network import localhost_environment
-from biped_lockstep.trust import KEY_VARIABLE
+from biped_lockstep.trust import KEY_VARIABLE, new_key
 from biped_record.summary import summarize
 from mcap.reader import make_reader
 import pytest
@@ -89,22 +89,27 @@ def last_status(bag: Path) -> dict:
     return {kv.key: kv.value for kv in status.values}
 
 
-#: What the plant refuses from a second set of the nodes: its peers' replies, unsigned.
+#: What the plant refuses from a second set of the nodes: its peers' replies, under another key.
 SECOND_SET_REFUSED = {"/joint_commands": "biped_sim", "/leader/wrench": "biped_sim"}
 
 
 def second_node_set(scenario, domain_id: int, out: Path) -> list:
-    """Start the three nodes of another run, without a key, on the same domain."""
+    """
+    Start the three nodes of another run, under a key of their own, on the same domain.
+
+    Its own key, as a second ``biped run`` would have: unkeyed, its peers would take an
+    intruder's fake ``finished`` status and end, perhaps before the run's plant heard them.
+    """
     out.mkdir()
     parameters = node_parameters(scenario, out / "run", 30.0)
+    env = {**outsider_environment(domain_id), KEY_VARIABLE: new_key()}
     processes = []
     for node, module in NODES:
         params = out / f"{node}.yaml"
         params.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters[node]}}))
         processes.append(subprocess.Popen(
             [sys.executable, "-m", module, "--ros-args", "--params-file", str(params)],
-            env=outsider_environment(domain_id), stdout=subprocess.DEVNULL,
-            stderr=subprocess.STDOUT))
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT))
     return processes
 
 
