@@ -102,6 +102,7 @@ def small(tmp_path_factory):
     ({"grids": [{"latin_hypercube": {"samples": 4, "ranges": {"speed_ratio": [2, 0.5]}}}]},
      "grids[0].latin_hypercube.ranges.speed_ratio: expected low < high"),
     ({"base": {"push_x": 1e3}}, "base.push_x: 1000 N is outside [-100, 100] N"),
+    ({"base": {"push_rise": -0.5}}, "base.push_rise: -0.5 s is outside [0, 3600] s"),
     ({"follow": {"speed_tolerance": 0}}, "follow.speed_tolerance"),
     ({"colour": "red"}, "top level: unknown field(s) colour"),
     ({"gait": "missing.yaml"}, "gait: "),
@@ -173,6 +174,28 @@ def test_a_push_is_added_to_the_leaders_force():
     pushed = sweep_case.PushedLeader(Still(), (2.0, -1.0))
     assert list(pushed.force(0.0, None, None)) == [2.5, -1.25, 0.125]
     assert pushed.intended(3.0, None) == 3.0
+    rising = sweep_case.PushedLeader(Still(), (2.0, -1.0), rise=0.5)
+    assert list(rising.force(0.0, None, None)) == [0.5, -0.25, 0.125]
+    assert list(rising.force(0.125, None, None)) == [1.0, -0.5, 0.125]
+    assert list(rising.force(0.5, None, None)) == list(rising.force(9.0, None, None)) == [
+        2.5, -1.25, 0.125]
+
+
+def test_a_sideways_push_at_once_fails_the_first_step_and_the_same_push_rising_does_not(
+        tmp_path):
+    # The stance foot's yaw is free: 10 N at once, ahead of it, spins the robot up until the
+    # ankle roll cannot turn it (docs/results.md); grown over 0.5 s, the step stands it.
+    def row(rise):
+        spec = sweep_spec.spec_from_dict(
+            {"duration": 0.5, "base": {"push_y": -10.0, "push_rise": rise},
+             "grids": [{"grid": {"speed_ratio": [1.0]}}]}, str(tmp_path / "spec.yaml"),
+            tmp_path)
+        return sweep_case.run_case(sweep_case.case_payload(spec, spec.cases[0]))
+    at_once, rising = row(0.0), row(0.5)
+    assert (at_once["outcome"], at_once["failure_reason"]) == ("failed", "torque_limit")
+    assert "ankle_roll" in at_once["failure_message"] and at_once["failure_time"] < 0.3
+    assert rising["outcome"] == "completed", rising["failure_message"]
+    assert rising["sim_time"] == pytest.approx(0.5, abs=2e-3)
 
 
 # -- the cases ------------------------------------------------------------------------------------

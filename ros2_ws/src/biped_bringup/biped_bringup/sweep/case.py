@@ -21,18 +21,21 @@ import numpy as np
 
 class PushedLeader:
     """
-    A leader whose force on the hand has a constant push [N] (odom axes) added.
+    A leader whose force on the hand has a push [N] (odom axes) added.
 
-    That is what a collaborator leaning on the object does while steering. Everything else
-    is the wrapped leader's.
+    That is what a collaborator leaning on the object does while steering. The push grows
+    linearly from zero at t = 0 to its value at ``rise`` [s], and stays (``rise`` 0: all of
+    it from the first tick). Everything else is the wrapped leader's.
     """
 
-    def __init__(self, leader, push):
+    def __init__(self, leader, push, rise: float = 0.0):
         self.leader = leader
         self.push = np.array([push[0], push[1], 0.0], dtype=float)
+        self.rise = float(rise)
 
     def force(self, t: float, hand_position, hand_velocity) -> np.ndarray:
-        return self.leader.force(t, hand_position, hand_velocity) + self.push
+        share = min(t / self.rise, 1.0) if self.rise > 0.0 else 1.0
+        return self.leader.force(t, hand_position, hand_velocity) + share * self.push
 
     def intended(self, t: float, hand_position):
         return self.leader.intended(t, hand_position)
@@ -163,7 +166,8 @@ def run_case(payload: dict) -> dict:
         biped = _biped()
         leader = None
         if p["push_x"] or p["push_y"]:
-            leader = PushedLeader(scenario_leader(scenario), (p["push_x"], p["push_y"]))
+            leader = PushedLeader(scenario_leader(scenario), (p["push_x"], p["push_y"]),
+                                  p["push_rise"])
         plant_biped, noise = robot_as_built(biped, p)
         result, leader = walk_scenario(scenario, biped, record=True, leader=leader,
                                        plant_biped=plant_biped, noise=noise)

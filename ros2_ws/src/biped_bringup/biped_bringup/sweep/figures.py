@@ -153,9 +153,11 @@ def _grid_figure(spec, grid, rows_by_id: dict, path: Path) -> Path:
     # The leader's parameters that hold across the map (the speed schedule is in the spec).
     first = cases[0].parameters
     fixed = {k: first[k] for k in ("turn_angle", "turn_radius", "stiffness", "damping",
-                                   "push_x", "push_y") if k not in grid.axes}
+                                   "push_x", "push_y", "push_rise") if k not in grid.axes}
     if fixed.get("turn_angle") == 0.0:
         fixed.pop("turn_radius")
+    if fixed.get("push_rise") == 0.0:
+        fixed.pop("push_rise")
     # The robot's departures from its model, where the map has any.
     fixed.update({k: first[k] for k in ("velocity_noise", "impact_velocity_noise",
                                         "mass_error", "random_seed")

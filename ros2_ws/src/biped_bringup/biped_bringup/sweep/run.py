@@ -5,10 +5,10 @@ The paper observes that the biped stops following its leader when the leader is 
 or much faster than the gait, or turns sharply, and that in 3D the conditions cannot be
 derived analytically. A sweep measures them: a spec (YAML, see ``config/sweeps/``) lays
 grids or Latin hypercubes over the leader's parameters (its final speed as a multiple of the
-gait's, a turn's angle and radius, its stiffness K_L and damping N_L, a constant push on the
-hand). Every case is a scenario built by ``scenario_from_dict``, so it is checked like a
-user's file, and walked by the in-process loop (``in_process.walk_scenario``, equal to the
-DDS run). Cases run in parallel on Dask: an embedded ``LocalCluster`` on this machine's
+gait's, a turn's angle and radius, its stiffness K_L and damping N_L, a push on the hand, at
+once or rising). Every case is a scenario built by ``scenario_from_dict``, so it is checked
+like a user's file, and walked by the in-process loop (``in_process.walk_scenario``, equal to
+the DDS run). Cases run in parallel on Dask: an embedded ``LocalCluster`` on this machine's
 cores, or an existing cluster (``--scheduler``).
 
 Each finished case is appended at once to ``cases.csv`` in the output directory, one line

@@ -3,7 +3,7 @@ The spec of a ``biped sweep``: which leaders to walk behind, as checked cases.
 
 A spec (YAML, see ``config/sweeps/``) lays grids or Latin hypercubes over the leader's
 parameters (:data:`PARAMETERS`: its final speed as a multiple of the gait's, a turn's angle
-and radius, its stiffness K_L and damping N_L, a constant push on the hand) and over what a
+and radius, its stiffness K_L and damping N_L, a push on the hand) and over what a
 real robot adds: noise on the joint velocities the controller measures, on every tick and
 at each step's start, and link masses off the controller's model, drawn from a seed. Every case is
 a scenario built by ``scenario_from_dict``, so it is checked like a user's file.
@@ -59,7 +59,7 @@ class CaseParameter:
 
 #: Every parameter of a case. A case's leader starts along +x at the gait's own speed,
 #: changes speed to ``speed_ratio`` times it, then turns; its impedance (paper eq. 2) is
-#: K_L, N_L, and a constant push may be added to its force.
+#: K_L, N_L, and a push may be added to its force (constant once it has risen).
 PARAMETERS = {
     "speed_ratio": CaseParameter(
         "-", 0.0, 10.0, 1.0, "the leader's final speed over the gait's speed"),
@@ -80,6 +80,9 @@ PARAMETERS = {
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +x of odom"),
     "push_y": CaseParameter(
         "N", -100.0, 100.0, 0.0, "a constant push on the hand along +y of odom"),
+    "push_rise": CaseParameter(
+        "s", 0.0, 3600.0, 0.0, "how long the push takes to grow from zero to its value, "
+        "linearly from the start (0: all of it at once)"),
     # What a real robot adds (biped_gait.robustness), drawn from random_seed.
     "velocity_noise": CaseParameter(
         "rad/s", 0.0, 10.0, 0.0, "standard deviation of Gaussian noise on each joint "

@@ -1,7 +1,8 @@
 # What following a person takes (the targets, and the aims in brackets): turns of
 # 30 degrees on 1 m and 90 on 2 m (90 on 1 m) at the gait's speed, straight leaders from
-# 0.2 to 1.0 m/s and 1.8x (0.15 to 1.2 m/s), constant lateral pushes of +-5 N (+-10 N).
-# 18 cases of 15 s on the default gait; `biped sweep targets.yaml --gait nominal` runs them
+# 0.2 to 1.0 m/s and 1.8x (0.15 to 1.2 m/s), constant lateral pushes of +-5 N (+-10 N);
+# and, beyond the targets, +-10 N pushes that rise over 0.5 s instead of at once.
+# 20 cases of 15 s on the default gait; `biped sweep targets.yaml --gait nominal` runs them
 # on the paper's. Each leader starts along +x at the gait's speed (0.577 m/s), changes to
 # speed_ratio times it from 1 s to 3 s, and from 3 s on turns through turn_angle on
 # turn_radius (left). Units: s, m, deg, N/m, N s/m, N.
@@ -23,6 +24,7 @@ base:
   damping: 2.0                  # N_L [N s/m]
   push_x: 0.0                   # N
   push_y: 0.0                   # N, constant from the start, + to the left
+  push_rise: 0.0                # s the push takes to grow to its value (0: at once)
 grids:
   - name: turns
     grid:
@@ -35,3 +37,8 @@ grids:
   - name: lateral_push
     grid:
       push_y: [-10.0, -5.0, 5.0, 10.0]
+  - name: lateral_push_rising
+    fixed:
+      push_rise: 0.5
+    grid:
+      push_y: [-10.0, 10.0]
