@@ -114,6 +114,12 @@ def test_the_law_moves_at_most_a_quarter_gait_a_step_and_not_where_the_ankle_wou
     _walk_with(biped, wide, two_gaits, 10, pull)
     wide_moves = np.diff(wide.positions)
     assert wide_moves.max() > schedule.MAX_MOVE and np.all(np.abs(wide_moves) <= 0.5 + 1e-12)
+    # Only the latest positions are kept, so that hours of walking do not grow the law.
+    monkeypatch.setattr(schedule, "HISTORY", 4)
+    recent = ScheduledController(biped, two_gaits)
+    _walk_with(biped, recent, two_gaits, 10, pull)
+    assert len(controller.positions) > 4 and list(recent.positions) == list(
+        controller.positions)[-4:]
     # With no room for any spike, and staying taken to ask nothing, every move is refused
     # and the walk stays on its gait.
     monkeypatch.setattr(schedule, "SAFE_ANKLE_ROLL", 1e-6)

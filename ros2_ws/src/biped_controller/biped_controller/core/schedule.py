@@ -22,6 +22,7 @@ then none).
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 from biped_controller.core.gait import between, Gait
@@ -42,6 +43,9 @@ SAFE_ANKLE_ROLL = 0.7
 MAX_MOVE = 0.25
 #: Default weight of the hand force in the cue [m/s per N]: none, the hip speed alone.
 FORCE_CUE = 0.0
+#: How many of the latest positions and refused moves a law keeps [entries]: a live run
+#: can walk for hours.
+HISTORY = 1000
 
 
 @dataclass(frozen=True)
@@ -122,8 +126,9 @@ class ScheduledController:
     The law of ``HZDController`` along a library's gaits, moved at impacts.
 
     The same interface as ``HZDController`` (``prepare``/``finish``, call, ``start_step``),
-    so nodes and loops take either. ``positions`` lists each step's position along the
-    library (0: the slowest gait), ``refused`` the moves the ankle check turned down.
+    so nodes and loops take either. ``positions`` holds each step's position along the
+    library (0: the slowest gait), ``refused`` the moves the ankle check turned down (the
+    latest ``HISTORY`` of each).
     """
 
     def __init__(self, biped: Biped, library: GaitLibrary, gains: Gains = Gains(),
@@ -141,7 +146,7 @@ class ScheduledController:
         self.position = float(library.start)
         self.side = None
         self._last_force = None
-        self.positions, self.refused = [], []
+        self.positions, self.refused = deque(maxlen=HISTORY), deque(maxlen=HISTORY)
         self._ankle_limit = biped.params.limits.foot_roll_torque
 
     @property
