@@ -9,7 +9,8 @@ tick (and every 50 ms between):
   next 20 (future stamps, so that they are there before the run's own reply);
 - ``huge-wrench``: a 900 N hand force on /leader/wrench, stamped the same way;
 - ``fake-status``: a ``finished`` /biped/status, which would make the peers exit;
-- ``fake-sensors``: the run's own /joint_states replayed with the stamp of the next tick;
+- ``fake-sensors``: the run's own /joint_states replayed with the stamp of the next tick
+  (before it has heard any, a reading of all joints at zero);
 - ``flood``: all of the above as fast as it can, instead of once per tick.
 """
 from __future__ import annotations
@@ -72,8 +73,11 @@ def main(modes) -> None:
             publishers["/biped/status"].publish(DiagnosticArray(status=[DiagnosticStatus(
                 name="biped_sim", message="finished",
                 values=[KeyValue(key="state", value="finished")])]))
-        if ("fake-sensors" in modes or "flood" in modes) and now["joint_states"] is not None:
-            sensors = deserialize_message(now["joint_states"], JointState)   # CDR ignores the tag
+        if "fake-sensors" in modes or "flood" in modes:
+            sensors = (deserialize_message(now["joint_states"], JointState)  # CDR ignores the tag
+                       if now["joint_states"] is not None else JointState(
+                           name=list(PHYSICAL_JOINTS), position=[0.0] * NJ,
+                           velocity=[0.0] * NJ, effort=[0.0] * NJ))
             publishers["/joint_states"].publish(stamp(sensors, ns + PERIOD_NS))
 
     last, attacked = -1, 0.0

@@ -215,16 +215,19 @@ def test_every_injection_and_a_second_node_set_at_once_change_nothing(scenario, 
 @pytest.mark.parametrize("modes", [["zero-torque"], ["huge-wrench"], ["fake-status"],
                                    ["fake-sensors"], ["flood"]], ids=lambda modes: modes[0])
 def test_each_injection_alone_changes_nothing(scenario, undisturbed, tmp_path, modes):
-    refused = {"zero-torque": ["/joint_commands"], "huge-wrench": ["/leader/wrench"],
-               "flood": ["/joint_commands", "/leader/wrench"]}.get(modes[0], [])
-    # Held until heard (discovery can outlast the run): the plant's refusals, or the
-    # leader's of a fake status. Fake sensors copy the run's own /joint_states, which a
-    # held run does not send.
-    awaited = (dict.fromkeys(refused, "biped_sim") if refused
-               else {"/biped/status": "leader"} if modes[0] == "fake-status" else None)
+    # Who refuses what (topic -> node); the run is held until they have (discovery can
+    # outlast it).
+    refused = {"zero-torque": {"/joint_commands": "biped_sim"},
+               "huge-wrench": {"/leader/wrench": "biped_sim"},
+               "fake-status": {"/biped/status": "leader"},
+               "fake-sensors": {"/joint_states": "biped_controller"},
+               "flood": {"/joint_commands": "biped_sim", "/leader/wrench": "biped_sim"}}[modes[0]]
     result = run_among(scenario, tmp_path, lambda domain_id: intruders(modes, domain_id),
-                       refused=awaited)
-    assert_unchanged(result, undisturbed, refused)
+                       refused=refused)
+    assert_unchanged(result, undisturbed, [])
+    counts = summarize(result, load_scenario())["refused_messages"]
+    for topic, node in refused.items():
+        assert counts.get(node, {}).get(topic, 0) > 0, counts
 
 
 def test_a_flood_on_the_peers_inputs_is_counted_by_them_and_blames_no_one(scenario, undisturbed,
