@@ -5,8 +5,8 @@ import os
 from pathlib import Path
 
 from biped_controller.core.gait import fingerprint, Gait, gait_from_dict, GaitError
-from biped_controller.core.schedule import (FORCE_CUE, GaitLibrary, HYSTERESIS, LIBRARY_FORMAT,
-                                            MAX_MOVE)
+from biped_controller.core.schedule import (FORCE_CHANGE_CUE, FORCE_CUE, GaitLibrary,
+                                            HYSTERESIS, LIBRARY_FORMAT, MAX_MOVE)
 from biped_description.fields import FieldError
 from biped_description.yaml_file import read_yaml
 import yaml
@@ -110,12 +110,14 @@ def load_library(path: str | Path) -> GaitLibrary:
         hysteresis: 0.1        # [gaits] the target must be off before the law moves
         force_cue: 0.1         # [m/s per N] weight of the hand force in the cue (default 0)
         max_move: 0.25         # [gaits] the largest move in one step (default 0.25)
+        force_change_cue: 0.3  # [m/s per N] weight of its change since the last impact (0)
     """
     path = Path(path)
     data = _read(path)
     if not (isinstance(data, dict) and data.get("format") == LIBRARY_FORMAT):
         return GaitLibrary.of(load_gait(path))
-    fields = {"format", "name", "gaits", "start", "hysteresis", "force_cue", "max_move"}
+    fields = {"format", "name", "gaits", "start", "hysteresis", "force_cue", "max_move",
+              "force_change_cue"}
     unknown = sorted(set(map(str, data)) - fields)
     if unknown:
         raise GaitError(f"{path}: unknown field(s) {', '.join(unknown)}")
@@ -135,6 +137,7 @@ def load_library(path: str | Path) -> GaitLibrary:
     hysteresis = number("hysteresis", HYSTERESIS, "[0, 0.5)")
     force_cue = number("force_cue", FORCE_CUE, "[0, 1] m/s per N")
     max_move = number("max_move", MAX_MOVE, "(0, 4] gaits")
+    force_change_cue = number("force_change_cue", FORCE_CHANGE_CUE, "[0, 1] m/s per N")
     gaits = []
     for name in names:
         file = member_file(path, name)
@@ -143,7 +146,8 @@ def load_library(path: str | Path) -> GaitLibrary:
         gaits.append(load_gait(file))
     try:
         return GaitLibrary(str(data.get("name", path.stem)), tuple(gaits),
-                           names.index(data["start"]), hysteresis, force_cue, max_move)
+                           names.index(data["start"]), hysteresis, force_cue, max_move,
+                           force_change_cue)
     except ValueError as err:
         raise GaitError(f"{path}: {err}") from None
 

@@ -87,6 +87,29 @@ def test_the_force_cue_adds_the_hand_force_along_the_hips_motion_before_the_impa
     assert cued.target("left", q, dq) == pytest.approx(1.0)
 
 
+def test_the_force_change_cue_adds_how_much_the_pull_grew_since_the_last_impact(
+        biped, two_gaits):
+    gait = two_gaits.gaits[1]
+    q, dq = gait.start["q"], gait.start["dq"]
+    cued = ScheduledController(biped, replace(two_gaits, force_change_cue=0.2))
+    velocity, _ = hip_motion(biped, "left", q, dq)
+    back = np.r_[-velocity / np.linalg.norm(velocity), 0.0]             # 1 N, unit
+    gap = cued.cues[1] - cued.cues[0]
+    cued("left", q, dq, 0.5 * back)
+    assert cued.target("left", q, dq) == pytest.approx(1.0)   # a first pull: no change yet
+    cued("left", q, dq, 0.6 * back)
+    # 0.2 m/s per N times 0.1 N more pull: the cue of a hip 0.02 m/s slower.
+    assert cued.target("left", q, dq) == pytest.approx(1.0 - 0.02 / gap, rel=1e-9)
+    cued("left", q, dq, 0.6 * back)                   # a pull that holds: no change
+    assert cued.target("left", q, dq) == pytest.approx(1.0)
+    # Easing by 0.1 N, read at the slower gait's own state: the cue of a hip 0.02 m/s faster.
+    slow = two_gaits.gaits[0]
+    q, dq = slow.start["q"], slow.start["dq"]
+    velocity, _ = hip_motion(biped, "left", q, dq)
+    cued("left", q, dq, np.r_[-0.5 * velocity / np.linalg.norm(velocity), 0.0])
+    assert cued.target("left", q, dq) == pytest.approx(0.02 / gap, rel=1e-9)
+
+
 def test_a_switched_step_starts_on_the_new_gaits_constraints(biped, two_gaits):
     result = walk(biped, two_gaits, 10, force=pull, record=True)
     assert result.failure is None
@@ -166,7 +189,8 @@ def test_a_library_file_names_gait_files_beside_it_and_is_checked(tmp_path):
                        ({"gaits": ["../x"]}, "gaits"), ({"hysteresis": 0.7}, "hysteresis"),
                        ({"force_cue": 2.0}, "force_cue"), ({"force_cue": "x"}, "force_cue"),
                        ({"max_move": 0.0}, "max_move"), ({"max_move": "x"}, "max_move"),
-                       ({"extra": 1}, "extra")):
+                       ({"force_change_cue": -0.1}, "force_change_cue"),
+                       ({"force_change_cue": "x"}, "force_change_cue"), ({"extra": 1}, "extra")):
         path.write_text(yaml.safe_dump({"format": "biped-gait-library/1", "name": "pair",
                                         "gaits": [FIRST_WALK, NOMINAL], "start": NOMINAL,
                                         **bad}))

@@ -4,13 +4,15 @@ A gait library, and the law that walks along it.
 A library holds stable cycles of one robot at several speeds, slowest first. At each impact
 the :class:`ScheduledController` reads one cue, the hip's horizontal speed over the new
 stance foot right after the impact, plus ``force_cue`` times the hand force along the hip's
-motion on the tick before it (a leader who slows pulls back before the hip has slowed), and
-places it among the cycles' own post-impact cues (their hand force is zero): that gives a
-target position along the library (2.5: half way from the third gait to the fourth). The
-law's position moves towards it by at most ``max_move`` a step, on the gait ``between`` its
-two neighbours (coefficients, thetas and blend mixed linearly). The hand force stays the
-only thing the robot knows of the leader: a leader who walks faster pulls the hip faster,
-and the cue follows.
+motion on the tick before it (a leader who slows pulls back before the hip has slowed), plus
+``force_change_cue`` times that force's change since the last impact (a pull that grows
+step by step is a leader slower than the robot), and places it among the cycles' own
+post-impact cues (their hand force is zero): that gives a target position along the
+library (2.5: half way from the third gait to the fourth). The law's position moves
+towards it by at most ``max_move`` a step, on the gait ``between`` its two neighbours
+(coefficients, thetas and blend mixed linearly). The hand force stays the only thing the
+robot knows of the leader: a leader who walks faster pulls the hip faster, and the cue
+follows.
 
 Moving is made continuous by the correction term: the step's ``start_step`` cancels the
 difference between the new gait's constraints and the state the old one left, so the
@@ -43,6 +45,8 @@ SAFE_ANKLE_ROLL = 0.7
 MAX_MOVE = 0.25
 #: Default weight of the hand force in the cue [m/s per N]: none, the hip speed alone.
 FORCE_CUE = 0.0
+#: Default weight of the hand force's change over a step in the cue [m/s per N]: none.
+FORCE_CHANGE_CUE = 0.0
 #: How many of the latest positions and refused moves a law keeps [entries]: a live run
 #: can walk for hours.
 HISTORY = 1000
@@ -56,7 +60,8 @@ class GaitLibrary:
     name; gaits: each with a start state (its verified post-impact fixed point, left
     stance); start: index of the gait whose start state begins a walk; hysteresis [gaits];
     force_cue [m/s per N]: the weight of the hand force along the hip's motion in the cue;
-    max_move [gaits]: the largest move in one step.
+    max_move [gaits]: the largest move in one step; force_change_cue [m/s per N]: the weight
+    of that force's change since the last impact in the cue.
     """
 
     name: str
@@ -65,6 +70,7 @@ class GaitLibrary:
     hysteresis: float = HYSTERESIS
     force_cue: float = FORCE_CUE
     max_move: float = MAX_MOVE
+    force_change_cue: float = FORCE_CHANGE_CUE
 
     def __post_init__(self):
         if not self.gaits:
@@ -82,6 +88,9 @@ class GaitLibrary:
         if not (np.isfinite(self.force_cue) and 0.0 <= self.force_cue <= 1.0):
             raise ValueError(f"gait library {self.name}: force_cue must lie in [0, 1] m/s per "
                              f"N, got {self.force_cue}")
+        if not (np.isfinite(self.force_change_cue) and 0.0 <= self.force_change_cue <= 1.0):
+            raise ValueError(f"gait library {self.name}: force_change_cue must lie in [0, 1] "
+                             f"m/s per N, got {self.force_change_cue}")
         if not (np.isfinite(self.max_move) and 0.0 < self.max_move <= 4.0):
             raise ValueError(f"gait library {self.name}: max_move must lie in (0, 4] gaits, "
                              f"got {self.max_move}")
@@ -146,6 +155,7 @@ class ScheduledController:
         self.position = float(library.start)
         self.side = None
         self._last_force = None
+        self._last_pull = None
         self.positions, self.refused = deque(maxlen=HISTORY), deque(maxlen=HISTORY)
         self._ankle_limit = biped.params.limits.foot_roll_torque
 
@@ -166,13 +176,20 @@ class ScheduledController:
         Return the position along the library whose cue the post-impact state has.
 
         With ``force_cue``, the hand force along the hip's motion on the last tick before
-        the impact is part of it.
+        the impact is part of it; with ``force_change_cue``, that force's change since the
+        last impact: a leader who walks slower than the robot pulls back harder at every
+        step, by about K_L T (v_hip - v_leader) over a step of T s.
         """
         velocity, forward = hip_motion(self.biped, side, q, dq, self._data[check_side(side)])
         speed = float(np.hypot(*velocity))
         cue = float(np.copysign(speed, velocity @ forward))
-        if self.library.force_cue and self._last_force is not None and speed > 0.0:
-            cue += self.library.force_cue * float(self._last_force @ velocity) / speed
+        if self._last_force is not None and speed > 0.0:
+            along = float(self._last_force @ velocity) / speed
+            if self.library.force_cue:
+                cue += self.library.force_cue * along
+            if self.library.force_change_cue and self._last_pull is not None:
+                cue += self.library.force_change_cue * (along - self._last_pull)
+            self._last_pull = along
         if not np.isfinite(cue):
             return self.position
         return float(np.interp(cue, self.cues, np.arange(len(self.cues))))
