@@ -155,7 +155,7 @@ class ScheduledController:
         self.position = float(library.start)
         self.side = None
         self._last_force = None
-        self._last_pull = None
+        self._last_force_along = None
         self.positions, self.refused = deque(maxlen=HISTORY), deque(maxlen=HISTORY)
         self._ankle_limit = biped.params.limits.foot_roll_torque
 
@@ -187,9 +187,9 @@ class ScheduledController:
             along = float(self._last_force @ velocity) / speed
             if self.library.force_cue:
                 cue += self.library.force_cue * along
-            if self.library.force_change_cue and self._last_pull is not None:
-                cue += self.library.force_change_cue * (along - self._last_pull)
-            self._last_pull = along
+            if self.library.force_change_cue and self._last_force_along is not None:
+                cue += self.library.force_change_cue * (along - self._last_force_along)
+            self._last_force_along = along
         if not np.isfinite(cue):
             return self.position
         return float(np.interp(cue, self.cues, np.arange(len(self.cues))))
